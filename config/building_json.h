@@ -1,0 +1,18 @@
+// JSON views of a loaded Building for the API and tools. The public view never carries camera
+// sources (they may hold credentials).
+#pragma once
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "config/building_loader.h"
+#include "core/building/building.h"
+
+namespace camnav::config {
+
+// Floors, areas, landmarks, links, cameras (without source) and POIs, in the file's field names.
+nlohmann::json PublicBuildingJson(const Building& building);
+
+nlohmann::json ProblemsJson(const std::vector<Problem>& problems);
+nlohmann::json SummaryJson(const BuildingSummary& summary);
+
+}  // namespace camnav::config

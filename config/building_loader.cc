@@ -1,0 +1,1025 @@
+#include "config/building_loader.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "core/building/graph.h"
+#include "core/geometry/polygon.h"
+#include "core/geometry/rigid3.h"
+
+namespace camnav::config {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+std::string FormatNumber(double v) {
+  std::ostringstream out;
+  out.precision(6);
+  out << v;
+  return out.str();
+}
+
+// JSON pointer (RFC 6901) of `parent` + `key`.
+std::string Child(const std::string& parent, std::string_view key) {
+  std::string escaped;
+  for (char c : key) {
+    if (c == '~') {
+      escaped += "~0";
+    } else if (c == '/') {
+      escaped += "~1";
+    } else {
+      escaped += c;
+    }
+  }
+  return parent + "/" + escaped;
+}
+std::string Child(const std::string& parent, size_t index) {
+  return parent + "/" + std::to_string(index);
+}
+
+const char* TypeName(const json& j) {
+  switch (j.type()) {
+    case json::value_t::null:
+      return "null";
+    case json::value_t::object:
+      return "an object";
+    case json::value_t::array:
+      return "an array";
+    case json::value_t::string:
+      return "a string";
+    case json::value_t::boolean:
+      return "a boolean";
+    case json::value_t::number_integer:
+    case json::value_t::number_unsigned:
+    case json::value_t::number_float:
+      return "a number";
+    default:
+      return "an unsupported value";
+  }
+}
+
+// Collects problems while reading; every accessor names the path of what it reads.
+class Reader {
+ public:
+  explicit Reader(const LoadOptions& options) : options_(options) {}
+
+  void Error(const std::string& path, std::string message) {
+    errors_.push_back({path, std::move(message)});
+  }
+  void Warn(const std::string& path, std::string message) {
+    warnings_.push_back({path, std::move(message)});
+  }
+  std::vector<Problem>& errors() { return errors_; }
+  std::vector<Problem>& warnings() { return warnings_; }
+  const LoadOptions& options() const { return options_; }
+
+  // `j` must be an object; warns about fields not in `known`.
+  bool Object(const json& j, const std::string& path, std::initializer_list<std::string_view> known) {
+    if (!j.is_object()) {
+      Error(path, std::string("must be an object, not ") + TypeName(j));
+      return false;
+    }
+    for (const auto& [key, value] : j.items()) {
+      if (std::find(known.begin(), known.end(), key) == known.end()) {
+        Warn(Child(path, key), "unknown field, ignored");
+      }
+    }
+    return true;
+  }
+
+  // The member `key` of object `j`, or null with an error when required and missing.
+  const json* Member(const json& j, const std::string& path, std::string_view key, bool required) {
+    const auto it = j.find(key);
+    if (it == j.end()) {
+      if (required) Error(Child(path, key), "is required");
+      return nullptr;
+    }
+    return &*it;
+  }
+
+  std::optional<std::string> String(const json& j, const std::string& path, std::string_view key,
+                                    bool required) {
+    const json* v = Member(j, path, key, required);
+    if (v == nullptr) return std::nullopt;
+    if (!v->is_string()) {
+      Error(Child(path, key), std::string("must be a string, not ") + TypeName(*v));
+      return std::nullopt;
+    }
+    return v->get<std::string>();
+  }
+
+  // A non-empty identifier without control characters or surrounding white space.
+  std::optional<std::string> Id(const json& j, const std::string& path, std::string_view key,
+                                bool required) {
+    auto s = String(j, path, key, required);
+    if (!s) return s;
+    const std::string p = Child(path, key);
+    if (s->empty()) {
+      Error(p, "must not be empty");
+      return std::nullopt;
+    }
+    if (s->size() > 128) {
+      Error(p, "must be at most 128 characters");
+      return std::nullopt;
+    }
+    const bool bad_char = std::any_of(s->begin(), s->end(), [](char c) {
+      return static_cast<unsigned char>(c) < 0x20 || c == 0x7f;
+    });
+    if (bad_char || s->front() == ' ' || s->back() == ' ') {
+      Error(p, "must not contain control characters or surrounding spaces");
+      return std::nullopt;
+    }
+    return s;
+  }
+
+  struct Range {
+    std::optional<double> min;       // inclusive
+    std::optional<double> min_excl;  // exclusive
+    std::optional<double> max;       // inclusive
+    std::optional<double> max_excl;  // exclusive
+  };
+  static Range Positive() { return {std::nullopt, 0.0, std::nullopt, std::nullopt}; }
+  static Range NonNegative() { return {0.0, std::nullopt, std::nullopt, std::nullopt}; }
+  static Range Between(double lo, double hi) { return {lo, std::nullopt, hi, std::nullopt}; }
+  static Range PositiveAtMost(double hi) { return {std::nullopt, 0.0, hi, std::nullopt}; }
+
+  std::optional<double> Number(const json& j, const std::string& path, std::string_view key,
+                               bool required, Range range = {}) {
+    const json* v = Member(j, path, key, required);
+    if (v == nullptr) return std::nullopt;
+    return NumberValue(*v, Child(path, key), range);
+  }
+
+  std::optional<double> NumberValue(const json& v, const std::string& path, Range range = {}) {
+    if (!v.is_number()) {
+      Error(path, std::string("must be a number, not ") + TypeName(v));
+      return std::nullopt;
+    }
+    const double x = v.get<double>();
+    if (!std::isfinite(x)) {
+      Error(path, "must be finite");
+      return std::nullopt;
+    }
+    if (range.min && x < *range.min) {
+      Error(path, "must be >= " + FormatNumber(*range.min));
+      return std::nullopt;
+    }
+    if (range.min_excl && x <= *range.min_excl) {
+      Error(path, "must be > " + FormatNumber(*range.min_excl));
+      return std::nullopt;
+    }
+    if (range.max && x > *range.max) {
+      Error(path, "must be <= " + FormatNumber(*range.max));
+      return std::nullopt;
+    }
+    if (range.max_excl && x >= *range.max_excl) {
+      Error(path, "must be < " + FormatNumber(*range.max_excl));
+      return std::nullopt;
+    }
+    return x;
+  }
+
+  std::optional<int> Integer(const json& j, const std::string& path, std::string_view key,
+                             bool required, int min, int max) {
+    const json* v = Member(j, path, key, required);
+    if (v == nullptr) return std::nullopt;
+    const std::string p = Child(path, key);
+    if (!v->is_number_integer() && !(v->is_number_float() && std::isfinite(v->get<double>()) &&
+                                     std::floor(v->get<double>()) == v->get<double>())) {
+      Error(p, std::string("must be an integer, not ") + TypeName(*v));
+      return std::nullopt;
+    }
+    const double x = v->get<double>();
+    if (x < min || x > max) {
+      Error(p, "must be in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+      return std::nullopt;
+    }
+    return static_cast<int>(x);
+  }
+
+  std::optional<bool> Bool(const json& j, const std::string& path, std::string_view key) {
+    const json* v = Member(j, path, key, false);
+    if (v == nullptr) return std::nullopt;
+    if (!v->is_boolean()) {
+      Error(Child(path, key), std::string("must be true or false, not ") + TypeName(*v));
+      return std::nullopt;
+    }
+    return v->get<bool>();
+  }
+
+  // A fixed-size array of numbers.
+  template <int N>
+  std::optional<Eigen::Matrix<double, N, 1>> Vector(const json& v, const std::string& path) {
+    if (!v.is_array() || v.size() != static_cast<size_t>(N)) {
+      Error(path, "must be an array of " + std::to_string(N) + " numbers");
+      return std::nullopt;
+    }
+    Eigen::Matrix<double, N, 1> out;
+    for (int i = 0; i < N; ++i) {
+      const auto x = NumberValue(v[static_cast<size_t>(i)], Child(path, static_cast<size_t>(i)));
+      if (!x) return std::nullopt;
+      out[i] = *x;
+    }
+    return out;
+  }
+  template <int N>
+  std::optional<Eigen::Matrix<double, N, 1>> VectorMember(const json& j, const std::string& path,
+                                                          std::string_view key, bool required) {
+    const json* v = Member(j, path, key, required);
+    if (v == nullptr) return std::nullopt;
+    return Vector<N>(*v, Child(path, key));
+  }
+
+  // An array of at least `min_points` [x, y] points.
+  std::optional<std::vector<Eigen::Vector2d>> Points(const json& v, const std::string& path,
+                                                     size_t min_points) {
+    if (!v.is_array()) {
+      Error(path, std::string("must be an array of [x, y] points, not ") + TypeName(v));
+      return std::nullopt;
+    }
+    if (v.size() < min_points) {
+      Error(path, "needs at least " + std::to_string(min_points) + " points, has " +
+                      std::to_string(v.size()));
+      return std::nullopt;
+    }
+    std::vector<Eigen::Vector2d> out;
+    bool ok = true;
+    for (size_t i = 0; i < v.size(); ++i) {
+      const auto p = Vector<2>(v[i], Child(path, i));
+      if (p) {
+        out.push_back(*p);
+      } else {
+        ok = false;
+      }
+    }
+    if (!ok) return std::nullopt;
+    return out;
+  }
+
+  // Like Points, then checks the ring is a simple polygon (a repeated closing point is dropped).
+  std::optional<Polygon2d> SimplePolygon(const json& v, const std::string& path) {
+    auto points = Points(v, path, 3);
+    if (!points) return std::nullopt;
+    if (points->size() > 3 && (points->front() - points->back()).norm() < 1e-12) {
+      points->pop_back();
+    }
+    if (const auto problem = CheckSimplePolygon(*points)) {
+      Error(path, "must be a simple polygon: " + *problem);
+      return std::nullopt;
+    }
+    return points;
+  }
+
+ private:
+  const LoadOptions& options_;
+  std::vector<Problem> errors_;
+  std::vector<Problem> warnings_;
+};
+
+// Index of ids of one kind, reporting duplicates.
+class IdTable {
+ public:
+  IdTable(Reader& reader, std::string kind) : reader_(reader), kind_(std::move(kind)) {}
+
+  // Registers `id` for the element at `path` (its "id" member); false on a duplicate.
+  bool Add(const std::string& id, size_t index, const std::string& path) {
+    const auto [it, inserted] = ids_.emplace(id, Entry{index, path});
+    if (!inserted) {
+      reader_.Error(Child(path, "id"),
+                    "duplicate " + kind_ + " id \"" + id + "\" (also at " + it->second.path + ")");
+    }
+    return inserted;
+  }
+
+  // Resolves the reference read from `path`; an error when unknown.
+  std::optional<size_t> Resolve(const std::optional<std::string>& id, const std::string& path) {
+    if (!id) return std::nullopt;
+    const auto it = ids_.find(*id);
+    if (it == ids_.end()) {
+      reader_.Error(path, "unknown " + kind_ + " \"" + *id + "\"");
+      return std::nullopt;
+    }
+    return it->second.index;
+  }
+
+ private:
+  struct Entry {
+    size_t index;
+    std::string path;
+  };
+  Reader& reader_;
+  std::string kind_;
+  std::map<std::string, Entry> ids_;
+};
+
+// Deepest nesting of arrays/objects in `text`, scanning outside strings; stops past `limit`.
+int NestingDepth(std::string_view text, int limit) {
+  int depth = 0;
+  int deepest = 0;
+  bool in_string = false;
+  bool escaped = false;
+  for (char c : text) {
+    if (in_string) {
+      if (escaped) {
+        escaped = false;
+      } else if (c == '\\') {
+        escaped = true;
+      } else if (c == '"') {
+        in_string = false;
+      }
+      continue;
+    }
+    if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+      if (deepest > limit) return deepest;
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
+std::string LineColumn(std::string_view text, size_t byte) {
+  size_t line = 1;
+  size_t column = 1;
+  for (size_t i = 0; i < std::min(byte, text.size()); ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      column = 1;
+    } else {
+      ++column;
+    }
+  }
+  return "line " + std::to_string(line) + ", column " + std::to_string(column);
+}
+
+std::string ResolvePath(const std::string& base_dir, const std::string& path) {
+  const fs::path p(path);
+  if (p.is_absolute()) return p.lexically_normal().string();
+  return (fs::path(base_dir) / p).lexically_normal().string();
+}
+
+// Replaces {NAME} placeholders with environment values; errors name the missing variable.
+std::optional<std::string> ExpandEnv(Reader& r, const std::string& source, const std::string& path) {
+  std::string out;
+  bool ok = true;
+  for (size_t i = 0; i < source.size();) {
+    if (source[i] != '{') {
+      out += source[i++];
+      continue;
+    }
+    const size_t close = source.find('}', i);
+    const std::string name =
+        close == std::string::npos ? std::string() : source.substr(i + 1, close - i - 1);
+    const bool valid_name =
+        !name.empty() && (std::isalpha(static_cast<unsigned char>(name[0])) || name[0] == '_') &&
+        std::all_of(name.begin(), name.end(),
+                    [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+    if (!valid_name) {
+      r.Error(path, "a '{' must start an {ENV_NAME} placeholder (letters, digits, _)");
+      return std::nullopt;
+    }
+    std::optional<std::string> value;
+    if (r.options().getenv) {
+      value = r.options().getenv(name);
+    } else if (const char* v = std::getenv(name.c_str())) {
+      value = std::string(v);
+    }
+    if (!value) {
+      r.Error(path, "environment variable " + name + " is not set");
+      ok = false;
+    } else {
+      out += *value;
+    }
+    i = close + 1;
+  }
+  if (!ok) return std::nullopt;
+  return out;
+}
+
+// rtsp://user:pass@host/x -> rtsp://***@host/x
+std::string RedactUserInfo(const std::string& url) {
+  const size_t scheme_end = url.find("://");
+  if (scheme_end == std::string::npos) return url;
+  const size_t authority = scheme_end + 3;
+  const size_t path_start = url.find('/', authority);
+  const size_t at = url.rfind('@', path_start == std::string::npos ? url.size() : path_start);
+  if (at == std::string::npos || at < authority) return url;
+  return url.substr(0, authority) + "***" + url.substr(at);
+}
+
+void ReadFloors(Reader& r, const json& root, IdTable& ids, BuildingData& out) {
+  const json* floors = r.Member(root, "", "floors", true);
+  if (floors == nullptr) return;
+  if (!floors->is_array() || floors->empty()) {
+    r.Error("/floors", "must be a non-empty array of floors");
+    return;
+  }
+  for (size_t i = 0; i < floors->size(); ++i) {
+    const json& f = (*floors)[i];
+    const std::string path = Child("/floors", i);
+    if (!r.Object(f, path, {"id", "name", "elevation_m", "height_m", "image"})) continue;
+    Floor floor;
+    const auto id = r.Id(f, path, "id", true);
+    const auto name = r.String(f, path, "name", true);
+    const auto elevation = r.Number(f, path, "elevation_m", true);
+    const auto height = r.Number(f, path, "height_m", false, Reader::Positive());
+    if (const json* image = r.Member(f, path, "image", false)) {
+      const std::string ipath = Child(path, "image");
+      if (r.Object(*image, ipath, {"path", "px_per_m", "origin_px"})) {
+        const auto file = r.String(*image, ipath, "path", true);
+        const auto px_per_m = r.Number(*image, ipath, "px_per_m", true, Reader::Positive());
+        const auto origin = r.VectorMember<2>(*image, ipath, "origin_px", true);
+        if (file && file->empty()) r.Error(Child(ipath, "path"), "must not be empty");
+        if (file && !file->empty() && px_per_m && origin) {
+          floor.image = FloorImage{ResolvePath(r.options().base_dir, *file), *px_per_m, *origin};
+          if (r.options().check_files && !fs::exists(floor.image->path)) {
+            r.Warn(Child(ipath, "path"), "file not found: " + floor.image->path);
+          }
+        }
+      }
+    }
+    if (!id) continue;
+    floor.id = *id;
+    floor.name = name.value_or(*id);
+    floor.elevation_m = elevation.value_or(0.0);
+    floor.height_m = height.value_or(3.0);
+    if (ids.Add(*id, out.floors.size(), path)) out.floors.push_back(std::move(floor));
+  }
+}
+
+void ReadWalls(Reader& r, const json& root, IdTable& floors, BuildingData& out) {
+  const json* walls = r.Member(root, "", "walls", false);
+  if (walls == nullptr) return;
+  if (!walls->is_array()) {
+    r.Error("/walls", std::string("must be an array, not ") + TypeName(*walls));
+    return;
+  }
+  for (size_t i = 0; i < walls->size(); ++i) {
+    const json& w = (*walls)[i];
+    const std::string path = Child("/walls", i);
+    if (!r.Object(w, path, {"floor", "polyline", "height_m"})) continue;
+    const auto floor = floors.Resolve(r.Id(w, path, "floor", true), Child(path, "floor"));
+    const json* line = r.Member(w, path, "polyline", true);
+    const auto points = line ? r.Points(*line, Child(path, "polyline"), 2) : std::nullopt;
+    const auto height = r.Number(w, path, "height_m", false, Reader::Positive());
+    if (!floor || !points) continue;
+    out.walls.push_back({*floor, *points, height.value_or(out.floors[*floor].height_m)});
+  }
+}
+
+void ReadAreas(Reader& r, const json& root, IdTable& floors, IdTable& ids, BuildingData& out) {
+  const json* areas = r.Member(root, "", "areas", false);
+  if (areas == nullptr) return;
+  if (!areas->is_array()) {
+    r.Error("/areas", std::string("must be an array, not ") + TypeName(*areas));
+    return;
+  }
+  for (size_t i = 0; i < areas->size(); ++i) {
+    const json& a = (*areas)[i];
+    const std::string path = Child("/areas", i);
+    if (!r.Object(a, path, {"id", "name", "floor", "category", "polygon"})) continue;
+    const auto id = r.Id(a, path, "id", true);
+    const auto name = r.String(a, path, "name", false);
+    const auto category = r.String(a, path, "category", false);
+    const auto floor = floors.Resolve(r.Id(a, path, "floor", true), Child(path, "floor"));
+    const json* poly = r.Member(a, path, "polygon", true);
+    const auto polygon = poly ? r.SimplePolygon(*poly, Child(path, "polygon")) : std::nullopt;
+    if (!id || !floor || !polygon) continue;
+    Area area{*id, name.value_or(*id), category.value_or(""), *floor, *polygon};
+    if (ids.Add(*id, out.areas.size(), path)) out.areas.push_back(std::move(area));
+  }
+}
+
+void ReadLandmarks(Reader& r, const json& root, IdTable& floors, IdTable& areas, IdTable& ids,
+                   BuildingData& out) {
+  const json* landmarks = r.Member(root, "", "landmarks", true);
+  if (landmarks == nullptr) return;
+  if (!landmarks->is_array() || landmarks->empty()) {
+    r.Error("/landmarks", "must be a non-empty array of landmarks");
+    return;
+  }
+  for (size_t i = 0; i < landmarks->size(); ++i) {
+    const json& l = (*landmarks)[i];
+    const std::string path = Child("/landmarks", i);
+    if (!r.Object(l, path, {"id", "name", "floor", "position", "kind", "area"})) continue;
+    const auto id = r.Id(l, path, "id", true);
+    const auto name = r.String(l, path, "name", false);
+    const auto kind = r.String(l, path, "kind", false);
+    const auto floor = floors.Resolve(r.Id(l, path, "floor", true), Child(path, "floor"));
+    const auto position = r.VectorMember<2>(l, path, "position", true);
+    const auto area = areas.Resolve(r.Id(l, path, "area", false), Child(path, "area"));
+    if (!id || !floor || !position) continue;
+    if (name && name->empty()) r.Warn(Child(path, "name"), "empty name: not a destination");
+    if (area) {
+      const Area& a = out.areas[*area];
+      if (a.floor != *floor) {
+        r.Error(Child(path, "area"), "area \"" + a.id + "\" is on floor \"" +
+                                         out.floors[a.floor].id + "\", not on the landmark's");
+        continue;
+      }
+      if (!PolygonContains(a.polygon, *position) &&
+          DistanceToBoundary(a.polygon, *position) > 0.5) {
+        r.Warn(Child(path, "position"), "lies outside its area \"" + a.id + "\"");
+      }
+    }
+    Landmark landmark{*id, name.value_or(""), kind.value_or(""), *floor, *position, area};
+    if (ids.Add(*id, out.landmarks.size(), path)) out.landmarks.push_back(std::move(landmark));
+  }
+}
+
+void ReadLinks(Reader& r, const json& root, IdTable& landmarks, BuildingData& out) {
+  const json* links = r.Member(root, "", "links", true);
+  if (links == nullptr) return;
+  if (!links->is_array()) {
+    r.Error("/links", std::string("must be an array, not ") + TypeName(*links));
+    return;
+  }
+  std::map<std::pair<size_t, size_t>, std::string> seen;
+  for (size_t i = 0; i < links->size(); ++i) {
+    const json& l = (*links)[i];
+    const std::string path = Child("/links", i);
+    if (!r.Object(l, path, {"from", "to", "length_m", "accessible", "oneway", "kind"})) continue;
+    const auto from = landmarks.Resolve(r.Id(l, path, "from", true), Child(path, "from"));
+    const auto to = landmarks.Resolve(r.Id(l, path, "to", true), Child(path, "to"));
+    const auto length = r.Number(l, path, "length_m", false, Reader::Positive());
+    const auto accessible = r.Bool(l, path, "accessible");
+    const auto oneway = r.Bool(l, path, "oneway");
+    const auto kind = r.String(l, path, "kind", false);
+    if (!from || !to) continue;
+    if (*from == *to) {
+      r.Error(Child(path, "to"), "a link must join two different landmarks");
+      continue;
+    }
+    const Landmark& a = out.landmarks[*from];
+    const Landmark& b = out.landmarks[*to];
+    Link link{*from, *to, 0.0, accessible.value_or(true), oneway.value_or(false), kind.value_or("")};
+    if (a.floor != b.floor) {
+      if (!length) {
+        if (r.Member(l, path, "length_m", false) == nullptr) {
+          r.Error(Child(path, "length_m"), "is required for a link between floors (\"" +
+                                               out.floors[a.floor].id + "\" to \"" +
+                                               out.floors[b.floor].id + "\")");
+        }
+        continue;
+      }
+      link.length_m = *length;
+    } else {
+      const double straight = (a.position - b.position).norm();
+      if (length && *length < straight - 0.01) {
+        r.Warn(Child(path, "length_m"), "is shorter than the straight distance " +
+                                            FormatNumber(straight) + " m between its landmarks");
+      }
+      if (!length && straight <= 0.0) {
+        r.Error(path, "its landmarks are at the same position; give length_m");
+        continue;
+      }
+      link.length_m = length.value_or(straight);
+    }
+    const auto key = std::minmax(*from, *to);
+    if (const auto [it, inserted] = seen.emplace(key, path); !inserted) {
+      r.Warn(path, "joins the same landmarks as " + it->second);
+    }
+    out.links.push_back(link);
+  }
+}
+
+void WarnIfDisconnected(Reader& r, const BuildingData& b) {
+  std::vector<std::pair<size_t, size_t>> edges;
+  for (const Link& l : b.links) edges.emplace_back(l.from, l.to);
+  const auto parts = ConnectedComponents(b.landmarks.size(), edges);
+  if (parts.size() <= 1) return;
+  std::string message =
+      "the landmark graph is not connected: " + std::to_string(parts.size()) + " parts";
+  for (size_t p = 0; p < parts.size(); ++p) {
+    message += p == 0 ? ": [" : "; [";
+    for (size_t k = 0; k < parts[p].size() && k < 6; ++k) {
+      message += (k ? ", " : "") + b.landmarks[parts[p][k]].id;
+    }
+    if (parts[p].size() > 6) message += ", ... " + std::to_string(parts[p].size()) + " in all";
+    message += "]";
+  }
+  r.Warn("/links", message);
+}
+
+std::optional<Intrinsics> ReadIntrinsics(Reader& r, const json& j, const std::string& path) {
+  if (!r.Object(j, path, {"width", "height", "fx", "fy", "cx", "cy", "distortion"})) {
+    return std::nullopt;
+  }
+  const auto width = r.Integer(j, path, "width", true, 1, 65535);
+  const auto height = r.Integer(j, path, "height", true, 1, 65535);
+  const auto fx = r.Number(j, path, "fx", true, Reader::Positive());
+  const auto fy = r.Number(j, path, "fy", true, Reader::Positive());
+  const auto cx = r.Number(j, path, "cx", true, Reader::NonNegative());
+  const auto cy = r.Number(j, path, "cy", true, Reader::NonNegative());
+  Intrinsics k;
+  if (const json* d = r.Member(j, path, "distortion", false)) {
+    const std::string dpath = Child(path, "distortion");
+    if (!d->is_array() || d->size() < 4 || d->size() > 5) {
+      r.Error(dpath, "must be [k1, k2, p1, p2] or [k1, k2, p1, p2, k3]");
+      return std::nullopt;
+    }
+    for (size_t i = 0; i < d->size(); ++i) {
+      const auto v = r.NumberValue((*d)[i], Child(dpath, i));
+      if (!v) return std::nullopt;
+      k.distortion[i] = *v;
+    }
+  }
+  if (!width || !height || !fx || !fy || !cx || !cy) return std::nullopt;
+  k.width = *width;
+  k.height = *height;
+  k.fx = *fx;
+  k.fy = *fy;
+  k.cx = *cx;
+  k.cy = *cy;
+  if (*cx > *width) {
+    r.Error(Child(path, "cx"), "must be <= width (" + std::to_string(*width) + ")");
+    return std::nullopt;
+  }
+  if (*cy > *height) {
+    r.Error(Child(path, "cy"), "must be <= height (" + std::to_string(*height) + ")");
+    return std::nullopt;
+  }
+  return k;
+}
+
+std::optional<std::string> ReadSource(Reader& r, const json& c, const std::string& path,
+                                      std::string* redacted) {
+  const auto source = r.String(c, path, "source", true);
+  if (!source) return std::nullopt;
+  const std::string spath = Child(path, "source");
+  const std::string& s = *source;
+  if (s.rfind("rtsp://", 0) == 0 || s.rfind("rtsps://", 0) == 0) {
+    const size_t host_start = s.find("://") + 3;
+    if (s.size() <= host_start) {
+      r.Error(spath, "an rtsp URL needs a host");
+      return std::nullopt;
+    }
+    const std::string authority = s.substr(host_start, s.find('/', host_start) - host_start);
+    if (const size_t at = authority.rfind('@'); at != std::string::npos) {
+      const std::string userinfo = authority.substr(0, at);
+      if (userinfo.find(':') != std::string::npos && userinfo.find('{') == std::string::npos) {
+        r.Warn(spath, "has a password written in the file; use an {ENV_NAME} placeholder");
+      }
+    }
+    *redacted = RedactUserInfo(s);
+    return ExpandEnv(r, s, spath);
+  }
+  if (s.rfind("v4l2:", 0) == 0) {
+    if (s.size() <= 5) {
+      r.Error(spath, "v4l2: needs a device, e.g. v4l2:/dev/video0");
+      return std::nullopt;
+    }
+    *redacted = s;
+    return s;
+  }
+  if (s.rfind("file:", 0) == 0) {
+    const std::string file = s.substr(5);
+    if (file.empty()) {
+      r.Error(spath, "file: needs a path");
+      return std::nullopt;
+    }
+    const std::string resolved = ResolvePath(r.options().base_dir, file);
+    // A printf-style image sequence ("frames/%05d.png") cannot be checked for existence.
+    if (r.options().check_files && file.find('%') == std::string::npos &&
+        !fs::exists(resolved)) {
+      r.Warn(spath, "file not found: " + resolved);
+    }
+    *redacted = "file:" + resolved;
+    return "file:" + resolved;
+  }
+  r.Error(spath, "must start with rtsp://, rtsps://, v4l2: or file:");
+  return std::nullopt;
+}
+
+std::optional<Eigen::Matrix3d> ReadRotation(Reader& r, const json& c, const std::string& path) {
+  const json* rotation = r.Member(c, path, "rotation", false);
+  const json* matrix = r.Member(c, path, "cam_from_floor", false);
+  if (rotation && matrix) {
+    r.Error(Child(path, "cam_from_floor"), "give either rotation or cam_from_floor, not both");
+    return std::nullopt;
+  }
+  if (rotation) {
+    const std::string rpath = Child(path, "rotation");
+    if (!r.Object(*rotation, rpath, {"yaw_deg", "pitch_deg", "roll_deg"})) return std::nullopt;
+    const auto yaw = r.Number(*rotation, rpath, "yaw_deg", true, Reader::Between(-360.0, 360.0));
+    const auto pitch = r.Number(*rotation, rpath, "pitch_deg", true, Reader::Between(-90.0, 90.0));
+    const auto roll = r.Number(*rotation, rpath, "roll_deg", false, Reader::Between(-180.0, 180.0));
+    if (!yaw || !pitch) return std::nullopt;
+    return CamFromFloorRotation(*yaw, *pitch, roll.value_or(0.0));
+  }
+  if (matrix) {
+    const std::string mpath = Child(path, "cam_from_floor");
+    const auto m = r.Vector<9>(*matrix, mpath);
+    if (!m) return std::nullopt;
+    Eigen::Matrix3d rot;
+    rot << (*m)[0], (*m)[1], (*m)[2], (*m)[3], (*m)[4], (*m)[5], (*m)[6], (*m)[7], (*m)[8];
+    if (!IsRotationMatrix(rot, 1e-3)) {
+      r.Error(mpath, "is not a rotation (rows must be orthonormal, determinant +1)");
+      return std::nullopt;
+    }
+    return NearestRotation(rot);
+  }
+  return std::nullopt;
+}
+
+void ReadCameras(Reader& r, const json& root, IdTable& floors, IdTable& ids, BuildingData& out) {
+  const json* cameras = r.Member(root, "", "cameras", false);
+  if (cameras == nullptr) return;
+  if (!cameras->is_array()) {
+    r.Error("/cameras", std::string("must be an array, not ") + TypeName(*cameras));
+    return;
+  }
+  for (size_t i = 0; i < cameras->size(); ++i) {
+    const json& c = (*cameras)[i];
+    const std::string path = Child("/cameras", i);
+    if (!r.Object(c, path, {"id", "name", "floor", "source", "fps", "intrinsics", "position",
+                            "rotation", "cam_from_floor"})) {
+      continue;
+    }
+    Camera camera;
+    const auto id = r.Id(c, path, "id", true);
+    const auto name = r.String(c, path, "name", false);
+    const auto floor = floors.Resolve(r.Id(c, path, "floor", true), Child(path, "floor"));
+    const auto source = ReadSource(r, c, path, &camera.source_redacted);
+    const auto fps = r.Number(c, path, "fps", false, Reader::PositiveAtMost(60.0));
+    const json* kj = r.Member(c, path, "intrinsics", true);
+    const auto intrinsics = kj ? ReadIntrinsics(r, *kj, Child(path, "intrinsics")) : std::nullopt;
+    const auto position = r.VectorMember<3>(c, path, "position", true);
+    const auto rotation = ReadRotation(r, c, path);
+    if (!id || !floor || !source || !intrinsics || !position) continue;
+    camera.id = *id;
+    camera.name = name.value_or(*id);
+    camera.floor = *floor;
+    camera.source = *source;
+    camera.fps = fps.value_or(2.0);
+    camera.intrinsics = *intrinsics;
+    camera.position_in_floor = *position;
+    if (rotation) camera.cam_from_floor = CamFromFloor(*rotation, *position);
+    if (ids.Add(*id, out.cameras.size(), path)) out.cameras.push_back(std::move(camera));
+  }
+}
+
+std::optional<PoiPlane> ReadPlane(Reader& r, const json& j, const std::string& path) {
+  if (!r.Object(j, path, {"normal", "up", "width_m", "height_m"})) return std::nullopt;
+  const auto normal = r.VectorMember<3>(j, path, "normal", true);
+  const auto up = r.VectorMember<3>(j, path, "up", true);
+  const auto width = r.Number(j, path, "width_m", true, Reader::Positive());
+  const auto height = r.Number(j, path, "height_m", true, Reader::Positive());
+  if (!normal || !up || !width || !height) return std::nullopt;
+  if (normal->norm() < 1e-9) {
+    r.Error(Child(path, "normal"), "must not be the zero vector");
+    return std::nullopt;
+  }
+  if (up->norm() < 1e-9) {
+    r.Error(Child(path, "up"), "must not be the zero vector");
+    return std::nullopt;
+  }
+  const Eigen::Vector3d n = normal->normalized();
+  const Eigen::Vector3d u = up->normalized();
+  if (std::abs(n.dot(u)) > 0.99) {
+    r.Error(Child(path, "up"), "must not be parallel to normal");
+    return std::nullopt;
+  }
+  if (std::abs(n.dot(u)) > std::sin(M_PI / 180.0)) {
+    r.Warn(Child(path, "up"), "is not perpendicular to normal; its component along normal is dropped");
+  }
+  return PoiPlane{n, (u - n.dot(u) * n).normalized(), *width, *height};
+}
+
+// Warns when a POI's centre does not project into its view region of a camera with a known pose.
+void CheckViewAgainstPose(Reader& r, const Poi& poi, const PoiView& view, const Camera& camera,
+                          const std::string& path) {
+  if (!camera.cam_from_floor) return;
+  const Eigen::Vector3d in_cam = *camera.cam_from_floor * poi.position_in_floor;
+  const auto pixel = ProjectToPixel(camera.intrinsics, in_cam);
+  if (!pixel) {
+    r.Warn(path, "the POI's position is behind camera \"" + camera.id + "\"");
+    return;
+  }
+  const double diagonal = std::hypot(camera.intrinsics.width, camera.intrinsics.height);
+  if (!PolygonContains(view.region_px, *pixel) &&
+      DistanceToBoundary(view.region_px, *pixel) > 0.1 * diagonal) {
+    r.Warn(path, "the POI's position projects to pixel (" + FormatNumber(pixel->x()) + ", " +
+                     FormatNumber(pixel->y()) + ") of camera \"" + camera.id +
+                     "\", far outside this region: check the camera's pose or the POI");
+  }
+}
+
+void ReadPois(Reader& r, const json& root, IdTable& floors, IdTable& landmarks, IdTable& cameras,
+              IdTable& ids, BuildingData& out) {
+  const json* pois = r.Member(root, "", "pois", false);
+  if (pois == nullptr) return;
+  if (!pois->is_array()) {
+    r.Error("/pois", std::string("must be an array, not ") + TypeName(*pois));
+    return;
+  }
+  for (size_t i = 0; i < pois->size(); ++i) {
+    const json& p = (*pois)[i];
+    const std::string path = Child("/pois", i);
+    if (!r.Object(p, path, {"id", "name", "floor", "position", "plane", "landmark", "views"})) {
+      continue;
+    }
+    Poi poi;
+    const auto id = r.Id(p, path, "id", true);
+    const auto name = r.String(p, path, "name", false);
+    const auto floor = floors.Resolve(r.Id(p, path, "floor", true), Child(path, "floor"));
+    const auto position = r.VectorMember<3>(p, path, "position", true);
+    const json* pj = r.Member(p, path, "plane", false);
+    const auto plane = pj ? ReadPlane(r, *pj, Child(path, "plane")) : std::nullopt;
+    const auto landmark =
+        landmarks.Resolve(r.Id(p, path, "landmark", false), Child(path, "landmark"));
+    bool ok = id && floor && position && (pj == nullptr || plane);
+    if (landmark && floor && out.landmarks[*landmark].floor != *floor) {
+      r.Error(Child(path, "landmark"), "landmark \"" + out.landmarks[*landmark].id +
+                                           "\" is on another floor than the POI");
+      ok = false;
+    }
+    if (position) poi.position_in_floor = *position;
+    const json* views = r.Member(p, path, "views", true);
+    const std::string vpath = Child(path, "views");
+    if (views != nullptr && !views->is_object()) {
+      r.Error(vpath, "must be an object mapping camera ids to polygons");
+      ok = false;
+    } else if (views != nullptr) {
+      if (views->empty()) r.Warn(vpath, "names no camera: the POI cannot be used to locate");
+      for (const auto& [camera_id, polygon] : views->items()) {
+        const std::string cpath = Child(vpath, camera_id);
+        const auto camera = cameras.Resolve(camera_id, cpath);
+        const auto region = r.SimplePolygon(polygon, cpath);
+        if (!camera || !region) {
+          ok = false;
+          continue;
+        }
+        const Camera& cam = out.cameras[*camera];
+        bool inside = true;
+        for (size_t k = 0; k < region->size(); ++k) {
+          if (!cam.intrinsics.Contains((*region)[k])) {
+            r.Error(Child(cpath, k), "point (" + FormatNumber((*region)[k].x()) + ", " +
+                                         FormatNumber((*region)[k].y()) + ") lies outside camera \"" +
+                                         cam.id + "\"'s " + std::to_string(cam.intrinsics.width) +
+                                         "x" + std::to_string(cam.intrinsics.height) + " image");
+            inside = false;
+          }
+        }
+        if (!inside) {
+          ok = false;
+          continue;
+        }
+        if (floor && cam.floor != *floor) {
+          r.Warn(cpath, "camera \"" + cam.id + "\" is on another floor than the POI");
+        }
+        poi.views.push_back({*camera, *region});
+        if (position) CheckViewAgainstPose(r, poi, poi.views.back(), cam, cpath);
+      }
+    }
+    if (!ok) continue;
+    poi.id = *id;
+    poi.name = name.value_or(*id);
+    poi.floor = *floor;
+    poi.plane = plane;
+    poi.landmark = landmark;
+    if (ids.Add(*id, out.pois.size(), path)) out.pois.push_back(std::move(poi));
+  }
+}
+
+void CheckBuildingId(Reader& r, const std::optional<std::string>& id) {
+  if (!id) return;
+  const bool ok = !id->empty() && id->size() <= 64 &&
+                  std::all_of(id->begin(), id->end(), [](char c) {
+                    return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '_';
+                  });
+  if (!ok) r.Error("/id", "must match [a-z0-9-_]{1,64}");
+}
+
+}  // namespace
+
+std::string Problem::ToString() const {
+  return path.empty() ? message : path + ": " + message;
+}
+
+std::optional<std::string> LoadOptions::Check() const {
+  if (max_bytes == 0) return "max_bytes must be > 0";
+  if (max_depth < 4) return "max_depth must be >= 4";
+  return std::nullopt;
+}
+
+LoadResult LoadBuildingText(std::string_view text, const LoadOptions& options) {
+  LoadResult result;
+  if (const auto bad = options.Check()) {
+    result.errors.push_back({"", "invalid load options: " + *bad});
+    return result;
+  }
+  if (text.size() > options.max_bytes) {
+    result.errors.push_back({"", "the file is " + std::to_string(text.size()) +
+                                     " bytes, more than the limit of " +
+                                     std::to_string(options.max_bytes)});
+    return result;
+  }
+  if (NestingDepth(text, options.max_depth) > options.max_depth) {
+    result.errors.push_back(
+        {"", "arrays and objects are nested deeper than " + std::to_string(options.max_depth)});
+    return result;
+  }
+  json root;
+  try {
+    root = json::parse(text.begin(), text.end());
+  } catch (const json::parse_error& e) {
+    std::string what = e.what();
+    // nlohmann's message: "[json.exception.parse_error.101] parse error at line 1, column 2: ..."
+    const size_t colon = what.find(": ");
+    const std::string detail = colon == std::string::npos ? what : what.substr(colon + 2);
+    result.errors.push_back({"", "not valid JSON at " + LineColumn(text, e.byte > 0 ? e.byte - 1 : 0) +
+                                     ": " + detail});
+    return result;
+  }
+
+  Reader r(options);
+  BuildingData data;
+  if (!r.Object(root, "", {"format", "id", "name", "floors", "walls", "areas", "landmarks",
+                           "links", "cameras", "pois"})) {
+    result.errors = std::move(r.errors());
+    return result;
+  }
+  if (const auto format = r.String(root, "", "format", true);
+      format && *format != "camnav.building/1") {
+    r.Error("/format", "must be \"camnav.building/1\", not \"" + *format + "\"");
+  }
+  const auto id = r.String(root, "", "id", true);
+  CheckBuildingId(r, id);
+  const auto name = r.String(root, "", "name", true);
+  data.id = id.value_or("");
+  data.name = name.value_or("");
+
+  IdTable floors(r, "floor");
+  IdTable areas(r, "area");
+  IdTable landmarks(r, "landmark");
+  IdTable cameras(r, "camera");
+  IdTable pois(r, "POI");
+  ReadFloors(r, root, floors, data);
+  ReadWalls(r, root, floors, data);
+  ReadAreas(r, root, floors, areas, data);
+  ReadLandmarks(r, root, floors, areas, landmarks, data);
+  ReadLinks(r, root, landmarks, data);
+  if (r.errors().empty()) WarnIfDisconnected(r, data);
+  ReadCameras(r, root, floors, cameras, data);
+  ReadPois(r, root, floors, landmarks, cameras, pois, data);
+
+  result.warnings = std::move(r.warnings());
+  result.errors = std::move(r.errors());
+  if (result.errors.empty()) result.building = std::make_shared<const Building>(std::move(data));
+  return result;
+}
+
+LoadResult LoadBuildingFile(const std::string& path, LoadOptions options) {
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec) {
+    LoadResult result;
+    result.errors.push_back({"", "cannot read " + path + ": " + ec.message()});
+    return result;
+  }
+  if (size > options.max_bytes) {
+    LoadResult result;
+    result.errors.push_back({"", path + " is " + std::to_string(size) +
+                                     " bytes, more than the limit of " +
+                                     std::to_string(options.max_bytes)});
+    return result;
+  }
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in.good() && !in.eof()) {
+    LoadResult result;
+    result.errors.push_back({"", "cannot read " + path});
+    return result;
+  }
+  options.base_dir = fs::path(path).parent_path().string();
+  if (options.base_dir.empty()) options.base_dir = ".";
+  return LoadBuildingText(text.str(), options);
+}
+
+BuildingSummary Summarize(const Building& b) {
+  BuildingSummary s;
+  s.floors = b.floors().size();
+  s.walls = b.walls().size();
+  s.areas = b.areas().size();
+  s.landmarks = b.landmarks().size();
+  s.links = b.links().size();
+  s.cameras = b.cameras().size();
+  s.pois = b.pois().size();
+  for (const Landmark& l : b.landmarks()) if (!l.name.empty()) ++s.destinations;
+  return s;
+}
+
+}  // namespace camnav::config

@@ -1,0 +1,10 @@
+# server/: camnavd, the daemon (HTTP, later WebSocket, camera ingest, storage).
+camnav_library(camnav_server
+  SOURCES daemon_options.cc http_router.cc http_server.cc log.cc
+  LIBS camnav_config Boost::headers Threads::Threads)
+target_compile_definitions(camnav_server PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW
+                                                BOOST_ASIO_NO_DEPRECATED)
+
+camnav_executable(camnavd SOURCES camnavd_main.cc LIBS camnav_server CLI11::CLI11)
+target_compile_definitions(camnavd PRIVATE
+  CAMNAV_DEFAULT_WEB_ROOT="${PROJECT_SOURCE_DIR}/web")

@@ -1,0 +1,31 @@
+// camnavd's settings, from the command line or a daemon.json (docs/interfaces.md).
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <string>
+
+namespace camnav::server {
+
+struct DaemonOptions {
+  std::string building_path;
+  std::string listen = "127.0.0.1:8080";  // host:port; port 0 picks a free one
+  std::string web_root;                   // static files of the web client
+  int io_threads = 2;
+  size_t max_request_body_bytes = size_t{8} << 20;
+  std::chrono::seconds request_timeout{30};
+  std::chrono::seconds shutdown_grace{4};
+
+  std::optional<std::string> Check() const;
+};
+
+struct HostPort {
+  std::string host;
+  uint16_t port = 0;
+};
+
+// "127.0.0.1:8080", "[::1]:8080", ":8080" (all interfaces) or "8080".
+std::optional<HostPort> ParseListen(const std::string& listen);
+
+}  // namespace camnav::server

@@ -1,0 +1,203 @@
+#include "server/http_server.h"
+
+#include <atomic>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/strand.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <mutex>
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "server/http_router.h"
+#include "server/log.h"
+
+namespace camnav::server {
+namespace {
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+using tcp = asio::ip::tcp;
+
+}  // namespace
+
+class Connection;
+
+struct HttpServer::Impl : std::enable_shared_from_this<HttpServer::Impl> {
+  Impl(asio::io_context& io_context, DaemonOptions opts, StateProvider provider)
+      : io(io_context), options(std::move(opts)), state(std::move(provider)),
+        acceptor(asio::make_strand(io_context)) {}
+
+  void Accept();
+
+  asio::io_context& io;
+  DaemonOptions options;
+  StateProvider state;
+  tcp::acceptor acceptor;
+  std::atomic<bool> stopping{false};
+  mutable std::mutex mutex;
+  // Open connections, guarded by mutex; each removes itself in its destructor.
+  std::map<Connection*, std::weak_ptr<Connection>> connections;
+};
+
+class Connection : public std::enable_shared_from_this<Connection> {
+ public:
+  Connection(tcp::socket socket, std::shared_ptr<HttpServer::Impl> server)
+      : stream_(std::move(socket)), server_(std::move(server)) {}
+  ~Connection() {
+    const std::lock_guard lock(server_->mutex);
+    server_->connections.erase(this);
+  }
+
+  void Start() {
+    {
+      const std::lock_guard lock(server_->mutex);
+      server_->connections[this] = weak_from_this();
+    }
+    asio::dispatch(stream_.get_executor(), [self = shared_from_this()] { self->Read(); });
+  }
+
+  // Closes the connection once the request in progress (if any) is answered.
+  void Shutdown() {
+    asio::post(stream_.get_executor(), [self = shared_from_this()] {
+      self->closing_ = true;
+      if (!self->busy_) self->Close();
+    });
+  }
+
+ private:
+  void Read() {
+    if (closing_) return Close();
+    parser_.emplace();
+    parser_->body_limit(server_->options.max_request_body_bytes);
+    parser_->header_limit(16 * 1024);
+    stream_.expires_after(server_->options.request_timeout);
+    http::async_read(stream_, buffer_, *parser_,
+                     [self = shared_from_this()](beast::error_code ec, size_t) {
+                       self->OnRead(ec);
+                     });
+  }
+
+  void OnRead(beast::error_code ec) {
+    if (ec == http::error::end_of_stream || ec == beast::errc::operation_canceled ||
+        ec == asio::error::operation_aborted || ec == beast::error::timeout) {
+      return Close();
+    }
+    Request request;
+    Response response;
+    if (ec == http::error::body_limit) {
+      request.version(11);
+      response = ErrorResponse(request, http::status::payload_too_large, "TOO_LARGE",
+                               "the request body exceeds " +
+                                   std::to_string(server_->options.max_request_body_bytes) +
+                                   " bytes");
+      response.keep_alive(false);
+    } else if (ec) {
+      return Close();
+    } else {
+      request = parser_->release();
+      const auto state = server_->state();
+      response = HandleRequest(request, *state);
+      if (request.method() == http::verb::head) response.body().clear();
+    }
+    if (closing_) response.keep_alive(false);
+    busy_ = true;
+    const auto res = std::make_shared<Response>(std::move(response));
+    const std::string method(request.method_string());
+    const std::string target(request.target());
+    http::async_write(stream_, *res,
+                      [self = shared_from_this(), res, method, target](beast::error_code wec,
+                                                                       size_t) {
+                        self->busy_ = false;
+                        Log(LogLevel::kDebug, "http",
+                            {{"method", method}, {"path", target},
+                             {"status", static_cast<int>(res->result_int())}});
+                        if (wec || !res->keep_alive()) return self->Close();
+                        self->Read();
+                      });
+  }
+
+  void Close() {
+    beast::error_code ignored;
+    stream_.socket().shutdown(tcp::socket::shutdown_both, ignored);
+    stream_.socket().close(ignored);
+  }
+
+  beast::tcp_stream stream_;
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+  std::shared_ptr<HttpServer::Impl> server_;
+  bool busy_ = false;
+  bool closing_ = false;
+};
+
+void HttpServer::Impl::Accept() {
+  acceptor.async_accept(asio::make_strand(io), [self = shared_from_this()](
+                                                   beast::error_code ec, tcp::socket socket) {
+    if (self->stopping) return;
+    if (!ec) {
+      std::make_shared<Connection>(std::move(socket), self)->Start();
+    } else if (ec != asio::error::operation_aborted) {
+      Log(LogLevel::kWarn, "accept failed", {{"error", ec.message()}});
+    }
+    self->Accept();
+  });
+}
+
+HttpServer::HttpServer(asio::io_context& io, DaemonOptions options, StateProvider state)
+    : impl_(std::make_shared<Impl>(io, std::move(options), std::move(state))) {}
+
+HttpServer::~HttpServer() { Stop(); }
+
+std::optional<std::string> HttpServer::Start() {
+  const auto at = ParseListen(impl_->options.listen);
+  if (!at) return "invalid listen address " + impl_->options.listen;
+  beast::error_code ec;
+  const auto address = asio::ip::make_address(at->host, ec);
+  if (ec) return "invalid listen host \"" + at->host + "\": " + ec.message();
+  const tcp::endpoint endpoint(address, at->port);
+  auto& acc = impl_->acceptor;
+  if (acc.open(endpoint.protocol(), ec); ec) return "cannot open socket: " + ec.message();
+  if (acc.set_option(asio::socket_base::reuse_address(true), ec); ec) {
+    return "cannot set SO_REUSEADDR: " + ec.message();
+  }
+  if (acc.bind(endpoint, ec); ec) {
+    return "cannot listen on " + impl_->options.listen + ": " + ec.message();
+  }
+  if (acc.listen(asio::socket_base::max_listen_connections, ec); ec) {
+    return "cannot listen on " + impl_->options.listen + ": " + ec.message();
+  }
+  impl_->Accept();
+  return std::nullopt;
+}
+
+uint16_t HttpServer::port() const {
+  beast::error_code ec;
+  const auto endpoint = impl_->acceptor.local_endpoint(ec);
+  return ec ? 0 : endpoint.port();
+}
+
+void HttpServer::Stop() {
+  if (impl_->stopping.exchange(true)) return;
+  asio::post(impl_->acceptor.get_executor(), [impl = impl_] {
+    beast::error_code ignored;
+    impl->acceptor.close(ignored);
+  });
+  std::vector<std::shared_ptr<Connection>> open;
+  {
+    const std::lock_guard lock(impl_->mutex);
+    for (auto& [ptr, weak] : impl_->connections) {
+      if (auto c = weak.lock()) open.push_back(std::move(c));
+    }
+  }
+  for (auto& c : open) c->Shutdown();
+}
+
+size_t HttpServer::active_connections() const {
+  const std::lock_guard lock(impl_->mutex);
+  return impl_->connections.size();
+}
+
+}  // namespace camnav::server

@@ -1,0 +1,4 @@
+# The `camnav` command for offline jobs (docs/interfaces.md).
+camnav_executable(camnav
+  SOURCES camnav_main.cc cmd_check.cc cmd_floorplan.cc
+  LIBS camnav_config CLI11::CLI11 opencv_core opencv_imgproc opencv_imgcodecs)

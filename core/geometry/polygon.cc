@@ -59,7 +59,6 @@ std::optional<std::string> CheckSimplePolygon(const Polygon2d& polygon) {
              " coincide";
     }
   }
-  if (std::abs(SignedArea(polygon)) <= eps) return "the polygon has zero area";
   for (size_t i = 0; i < n; ++i) {
     for (size_t j = i + 1; j < n; ++j) {
       const bool adjacent = j == i + 1 || (i == 0 && j == n - 1);
@@ -83,6 +82,7 @@ std::optional<std::string> CheckSimplePolygon(const Polygon2d& polygon) {
       }
     }
   }
+  if (std::abs(SignedArea(polygon)) <= eps) return "the polygon has zero area";
   return std::nullopt;
 }
 

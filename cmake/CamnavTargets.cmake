@@ -29,7 +29,8 @@ function(camnav_core_layer name)
     target_link_libraries(${target} PUBLIC camnav_core_${dep})
   endforeach()
   target_link_libraries(${target} PUBLIC ${ARG_LIBS})
-  set_property(GLOBAL APPEND PROPERTY CAMNAV_CORE_LAYERS "${name}:${ARG_DEPS}")
+  list(JOIN ARG_DEPS "," deps_text)
+  set_property(GLOBAL APPEND PROPERTY CAMNAV_CORE_LAYERS "${name}:${deps_text}")
 endfunction()
 
 # camnav_library(NAME SOURCES ... LIBS ...): a library outside core/ (config, server parts).

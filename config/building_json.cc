@@ -21,8 +21,8 @@ json PublicBuildingJson(const Building& b) {
   json out = {{"format", "camnav.building/1"}, {"id", b.id()}, {"name", b.name()}};
   json floors = json::array();
   for (const Floor& f : b.floors()) {
-    json floor = {{"id", f.id}, {"name", f.name}, {"elevation_m", f.elevation_m},
-                  {"height_m", f.height_m}};
+    json floor = {
+        {"id", f.id}, {"name", f.name}, {"elevation_m", f.elevation_m}, {"height_m", f.height_m}};
     if (f.image) {
       floor["image"] = {{"px_per_m", f.image->px_per_m}, {"origin_px", Point(f.image->origin_px)}};
     }
@@ -31,14 +31,18 @@ json PublicBuildingJson(const Building& b) {
   out["floors"] = std::move(floors);
   json walls = json::array();
   for (const Wall& w : b.walls()) {
-    walls.push_back({{"floor", b.floors()[w.floor].id}, {"polyline", Points(w.polyline)},
+    walls.push_back({{"floor", b.floors()[w.floor].id},
+                     {"polyline", Points(w.polyline)},
                      {"height_m", w.height_m}});
   }
   out["walls"] = std::move(walls);
   json areas = json::array();
   for (const Area& a : b.areas()) {
-    areas.push_back({{"id", a.id}, {"name", a.name}, {"floor", b.floors()[a.floor].id},
-                     {"category", a.category}, {"polygon", Points(a.polygon)}});
+    areas.push_back({{"id", a.id},
+                     {"name", a.name},
+                     {"floor", b.floors()[a.floor].id},
+                     {"category", a.category},
+                     {"polygon", Points(a.polygon)}});
   }
   out["areas"] = std::move(areas);
   json landmarks = json::array();
@@ -52,19 +56,29 @@ json PublicBuildingJson(const Building& b) {
   out["landmarks"] = std::move(landmarks);
   json links = json::array();
   for (const Link& l : b.links()) {
-    json link = {{"from", b.landmarks()[l.from].id}, {"to", b.landmarks()[l.to].id},
-                 {"length_m", l.length_m}, {"accessible", l.accessible}, {"oneway", l.oneway}};
+    json link = {{"from", b.landmarks()[l.from].id},
+                 {"to", b.landmarks()[l.to].id},
+                 {"length_m", l.length_m},
+                 {"accessible", l.accessible},
+                 {"oneway", l.oneway}};
     if (!l.kind.empty()) link["kind"] = l.kind;
     links.push_back(std::move(link));
   }
   out["links"] = std::move(links);
   json cameras = json::array();
   for (const Camera& c : b.cameras()) {
-    json cam = {{"id", c.id}, {"name", c.name}, {"floor", b.floors()[c.floor].id},
-                {"fps", c.fps}, {"position", Point(c.position_in_floor)},
-                {"intrinsics", {{"width", c.intrinsics.width}, {"height", c.intrinsics.height},
-                                {"fx", c.intrinsics.fx}, {"fy", c.intrinsics.fy},
-                                {"cx", c.intrinsics.cx}, {"cy", c.intrinsics.cy}}}};
+    json cam = {{"id", c.id},
+                {"name", c.name},
+                {"floor", b.floors()[c.floor].id},
+                {"fps", c.fps},
+                {"position", Point(c.position_in_floor)},
+                {"intrinsics",
+                 {{"width", c.intrinsics.width},
+                  {"height", c.intrinsics.height},
+                  {"fx", c.intrinsics.fx},
+                  {"fy", c.intrinsics.fy},
+                  {"cx", c.intrinsics.cx},
+                  {"cy", c.intrinsics.cy}}}};
     if (c.cam_from_floor) {
       json m = json::array();
       for (int r = 0; r < 3; ++r) {
@@ -77,7 +91,9 @@ json PublicBuildingJson(const Building& b) {
   out["cameras"] = std::move(cameras);
   json pois = json::array();
   for (const Poi& p : b.pois()) {
-    json poi = {{"id", p.id}, {"name", p.name}, {"floor", b.floors()[p.floor].id},
+    json poi = {{"id", p.id},
+                {"name", p.name},
+                {"floor", b.floors()[p.floor].id},
                 {"position", Point(p.position_in_floor)}};
     if (p.landmark) poi["landmark"] = b.landmarks()[*p.landmark].id;
     if (p.plane) {
@@ -102,9 +118,10 @@ json ProblemsJson(const std::vector<Problem>& problems) {
 }
 
 json SummaryJson(const BuildingSummary& s) {
-  return {{"floors", s.floors},       {"walls", s.walls},     {"areas", s.areas},
-          {"landmarks", s.landmarks}, {"links", s.links},     {"cameras", s.cameras},
-          {"pois", s.pois},           {"destinations", s.destinations}};
+  return {{"floors", s.floors}, {"walls", s.walls},
+          {"areas", s.areas},   {"landmarks", s.landmarks},
+          {"links", s.links},   {"cameras", s.cameras},
+          {"pois", s.pois},     {"destinations", s.destinations}};
 }
 
 }  // namespace camnav::config

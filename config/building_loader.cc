@@ -6,9 +6,10 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include "core/building/graph.h"
 #include "core/geometry/polygon.h"
@@ -82,7 +83,8 @@ class Reader {
   const LoadOptions& options() const { return options_; }
 
   // `j` must be an object; warns about fields not in `known`.
-  bool Object(const json& j, const std::string& path, std::initializer_list<std::string_view> known) {
+  bool Object(const json& j, const std::string& path,
+              std::initializer_list<std::string_view> known) {
     if (!j.is_object()) {
       Error(path, std::string("must be an object, not ") + TypeName(j));
       return false;
@@ -370,7 +372,8 @@ std::string ResolvePath(const std::string& base_dir, const std::string& path) {
 }
 
 // Replaces {NAME} placeholders with environment values; errors name the missing variable.
-std::optional<std::string> ExpandEnv(Reader& r, const std::string& source, const std::string& path) {
+std::optional<std::string> ExpandEnv(Reader& r, const std::string& source,
+                                     const std::string& path) {
   std::string out;
   bool ok = true;
   for (size_t i = 0; i < source.size();) {
@@ -563,7 +566,8 @@ void ReadLinks(Reader& r, const json& root, IdTable& landmarks, BuildingData& ou
     }
     const Landmark& a = out.landmarks[*from];
     const Landmark& b = out.landmarks[*to];
-    Link link{*from, *to, 0.0, accessible.value_or(true), oneway.value_or(false), kind.value_or("")};
+    Link link{
+        *from, *to, 0.0, accessible.value_or(true), oneway.value_or(false), kind.value_or("")};
     if (a.floor != b.floor) {
       if (!length) {
         if (r.Member(l, path, "length_m", false) == nullptr) {
@@ -691,8 +695,7 @@ std::optional<std::string> ReadSource(Reader& r, const json& c, const std::strin
     }
     const std::string resolved = ResolvePath(r.options().base_dir, file);
     // A printf-style image sequence ("frames/%05d.png") cannot be checked for existence.
-    if (r.options().check_files && file.find('%') == std::string::npos &&
-        !fs::exists(resolved)) {
+    if (r.options().check_files && file.find('%') == std::string::npos && !fs::exists(resolved)) {
       r.Warn(spath, "file not found: " + resolved);
     }
     *redacted = "file:" + resolved;
@@ -743,8 +746,9 @@ void ReadCameras(Reader& r, const json& root, IdTable& floors, IdTable& ids, Bui
   for (size_t i = 0; i < cameras->size(); ++i) {
     const json& c = (*cameras)[i];
     const std::string path = Child("/cameras", i);
-    if (!r.Object(c, path, {"id", "name", "floor", "source", "fps", "intrinsics", "position",
-                            "rotation", "cam_from_floor"})) {
+    if (!r.Object(c, path,
+                  {"id", "name", "floor", "source", "fps", "intrinsics", "position", "rotation",
+                   "cam_from_floor"})) {
       continue;
     }
     Camera camera;
@@ -792,7 +796,8 @@ std::optional<PoiPlane> ReadPlane(Reader& r, const json& j, const std::string& p
     return std::nullopt;
   }
   if (std::abs(n.dot(u)) > std::sin(M_PI / 180.0)) {
-    r.Warn(Child(path, "up"), "is not perpendicular to normal; its component along normal is dropped");
+    r.Warn(Child(path, "up"),
+           "is not perpendicular to normal; its component along normal is dropped");
   }
   return PoiPlane{n, (u - n.dot(u) * n).normalized(), *width, *height};
 }
@@ -841,8 +846,8 @@ void ReadPois(Reader& r, const json& root, IdTable& floors, IdTable& landmarks, 
         landmarks.Resolve(r.Id(p, path, "landmark", false), Child(path, "landmark"));
     bool ok = id && floor && position && (pj == nullptr || plane);
     if (landmark && floor && out.landmarks[*landmark].floor != *floor) {
-      r.Error(Child(path, "landmark"), "landmark \"" + out.landmarks[*landmark].id +
-                                           "\" is on another floor than the POI");
+      r.Error(Child(path, "landmark"),
+              "landmark \"" + out.landmarks[*landmark].id + "\" is on another floor than the POI");
       ok = false;
     }
     if (position) poi.position_in_floor = *position;
@@ -866,9 +871,10 @@ void ReadPois(Reader& r, const json& root, IdTable& floors, IdTable& landmarks, 
         for (size_t k = 0; k < region->size(); ++k) {
           if (!cam.intrinsics.Contains((*region)[k])) {
             r.Error(Child(cpath, k), "point (" + FormatNumber((*region)[k].x()) + ", " +
-                                         FormatNumber((*region)[k].y()) + ") lies outside camera \"" +
-                                         cam.id + "\"'s " + std::to_string(cam.intrinsics.width) +
-                                         "x" + std::to_string(cam.intrinsics.height) + " image");
+                                         FormatNumber((*region)[k].y()) +
+                                         ") lies outside camera \"" + cam.id + "\"'s " +
+                                         std::to_string(cam.intrinsics.width) + "x" +
+                                         std::to_string(cam.intrinsics.height) + " image");
             inside = false;
           }
         }
@@ -895,18 +901,16 @@ void ReadPois(Reader& r, const json& root, IdTable& floors, IdTable& landmarks, 
 
 void CheckBuildingId(Reader& r, const std::optional<std::string>& id) {
   if (!id) return;
-  const bool ok = !id->empty() && id->size() <= 64 &&
-                  std::all_of(id->begin(), id->end(), [](char c) {
-                    return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '_';
-                  });
+  const bool ok =
+      !id->empty() && id->size() <= 64 && std::all_of(id->begin(), id->end(), [](char c) {
+        return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '_';
+      });
   if (!ok) r.Error("/id", "must match [a-z0-9-_]{1,64}");
 }
 
 }  // namespace
 
-std::string Problem::ToString() const {
-  return path.empty() ? message : path + ": " + message;
-}
+std::string Problem::ToString() const { return path.empty() ? message : path + ": " + message; }
 
 std::optional<std::string> LoadOptions::Check() const {
   if (max_bytes == 0) return "max_bytes must be > 0";
@@ -939,15 +943,23 @@ LoadResult LoadBuildingText(std::string_view text, const LoadOptions& options) {
     // nlohmann's message: "[json.exception.parse_error.101] parse error at line 1, column 2: ..."
     const size_t colon = what.find(": ");
     const std::string detail = colon == std::string::npos ? what : what.substr(colon + 2);
-    result.errors.push_back({"", "not valid JSON at " + LineColumn(text, e.byte > 0 ? e.byte - 1 : 0) +
-                                     ": " + detail});
+    result.errors.push_back(
+        {"", "not valid JSON at " + LineColumn(text, e.byte > 0 ? e.byte - 1 : 0) + ": " + detail});
+    return result;
+  } catch (const json::exception& e) {
+    // Other parser failures, e.g. a number too large for a double ("number overflow").
+    const std::string what = e.what();
+    const size_t bracket = what.find("] ");
+    result.errors.push_back(
+        {"", "not valid JSON: " + (bracket == std::string::npos ? what : what.substr(bracket + 2))});
     return result;
   }
 
   Reader r(options);
   BuildingData data;
-  if (!r.Object(root, "", {"format", "id", "name", "floors", "walls", "areas", "landmarks",
-                           "links", "cameras", "pois"})) {
+  if (!r.Object(root, "",
+                {"format", "id", "name", "floors", "walls", "areas", "landmarks", "links",
+                 "cameras", "pois"})) {
     result.errors = std::move(r.errors());
     return result;
   }
@@ -1018,7 +1030,8 @@ BuildingSummary Summarize(const Building& b) {
   s.links = b.links().size();
   s.cameras = b.cameras().size();
   s.pois = b.pois().size();
-  for (const Landmark& l : b.landmarks()) if (!l.name.empty()) ++s.destinations;
+  for (const Landmark& l : b.landmarks())
+    if (!l.name.empty()) ++s.destinations;
   return s;
 }
 

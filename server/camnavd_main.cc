@@ -1,5 +1,9 @@
 // camnavd: the camnav daemon. Serves the web client, the REST API and (later) WebSocket
 // sessions for one building on one port. See docs/interfaces.md and ARCHITECTURE.md.
+#include <csignal>
+#include <iostream>
+#include <thread>
+
 #include <CLI/CLI.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
@@ -8,10 +12,7 @@
 #include <boost/beast/core/flat_buffer.hpp>
 #include <boost/beast/core/tcp_stream.hpp>
 #include <boost/beast/http.hpp>
-#include <csignal>
-#include <iostream>
 #include <nlohmann/json.hpp>
-#include <thread>
 
 #include "config/building_loader.h"
 #include "server/daemon_options.h"
@@ -66,8 +67,7 @@ int main(int argc, char** argv) {
   bool healthcheck = false;
   CLI::App app{"camnavd: the camnav daemon"};
   app.add_option("--building", options.building_path, "camnav.building/1 file to serve");
-  app.add_option("--listen", options.listen, "host:port to listen on")
-      ->capture_default_str();
+  app.add_option("--listen", options.listen, "host:port to listen on")->capture_default_str();
   app.add_option("--web-root", options.web_root, "folder of the web client's static files")
       ->capture_default_str();
   app.add_option("--io-threads", options.io_threads, "threads for network I/O")

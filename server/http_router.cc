@@ -1,11 +1,12 @@
 #include "server/http_router.h"
 
-#include <boost/beast/http/field.hpp>
-#include <boost/beast/http/verb.hpp>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <sstream>
+
+#include <boost/beast/http/field.hpp>
+#include <boost/beast/http/verb.hpp>
+#include <nlohmann/json.hpp>
 
 #include "config/building_json.h"
 
@@ -105,22 +106,23 @@ Response ErrorResponse(const Request& request, http::status status, const std::s
 Response HandleRequest(const Request& request, const AppState& state) {
   const std::string_view target = request.target();
   const std::string_view path = target.substr(0, target.find('?'));
-  const bool read_only = request.method() == http::verb::get || request.method() == http::verb::head;
+  const bool read_only =
+      request.method() == http::verb::get || request.method() == http::verb::head;
 
   if (path == "/livez") {
     return JsonResponse(request, http::status::ok, {{"status", "ok"}});
   }
   if (path == "/readyz") {
     const bool ready = state.building != nullptr;
-    return JsonResponse(request, ready ? http::status::ok : http::status::service_unavailable,
-                        {{"ready", ready},
-                         {"building", ready ? state.building->id() : std::string()}});
+    return JsonResponse(
+        request, ready ? http::status::ok : http::status::service_unavailable,
+        {{"ready", ready}, {"building", ready ? state.building->id() : std::string()}});
   }
   if (path.rfind("/api/", 0) == 0) {
     if (!read_only) {
-      return ErrorResponse(request, http::status::method_not_allowed, "METHOD_NOT_ALLOWED",
-                           std::string(request.method_string()) + " is not allowed on " +
-                               std::string(path));
+      return ErrorResponse(
+          request, http::status::method_not_allowed, "METHOD_NOT_ALLOWED",
+          std::string(request.method_string()) + " is not allowed on " + std::string(path));
     }
     if (state.building == nullptr) {
       return ErrorResponse(request, http::status::service_unavailable, "NOT_READY",

@@ -1,13 +1,13 @@
 #include "server/http_server.h"
 
 #include <atomic>
+#include <map>
+#include <mutex>
+
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/strand.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
-#include <mutex>
-#include <map>
-
 #include <nlohmann/json.hpp>
 
 #include "server/http_router.h"
@@ -27,7 +27,9 @@ class Connection;
 
 struct HttpServer::Impl : std::enable_shared_from_this<HttpServer::Impl> {
   Impl(asio::io_context& io_context, DaemonOptions opts, StateProvider provider)
-      : io(io_context), options(std::move(opts)), state(std::move(provider)),
+      : io(io_context),
+        options(std::move(opts)),
+        state(std::move(provider)),
         acceptor(asio::make_strand(io_context)) {}
 
   void Accept();
@@ -74,10 +76,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
     parser_->body_limit(server_->options.max_request_body_bytes);
     parser_->header_limit(16 * 1024);
     stream_.expires_after(server_->options.request_timeout);
-    http::async_read(stream_, buffer_, *parser_,
-                     [self = shared_from_this()](beast::error_code ec, size_t) {
-                       self->OnRead(ec);
-                     });
+    http::async_read(
+        stream_, buffer_, *parser_,
+        [self = shared_from_this()](beast::error_code ec, size_t) { self->OnRead(ec); });
   }
 
   void OnRead(beast::error_code ec) {
@@ -89,10 +90,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
     Response response;
     if (ec == http::error::body_limit) {
       request.version(11);
-      response = ErrorResponse(request, http::status::payload_too_large, "TOO_LARGE",
-                               "the request body exceeds " +
-                                   std::to_string(server_->options.max_request_body_bytes) +
-                                   " bytes");
+      response =
+          ErrorResponse(request, http::status::payload_too_large, "TOO_LARGE",
+                        "the request body exceeds " +
+                            std::to_string(server_->options.max_request_body_bytes) + " bytes");
       response.keep_alive(false);
     } else if (ec) {
       return Close();
@@ -107,16 +108,17 @@ class Connection : public std::enable_shared_from_this<Connection> {
     const auto res = std::make_shared<Response>(std::move(response));
     const std::string method(request.method_string());
     const std::string target(request.target());
-    http::async_write(stream_, *res,
-                      [self = shared_from_this(), res, method, target](beast::error_code wec,
-                                                                       size_t) {
-                        self->busy_ = false;
-                        Log(LogLevel::kDebug, "http",
-                            {{"method", method}, {"path", target},
-                             {"status", static_cast<int>(res->result_int())}});
-                        if (wec || !res->keep_alive()) return self->Close();
-                        self->Read();
-                      });
+    http::async_write(
+        stream_, *res,
+        [self = shared_from_this(), res, method, target](beast::error_code wec, size_t) {
+          self->busy_ = false;
+          Log(LogLevel::kDebug, "http",
+              {{"method", method},
+               {"path", target},
+               {"status", static_cast<int>(res->result_int())}});
+          if (wec || !res->keep_alive()) return self->Close();
+          self->Read();
+        });
   }
 
   void Close() {
@@ -134,16 +136,16 @@ class Connection : public std::enable_shared_from_this<Connection> {
 };
 
 void HttpServer::Impl::Accept() {
-  acceptor.async_accept(asio::make_strand(io), [self = shared_from_this()](
-                                                   beast::error_code ec, tcp::socket socket) {
-    if (self->stopping) return;
-    if (!ec) {
-      std::make_shared<Connection>(std::move(socket), self)->Start();
-    } else if (ec != asio::error::operation_aborted) {
-      Log(LogLevel::kWarn, "accept failed", {{"error", ec.message()}});
-    }
-    self->Accept();
-  });
+  acceptor.async_accept(asio::make_strand(io),
+                        [self = shared_from_this()](beast::error_code ec, tcp::socket socket) {
+                          if (self->stopping) return;
+                          if (!ec) {
+                            std::make_shared<Connection>(std::move(socket), self)->Start();
+                          } else if (ec != asio::error::operation_aborted) {
+                            Log(LogLevel::kWarn, "accept failed", {{"error", ec.message()}});
+                          }
+                          self->Accept();
+                        });
 }
 
 HttpServer::HttpServer(asio::io_context& io, DaemonOptions options, StateProvider state)

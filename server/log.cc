@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <mutex>
+
 #include <nlohmann/json.hpp>
 
 namespace camnav::server {
@@ -31,8 +32,7 @@ const char* LevelName(LogLevel level) {
 
 void Log(LogLevel level, std::string_view message, const nlohmann::json& fields) {
   const auto now = std::chrono::system_clock::now();
-  const double ts =
-      std::chrono::duration<double>(now.time_since_epoch()).count();
+  const double ts = std::chrono::duration<double>(now.time_since_epoch()).count();
   nlohmann::json line = {{"ts", ts}, {"level", LevelName(level)}, {"msg", message}};
   if (fields.is_object()) {
     for (const auto& [k, v] : fields.items()) line[k] = v;

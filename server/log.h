@@ -1,8 +1,9 @@
 // Structured logs: one JSON object per line on stdout ({"ts", "level", "msg", ...fields}).
 #pragma once
 
-#include <nlohmann/json_fwd.hpp>
 #include <string_view>
+
+#include <nlohmann/json_fwd.hpp>
 
 namespace camnav::server {
 

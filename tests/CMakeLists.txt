@@ -12,3 +12,47 @@ camnav_executable(camnav_unit_tests
 target_compile_definitions(camnav_unit_tests PRIVATE
   CAMNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(camnav_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
+# ---- structure and style -------------------------------------------------------------------------
+get_property(core_layers GLOBAL PROPERTY CAMNAV_CORE_LAYERS)
+string(REPLACE ";" "\n" layers_text "${core_layers}")
+file(WRITE ${CMAKE_BINARY_DIR}/core_layers.txt "${layers_text}\n")
+add_test(NAME core_layering
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DLAYERS_FILE=${CMAKE_BINARY_DIR}/core_layers.txt
+                 -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake)
+set_tests_properties(core_layering PROPERTIES LABELS structure)
+
+add_test(NAME layering_check_catches_violations
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/integration/layering_check_test.sh
+                 ${CMAKE_COMMAND} ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake)
+set_tests_properties(layering_check_catches_violations PROPERTIES LABELS structure)
+
+find_program(CLANG_FORMAT clang-format)
+if(CLANG_FORMAT)
+  add_test(NAME clang_format
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/format --check)
+  set_tests_properties(clang_format PROPERTIES LABELS structure
+                       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endif()
+
+# ---- the commands, end to end --------------------------------------------------------------------
+add_test(NAME cli_check
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/integration/cli_check_test.sh
+                 $<TARGET_FILE:camnav> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_check PROPERTIES LABELS integration)
+
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME camnavd_smoke
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/camnavd_smoke_test.py
+                 $<TARGET_FILE:camnavd> ${PROJECT_SOURCE_DIR})
+set_tests_properties(camnavd_smoke PROPERTIES LABELS integration TIMEOUT 60)
+
+# ---- fuzzing (a clang tree of its own, see scripts/fuzz) -----------------------------------------
+find_program(CLANGXX clang++)
+if(CLANGXX)
+  add_test(NAME fuzz_building_loader_60s
+           COMMAND ${CMAKE_COMMAND} -E env CAMNAV_FUZZ_BUILD_DIR=${CMAKE_BINARY_DIR}/fuzz
+                   bash ${PROJECT_SOURCE_DIR}/scripts/fuzz 60 fuzz_building_loader)
+  set_tests_properties(fuzz_building_loader_60s PROPERTIES LABELS fuzz TIMEOUT 900)
+endif()

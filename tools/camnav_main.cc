@@ -18,7 +18,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "camnav: " << e.what() << "\n" << "Run 'camnav --help' for usage.\n";
+    std::cerr << "camnav: " << e.what() << "\n"
+              << "Run 'camnav --help' for usage.\n";
     return kBadInput;
   } catch (const std::exception& e) {
     std::cerr << "camnav: internal error: " << e.what() << "\n";

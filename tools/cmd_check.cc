@@ -1,5 +1,6 @@
 // camnav check BUILDING.json [--json]: validates a building file.
 #include <iostream>
+
 #include <nlohmann/json.hpp>
 
 #include "config/building_json.h"
@@ -29,9 +30,10 @@ int RunCheck(const std::string& path, bool as_json) {
   }
   if (result.ok()) {
     const auto s = config::Summarize(*result.building);
-    std::cout << "ok: " << result.building->id() << " (" << result.building->name() << "): "
-              << Plural(s.floors, "floor", "floors") << ", " << Plural(s.areas, "area", "areas")
-              << ", " << Plural(s.landmarks, "landmark", "landmarks") << " ("
+    std::cout << "ok: " << result.building->id() << " (" << result.building->name()
+              << "): " << Plural(s.floors, "floor", "floors") << ", "
+              << Plural(s.areas, "area", "areas") << ", "
+              << Plural(s.landmarks, "landmark", "landmarks") << " ("
               << Plural(s.destinations, "destination", "destinations") << "), "
               << Plural(s.links, "link", "links") << ", " << Plural(s.cameras, "camera", "cameras")
               << ", " << Plural(s.pois, "POI", "POIs") << "\n";

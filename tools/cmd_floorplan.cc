@@ -2,6 +2,8 @@
 // raster plan the building file's floor image refers to (same px_per_m and origin_px).
 #include <algorithm>
 #include <iostream>
+#include <limits>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -33,7 +35,8 @@ int RunFloorplan(const std::string& building_path, const std::string& floor_id,
     std::cerr << "--floor: unknown floor \"" << floor_id << "\"\n";
     return kBadInput;
   }
-  Eigen::Vector2d lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  Eigen::Vector2d lo(kInf, kInf), hi(-kInf, -kInf);
   auto extend = [&](const Eigen::Vector2d& p) {
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
@@ -93,9 +96,9 @@ int RunFloorplan(const std::string& building_path, const std::string& floor_id,
     std::cerr << "--out: cannot write " << out_path << "\n";
     return kBadInput;
   }
-  std::cout << "wrote " << out_path << " (" << image.cols << "x" << image.rows
-            << " px, px_per_m " << geometry.px_per_m << ", origin_px [" << geometry.origin_px.x()
-            << ", " << geometry.origin_px.y() << "])\n";
+  std::cout << "wrote " << out_path << " (" << image.cols << "x" << image.rows << " px, px_per_m "
+            << geometry.px_per_m << ", origin_px [" << geometry.origin_px.x() << ", "
+            << geometry.origin_px.y() << "])\n";
   return kOk;
 }
 

@@ -3,12 +3,13 @@
 // config/ validates a file and builds this; everything else only reads it.
 #pragma once
 
-#include <Eigen/Core>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <unordered_map>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "core/geometry/camera.h"
 #include "core/geometry/polygon.h"

@@ -2,10 +2,11 @@
 // Pixel coordinates have their origin at the top-left pixel's corner, x right, y down.
 #pragma once
 
-#include <Eigen/Core>
 #include <array>
 #include <optional>
 #include <string>
+
+#include <Eigen/Core>
 
 namespace camnav {
 

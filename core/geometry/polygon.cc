@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace camnav {
 namespace {
@@ -17,8 +18,8 @@ bool OnSegment(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::
          p.y() <= std::max(a.y(), b.y()) + eps;
 }
 
-bool SegmentsIntersect(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
-                       const Eigen::Vector2d& c, const Eigen::Vector2d& d, double eps) {
+bool SegmentsIntersect(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
+                       const Eigen::Vector2d& d, double eps) {
   const double d1 = Cross(c, d, a);
   const double d2 = Cross(c, d, b);
   const double d3 = Cross(a, b, c);
@@ -55,8 +56,7 @@ std::optional<std::string> CheckSimplePolygon(const Polygon2d& polygon) {
   const double eps = 1e-12 * std::max(1.0, scale * scale);
   for (size_t i = 0; i < n; ++i) {
     if ((polygon[i] - polygon[(i + 1) % n]).norm() <= 1e-9 * std::max(1.0, scale)) {
-      return "points " + std::to_string(i) + " and " + std::to_string((i + 1) % n) +
-             " coincide";
+      return "points " + std::to_string(i) + " and " + std::to_string((i + 1) % n) + " coincide";
     }
   }
   for (size_t i = 0; i < n; ++i) {
@@ -112,7 +112,7 @@ double DistanceToSegment(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
 }
 
 double DistanceToBoundary(const Polygon2d& polygon, const Eigen::Vector2d& point) {
-  double best = INFINITY;
+  double best = std::numeric_limits<double>::infinity();
   const size_t n = polygon.size();
   for (size_t i = 0; i < n; ++i) {
     best = std::min(best, DistanceToSegment(polygon[i], polygon[(i + 1) % n], point));

@@ -1,10 +1,11 @@
 // Planar polygon and polyline predicates on floor points (metres) or pixels.
 #pragma once
 
-#include <Eigen/Core>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include <Eigen/Core>
 
 namespace camnav {
 

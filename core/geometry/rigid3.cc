@@ -1,8 +1,9 @@
 #include "core/geometry/rigid3.h"
 
+#include <cmath>
+
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
-#include <cmath>
 
 namespace camnav {
 

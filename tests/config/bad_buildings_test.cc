@@ -1,8 +1,8 @@
 // Every file in tests/config/bad/ is rejected (or warned about) naming the expected JSON path;
 // the JSON Schema agrees with the loader on what is structurally wrong.
-#include <gtest/gtest.h>
-
 #include <fstream>
+
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <valijson/adapters/nlohmann_json_adapter.hpp>
 #include <valijson/schema.hpp>
@@ -104,8 +104,9 @@ TEST_F(SchemaTest, AgreesWithTheLoaderOnStructuralMistakes) {
     }
     if (doc.is_object() && doc.contains("format") && doc["format"].is_array()) continue;
     EXPECT_EQ(Valid(doc), c.schema_valid)
-        << c.file << (c.schema_valid ? " should pass the schema (only the loader can tell)"
-                                     : " should fail the schema");
+        << c.file
+        << (c.schema_valid ? " should pass the schema (only the loader can tell)"
+                           : " should fail the schema");
   }
 }
 

@@ -1,10 +1,10 @@
 #include "config/building_loader.h"
 
-#include <gtest/gtest.h>
-
 #include <cmath>
-#include <set>
 #include <fstream>
+#include <set>
+
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "config/building_json.h"
@@ -170,8 +170,7 @@ TEST(BuildingLoader, RefusesOversizedInputBeforeParsing) {
 TEST(BuildingLoader, ReportsParseErrorsWithLineAndColumn) {
   const auto result = config::LoadBuildingText("{\n  \"format\": ,\n}");
   ASSERT_EQ(result.errors.size(), 1u);
-  EXPECT_NE(result.errors[0].message.find("line 2"), std::string::npos)
-      << result.errors[0].message;
+  EXPECT_NE(result.errors[0].message.find("line 2"), std::string::npos) << result.errors[0].message;
 }
 
 TEST(BuildingLoader, MissingFileIsAClearError) {

@@ -121,6 +121,7 @@ CASES = [
          edit=s("/pois/0/position", [0.4, -3.0, 2.0]), schema_valid=True),
     case("unknown-field", "/cameras/0/zoom", "unknown field", kind="warning",
          edit=s("/cameras/0/zoom", 2), schema_valid=True),
+    case("number-overflow", "", "not valid JSON: number overflow", raw='{"format": "camnav.building/1", "id": 1e3080}'),
     case("deep-nesting", "", "nested deeper than", raw='{"format": ' + "[" * 200 + "]" * 200 + "}"),
 ]
 

@@ -1,8 +1,7 @@
 #include "server/http_router.h"
 
-#include <gtest/gtest.h>
-
 #include <boost/beast/http/field.hpp>
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "config/building_loader.h"
@@ -17,8 +16,8 @@ using nlohmann::json;
 class RouterTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const auto loaded = config::LoadBuildingFile(
-        testing::SourcePath("tests/config/good/base.json"), testing::FixedEnvOptions());
+    const auto loaded = config::LoadBuildingFile(testing::SourcePath("tests/config/good/base.json"),
+                                                 testing::FixedEnvOptions());
     ASSERT_TRUE(loaded.ok());
     state_.building = loaded.building;
     const auto demo =
@@ -70,8 +69,8 @@ TEST_F(RouterTest, ServesFloorImagesAndStaticFiles) {
 }
 
 TEST_F(RouterTest, RefusesPathTraversal) {
-  for (const char* target : {"/../CMakeLists.txt", "/%2e%2e/CMakeLists.txt", "/a/../../x",
-                             "/..\\x"}) {
+  for (const char* target :
+       {"/../CMakeLists.txt", "/%2e%2e/CMakeLists.txt", "/a/../../x", "/..\\x"}) {
     const auto res = Get(demo_, target);
     EXPECT_EQ(res.result(), http::status::bad_request) << target;
   }

@@ -1,7 +1,7 @@
-#include <gtest/gtest.h>
+#include <cmath>
 
 #include <Eigen/Geometry>
-#include <cmath>
+#include <gtest/gtest.h>
 
 #include "core/geometry/camera.h"
 #include "core/geometry/polygon.h"
@@ -100,8 +100,8 @@ TEST(Polygon, SimpleAndNotSimple) {
   const Polygon2d bowtie{{0, 0}, {1, 1}, {1, 0}, {0, 1}};
   ASSERT_TRUE(CheckSimplePolygon(bowtie));
   EXPECT_NE(CheckSimplePolygon(bowtie)->find("cross"), std::string::npos);
-  EXPECT_TRUE(CheckSimplePolygon({{0, 0}, {1, 0}, {2, 0}}));     // zero area
-  EXPECT_TRUE(CheckSimplePolygon({{0, 0}, {1, 0}}));             // too few
+  EXPECT_TRUE(CheckSimplePolygon({{0, 0}, {1, 0}, {2, 0}}));          // zero area
+  EXPECT_TRUE(CheckSimplePolygon({{0, 0}, {1, 0}}));                  // too few
   EXPECT_TRUE(CheckSimplePolygon({{0, 0}, {1, 0}, {1, 0}, {0, 1}}));  // repeated vertex
   // A spike that folds back along its neighbour.
   EXPECT_TRUE(CheckSimplePolygon({{0, 0}, {2, 0}, {1, 0}, {1, 1}}));
@@ -116,7 +116,7 @@ TEST(Polygon, ContainsAndDistances) {
   EXPECT_TRUE(PolygonContains(l_shape, {0.5, 3}));
   EXPECT_TRUE(PolygonContains(l_shape, {3, 0.5}));
   EXPECT_FALSE(PolygonContains(l_shape, {3, 3}));
-  EXPECT_TRUE(PolygonContains(l_shape, {4, 0.5}));  // boundary
+  EXPECT_TRUE(PolygonContains(l_shape, {4, 0.5}));               // boundary
   EXPECT_NEAR(DistanceToBoundary(l_shape, {3, 3}), 2.0, 1e-12);  // to the edge y = 1
   EXPECT_NEAR(DistanceToSegment({0, 0}, {10, 0}, {5, 3}), 3.0, 1e-12);
   EXPECT_NEAR(DistanceToSegment({0, 0}, {10, 0}, {13, 4}), 5.0, 1e-12);

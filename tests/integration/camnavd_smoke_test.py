@@ -1,0 +1,96 @@
+#!/usr/bin/env python3
+"""camnavd end to end: starts the real daemon on a free loopback port, talks HTTP to it, checks
+--healthcheck, and that SIGTERM stops it cleanly within 5 s. Also: a bad building file stops it
+at start with exit 2 and the problem's JSON path."""
+import json, os, signal, subprocess, sys, tempfile, time, urllib.request, urllib.error
+
+CAMNAVD, SRC = sys.argv[1], sys.argv[2]
+DEMO = os.path.join(SRC, "floorplans", "demo", "building.json")
+failures = []
+passed = 0
+
+def check(cond, what):
+    global passed
+    if cond:
+        passed += 1
+    else:
+        failures.append(what)
+        print("FAIL:", what, file=sys.stderr)
+
+def get(base, path, method="GET"):
+    req = urllib.request.Request(base + path, method=method)
+    try:
+        with urllib.request.urlopen(req, timeout=5) as r:
+            return r.status, r.headers, r.read()
+    except urllib.error.HTTPError as e:
+        return e.code, e.headers, e.read()
+
+def start(building, *extra):
+    proc = subprocess.Popen([CAMNAVD, "--building", building, "--listen", "127.0.0.1:0", *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 20
+    while time.time() < deadline:
+        line = proc.stdout.readline()
+        if not line:
+            break
+        entry = json.loads(line)
+        if entry.get("msg") == "listening":
+            return proc, entry["port"]
+    proc.kill()
+    raise SystemExit("camnavd did not start: " + proc.stderr.read())
+
+proc, port = start(DEMO)
+base = "http://127.0.0.1:%d" % port
+try:
+    status, _, body = get(base, "/livez")
+    check(status == 200, "/livez answers 200")
+    status, _, body = get(base, "/readyz")
+    check(status == 200 and json.loads(body)["building"] == "demo-office", "/readyz names the building")
+    status, headers, body = get(base, "/api/v1/building")
+    doc = json.loads(body)
+    check(status == 200 and doc["id"] == "demo-office", "/api/v1/building serves the building")
+    check(b"rtsp://" not in body, "camera sources are not served")
+    check(len(doc["cameras"]) == 3 and len(doc["pois"]) == 5, "cameras and POIs are listed")
+    status, headers, body = get(base, "/api/v1/floors/L2/image")
+    check(status == 200 and body[:4] == b"\x89PNG", "the floor image is served")
+    status, headers, body = get(base, "/")
+    check(status == 200 and b"<html" in body, "the web client is served at /")
+    status, _, body = get(base, "/api/v1/nope")
+    check(status == 404 and json.loads(body)["error"]["code"] == "NOT_FOUND", "unknown routes get a JSON 404")
+    status, _, _ = get(base, "/api/v1/building", method="DELETE")
+    check(status == 405, "DELETE is refused")
+    hc = subprocess.run([CAMNAVD, "--healthcheck", "--listen", "127.0.0.1:%d" % port],
+                        capture_output=True, text=True, timeout=10)
+    check(hc.returncode == 0, "--healthcheck exits 0 on a ready daemon")
+    # An idle keep-alive connection must not hold up shutdown.
+    import socket
+    idle = socket.create_connection(("127.0.0.1", port))
+    idle.sendall(b"GET /livez HTTP/1.1\r\nHost: x\r\n\r\n")
+    idle.recv(4096)
+finally:
+    t0 = time.time()
+    proc.send_signal(signal.SIGTERM)
+    try:
+        rc = proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        rc = None
+    elapsed = time.time() - t0
+check(rc == 0, "SIGTERM: exit code 0 (got %r)" % rc)
+check(elapsed <= 5.0, "SIGTERM: stopped within 5 s (took %.2f s)" % elapsed)
+
+hc = subprocess.run([CAMNAVD, "--healthcheck", "--listen", "127.0.0.1:%d" % port],
+                    capture_output=True, text=True, timeout=10)
+check(hc.returncode != 0, "--healthcheck fails when nothing listens")
+
+bad = os.path.join(SRC, "tests", "config", "bad", "27-camera-fx-negative.json")
+run = subprocess.run([CAMNAVD, "--building", bad, "--listen", "127.0.0.1:0"],
+                     capture_output=True, text=True, timeout=20, env=dict(os.environ, CAM_USER="u", CAM_PASS="p"))
+check(run.returncode == 2, "a bad building file: exit 2 (got %d)" % run.returncode)
+check("/cameras/0/intrinsics/fx" in run.stderr, "a bad building file: the problem's path is printed")
+run = subprocess.run([CAMNAVD, "--building", DEMO, "--listen", "nonsense"],
+                     capture_output=True, text=True, timeout=20)
+check(run.returncode == 2 and "--listen" in run.stderr, "a bad --listen: exit 2 naming it")
+
+print("%d passed, %d failed" % (passed, len(failures)))
+sys.exit(1 if failures else 0)

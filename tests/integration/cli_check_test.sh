@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# camnav check: exit codes and output on the demo building and on broken files.
+set -uo pipefail
+camnav=$1
+src=$2
+fail=0
+export CAM_USER=viewer CAM_PASS=secret  # the test files take credentials from {CAM_USER}, {CAM_PASS}
+pass=0
+check() {  # name, expected exit, expected stdout fragment, args...
+  local name=$1 want_rc=$2 want=$3; shift 3
+  local out rc
+  out=$("$camnav" "$@" 2>&1); rc=$?
+  if [[ $rc -ne $want_rc ]] || ! grep -qF -- "$want" <<<"$out"; then
+    echo "FAIL $name: exit $rc (want $want_rc), output:"; echo "$out" | head -20; fail=$((fail + 1))
+  else
+    pass=$((pass + 1))
+  fi
+}
+check demo-ok 0 "ok: demo-office" check "$src/floorplans/demo/building.json"
+check demo-json 0 '"ok": true' check --json "$src/floorplans/demo/building.json"
+check bad-path 2 "error: /cameras/0/intrinsics/fx: must be > 0" \
+  check "$src/tests/config/bad/27-camera-fx-negative.json"
+check bad-json 2 '"path": "/links/0/to"' check --json "$src/tests/config/bad/21-link-dangling-to.json"
+check not-json 2 "not valid JSON at line 1" check "$src/tests/config/bad/01-bad-json-trailing-comma.json"
+check missing-file 2 "cannot read" check /nonexistent.json
+check warning-still-ok 0 "warning: /links: the landmark graph is not connected" \
+  check "$src/tests/config/bad/26-disconnected-graph.json"
+check no-args 2 "" check
+check unknown-command 2 "" frobnicate
+check help 0 "check" --help
+echo "$pass passed, $fail failed"
+[[ $fail -eq 0 ]]

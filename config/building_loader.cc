@@ -951,7 +951,8 @@ LoadResult LoadBuildingText(std::string_view text, const LoadOptions& options) {
     const std::string what = e.what();
     const size_t bracket = what.find("] ");
     result.errors.push_back(
-        {"", "not valid JSON: " + (bracket == std::string::npos ? what : what.substr(bracket + 2))});
+        {"",
+         "not valid JSON: " + (bracket == std::string::npos ? what : what.substr(bracket + 2))});
     return result;
   }
 

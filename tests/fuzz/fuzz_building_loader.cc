@@ -5,10 +5,10 @@
 #include <cstdlib>
 #include <string_view>
 
+#include <nlohmann/json.hpp>
+
 #include "config/building_json.h"
 #include "config/building_loader.h"
-
-#include <nlohmann/json.hpp>
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   camnav::config::LoadOptions options;

@@ -14,6 +14,10 @@ if(CAMNAV_SANITIZE)
   target_compile_options(camnav_flags INTERFACE -fsanitize=address,undefined
                                                 -fno-omit-frame-pointer -fno-sanitize-recover=all)
   target_link_options(camnav_flags INTERFACE -fsanitize=address,undefined)
+  # GCC 12 reports false maybe-uninitialized warnings inside libstdc++ under ASan.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(camnav_flags INTERFACE -Wno-maybe-uninitialized)
+  endif()
 endif()
 
 # camnav_core_layer(NAME SOURCES ... DEPS layer... [LIBS ...])

@@ -7,3 +7,9 @@ camnav_core_layer(geometry
 camnav_core_layer(building
   SOURCES building/building.cc building/graph.cc
   DEPS geometry)
+
+# Scene synthesis for measuring camnav (camnav sim): textured planar scenes, exact ray casting.
+camnav_core_layer(sim
+  SOURCES sim/scene.cc sim/render.cc sim/nuisance.cc sim/building_scene.cc sim/motion.cc
+  DEPS building
+  LIBS opencv_core opencv_imgproc)

@@ -2,8 +2,7 @@
 camnav_library(camnav_server
   SOURCES daemon_options.cc http_router.cc http_server.cc log.cc
   LIBS camnav_config Boost::headers Threads::Threads)
-target_compile_definitions(camnav_server PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW
-                                                BOOST_ASIO_NO_DEPRECATED)
+target_compile_definitions(camnav_server PUBLIC BOOST_ASIO_NO_DEPRECATED)
 
 camnav_executable(camnavd SOURCES camnavd_main.cc LIBS camnav_server CLI11::CLI11)
 target_compile_definitions(camnavd PRIVATE

@@ -58,4 +58,22 @@ std::optional<Eigen::Vector2d> ProjectToPixel(const Intrinsics& intrinsics,
   return Eigen::Vector2d(intrinsics.fx * xd + intrinsics.cx, intrinsics.fy * yd + intrinsics.cy);
 }
 
+Eigen::Vector3d RayThroughPixel(const Intrinsics& intrinsics, const Eigen::Vector2d& pixel) {
+  const double xd = (pixel.x() - intrinsics.cx) / intrinsics.fx;
+  const double yd = (pixel.y() - intrinsics.cy) / intrinsics.fy;
+  if (!intrinsics.HasDistortion()) return {xd, yd, 1.0};
+  const auto& d = intrinsics.distortion;
+  double x = xd;
+  double y = yd;
+  for (int i = 0; i < 20; ++i) {
+    const double r2 = x * x + y * y;
+    const double radial = 1.0 + r2 * (d[0] + r2 * (d[1] + r2 * d[4]));
+    const double dx = 2.0 * d[2] * x * y + d[3] * (r2 + 2.0 * x * x);
+    const double dy = d[2] * (r2 + 2.0 * y * y) + 2.0 * d[3] * x * y;
+    x = (xd - dx) / radial;
+    y = (yd - dy) / radial;
+  }
+  return {x, y, 1.0};
+}
+
 }  // namespace camnav

@@ -1,5 +1,5 @@
 // Pinhole camera intrinsics with OpenCV's distortion model, shared by fixed cameras and phones.
-// Pixel coordinates have their origin at the top-left pixel's corner, x right, y down.
+// Pixel coordinates follow OpenCV: x right, y down, the centre of the top-left pixel at (0, 0).
 #pragma once
 
 #include <array>
@@ -34,5 +34,9 @@ struct Intrinsics {
 // pixels, applying distortion. Empty when the point is not in front of the camera.
 std::optional<Eigen::Vector2d> ProjectToPixel(const Intrinsics& intrinsics,
                                               const Eigen::Vector3d& point_in_cam);
+
+// The direction (z = 1) in the camera frame whose projection is `pixel`: the inverse of
+// ProjectToPixel, by fixed-point iteration when there is distortion.
+Eigen::Vector3d RayThroughPixel(const Intrinsics& intrinsics, const Eigen::Vector2d& pixel);
 
 }  // namespace camnav

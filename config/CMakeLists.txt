@@ -1,4 +1,4 @@
 # config/: file formats (JSON Schema, loading, validation) -> core structs.
 camnav_library(camnav_config
-  SOURCES building_loader.cc building_json.cc
+  SOURCES json_reader.cc building_loader.cc building_json.cc
   LIBS camnav_core_building nlohmann_json::nlohmann_json)

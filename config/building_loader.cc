@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "config/json_reader.h"
 #include "core/building/graph.h"
 #include "core/geometry/polygon.h"
 #include "core/geometry/rigid3.h"
@@ -18,352 +19,17 @@
 namespace camnav::config {
 namespace {
 
-using nlohmann::json;
 namespace fs = std::filesystem;
 
-std::string FormatNumber(double v) {
-  std::ostringstream out;
-  out.precision(6);
-  out << v;
-  return out.str();
-}
-
-// JSON pointer (RFC 6901) of `parent` + `key`.
-std::string Child(const std::string& parent, std::string_view key) {
-  std::string escaped;
-  for (char c : key) {
-    if (c == '~') {
-      escaped += "~0";
-    } else if (c == '/') {
-      escaped += "~1";
-    } else {
-      escaped += c;
-    }
-  }
-  return parent + "/" + escaped;
-}
-std::string Child(const std::string& parent, size_t index) {
-  return parent + "/" + std::to_string(index);
-}
-
-const char* TypeName(const json& j) {
-  switch (j.type()) {
-    case json::value_t::null:
-      return "null";
-    case json::value_t::object:
-      return "an object";
-    case json::value_t::array:
-      return "an array";
-    case json::value_t::string:
-      return "a string";
-    case json::value_t::boolean:
-      return "a boolean";
-    case json::value_t::number_integer:
-    case json::value_t::number_unsigned:
-    case json::value_t::number_float:
-      return "a number";
-    default:
-      return "an unsupported value";
-  }
-}
-
-// Collects problems while reading; every accessor names the path of what it reads.
-class Reader {
+// A JsonReader that also knows the load options (base folder, environment, file checks).
+class Reader : public JsonReader {
  public:
   explicit Reader(const LoadOptions& options) : options_(options) {}
-
-  void Error(const std::string& path, std::string message) {
-    errors_.push_back({path, std::move(message)});
-  }
-  void Warn(const std::string& path, std::string message) {
-    warnings_.push_back({path, std::move(message)});
-  }
-  std::vector<Problem>& errors() { return errors_; }
-  std::vector<Problem>& warnings() { return warnings_; }
   const LoadOptions& options() const { return options_; }
-
-  // `j` must be an object; warns about fields not in `known`.
-  bool Object(const json& j, const std::string& path,
-              std::initializer_list<std::string_view> known) {
-    if (!j.is_object()) {
-      Error(path, std::string("must be an object, not ") + TypeName(j));
-      return false;
-    }
-    for (const auto& [key, value] : j.items()) {
-      if (std::find(known.begin(), known.end(), key) == known.end()) {
-        Warn(Child(path, key), "unknown field, ignored");
-      }
-    }
-    return true;
-  }
-
-  // The member `key` of object `j`, or null with an error when required and missing.
-  const json* Member(const json& j, const std::string& path, std::string_view key, bool required) {
-    const auto it = j.find(key);
-    if (it == j.end()) {
-      if (required) Error(Child(path, key), "is required");
-      return nullptr;
-    }
-    return &*it;
-  }
-
-  std::optional<std::string> String(const json& j, const std::string& path, std::string_view key,
-                                    bool required) {
-    const json* v = Member(j, path, key, required);
-    if (v == nullptr) return std::nullopt;
-    if (!v->is_string()) {
-      Error(Child(path, key), std::string("must be a string, not ") + TypeName(*v));
-      return std::nullopt;
-    }
-    return v->get<std::string>();
-  }
-
-  // A non-empty identifier without control characters or surrounding white space.
-  std::optional<std::string> Id(const json& j, const std::string& path, std::string_view key,
-                                bool required) {
-    auto s = String(j, path, key, required);
-    if (!s) return s;
-    const std::string p = Child(path, key);
-    if (s->empty()) {
-      Error(p, "must not be empty");
-      return std::nullopt;
-    }
-    if (s->size() > 128) {
-      Error(p, "must be at most 128 characters");
-      return std::nullopt;
-    }
-    const bool bad_char = std::any_of(s->begin(), s->end(), [](char c) {
-      return static_cast<unsigned char>(c) < 0x20 || c == 0x7f;
-    });
-    if (bad_char || s->front() == ' ' || s->back() == ' ') {
-      Error(p, "must not contain control characters or surrounding spaces");
-      return std::nullopt;
-    }
-    return s;
-  }
-
-  struct Range {
-    std::optional<double> min;       // inclusive
-    std::optional<double> min_excl;  // exclusive
-    std::optional<double> max;       // inclusive
-    std::optional<double> max_excl;  // exclusive
-  };
-  static Range Positive() { return {std::nullopt, 0.0, std::nullopt, std::nullopt}; }
-  static Range NonNegative() { return {0.0, std::nullopt, std::nullopt, std::nullopt}; }
-  static Range Between(double lo, double hi) { return {lo, std::nullopt, hi, std::nullopt}; }
-  static Range PositiveAtMost(double hi) { return {std::nullopt, 0.0, hi, std::nullopt}; }
-
-  std::optional<double> Number(const json& j, const std::string& path, std::string_view key,
-                               bool required, Range range = {}) {
-    const json* v = Member(j, path, key, required);
-    if (v == nullptr) return std::nullopt;
-    return NumberValue(*v, Child(path, key), range);
-  }
-
-  std::optional<double> NumberValue(const json& v, const std::string& path, Range range = {}) {
-    if (!v.is_number()) {
-      Error(path, std::string("must be a number, not ") + TypeName(v));
-      return std::nullopt;
-    }
-    const double x = v.get<double>();
-    if (!std::isfinite(x)) {
-      Error(path, "must be finite");
-      return std::nullopt;
-    }
-    if (range.min && x < *range.min) {
-      Error(path, "must be >= " + FormatNumber(*range.min));
-      return std::nullopt;
-    }
-    if (range.min_excl && x <= *range.min_excl) {
-      Error(path, "must be > " + FormatNumber(*range.min_excl));
-      return std::nullopt;
-    }
-    if (range.max && x > *range.max) {
-      Error(path, "must be <= " + FormatNumber(*range.max));
-      return std::nullopt;
-    }
-    if (range.max_excl && x >= *range.max_excl) {
-      Error(path, "must be < " + FormatNumber(*range.max_excl));
-      return std::nullopt;
-    }
-    return x;
-  }
-
-  std::optional<int> Integer(const json& j, const std::string& path, std::string_view key,
-                             bool required, int min, int max) {
-    const json* v = Member(j, path, key, required);
-    if (v == nullptr) return std::nullopt;
-    const std::string p = Child(path, key);
-    if (!v->is_number_integer() && !(v->is_number_float() && std::isfinite(v->get<double>()) &&
-                                     std::floor(v->get<double>()) == v->get<double>())) {
-      Error(p, std::string("must be an integer, not ") + TypeName(*v));
-      return std::nullopt;
-    }
-    const double x = v->get<double>();
-    if (x < min || x > max) {
-      Error(p, "must be in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
-      return std::nullopt;
-    }
-    return static_cast<int>(x);
-  }
-
-  std::optional<bool> Bool(const json& j, const std::string& path, std::string_view key) {
-    const json* v = Member(j, path, key, false);
-    if (v == nullptr) return std::nullopt;
-    if (!v->is_boolean()) {
-      Error(Child(path, key), std::string("must be true or false, not ") + TypeName(*v));
-      return std::nullopt;
-    }
-    return v->get<bool>();
-  }
-
-  // A fixed-size array of numbers.
-  template <int N>
-  std::optional<Eigen::Matrix<double, N, 1>> Vector(const json& v, const std::string& path) {
-    if (!v.is_array() || v.size() != static_cast<size_t>(N)) {
-      Error(path, "must be an array of " + std::to_string(N) + " numbers");
-      return std::nullopt;
-    }
-    Eigen::Matrix<double, N, 1> out;
-    for (int i = 0; i < N; ++i) {
-      const auto x = NumberValue(v[static_cast<size_t>(i)], Child(path, static_cast<size_t>(i)));
-      if (!x) return std::nullopt;
-      out[i] = *x;
-    }
-    return out;
-  }
-  template <int N>
-  std::optional<Eigen::Matrix<double, N, 1>> VectorMember(const json& j, const std::string& path,
-                                                          std::string_view key, bool required) {
-    const json* v = Member(j, path, key, required);
-    if (v == nullptr) return std::nullopt;
-    return Vector<N>(*v, Child(path, key));
-  }
-
-  // An array of at least `min_points` [x, y] points.
-  std::optional<std::vector<Eigen::Vector2d>> Points(const json& v, const std::string& path,
-                                                     size_t min_points) {
-    if (!v.is_array()) {
-      Error(path, std::string("must be an array of [x, y] points, not ") + TypeName(v));
-      return std::nullopt;
-    }
-    if (v.size() < min_points) {
-      Error(path, "needs at least " + std::to_string(min_points) + " points, has " +
-                      std::to_string(v.size()));
-      return std::nullopt;
-    }
-    std::vector<Eigen::Vector2d> out;
-    bool ok = true;
-    for (size_t i = 0; i < v.size(); ++i) {
-      const auto p = Vector<2>(v[i], Child(path, i));
-      if (p) {
-        out.push_back(*p);
-      } else {
-        ok = false;
-      }
-    }
-    if (!ok) return std::nullopt;
-    return out;
-  }
-
-  // Like Points, then checks the ring is a simple polygon (a repeated closing point is dropped).
-  std::optional<Polygon2d> SimplePolygon(const json& v, const std::string& path) {
-    auto points = Points(v, path, 3);
-    if (!points) return std::nullopt;
-    if (points->size() > 3 && (points->front() - points->back()).norm() < 1e-12) {
-      points->pop_back();
-    }
-    if (const auto problem = CheckSimplePolygon(*points)) {
-      Error(path, "must be a simple polygon: " + *problem);
-      return std::nullopt;
-    }
-    return points;
-  }
 
  private:
   const LoadOptions& options_;
-  std::vector<Problem> errors_;
-  std::vector<Problem> warnings_;
 };
-
-// Index of ids of one kind, reporting duplicates.
-class IdTable {
- public:
-  IdTable(Reader& reader, std::string kind) : reader_(reader), kind_(std::move(kind)) {}
-
-  // Registers `id` for the element at `path` (its "id" member); false on a duplicate.
-  bool Add(const std::string& id, size_t index, const std::string& path) {
-    const auto [it, inserted] = ids_.emplace(id, Entry{index, path});
-    if (!inserted) {
-      reader_.Error(Child(path, "id"),
-                    "duplicate " + kind_ + " id \"" + id + "\" (also at " + it->second.path + ")");
-    }
-    return inserted;
-  }
-
-  // Resolves the reference read from `path`; an error when unknown.
-  std::optional<size_t> Resolve(const std::optional<std::string>& id, const std::string& path) {
-    if (!id) return std::nullopt;
-    const auto it = ids_.find(*id);
-    if (it == ids_.end()) {
-      reader_.Error(path, "unknown " + kind_ + " \"" + *id + "\"");
-      return std::nullopt;
-    }
-    return it->second.index;
-  }
-
- private:
-  struct Entry {
-    size_t index;
-    std::string path;
-  };
-  Reader& reader_;
-  std::string kind_;
-  std::map<std::string, Entry> ids_;
-};
-
-// Deepest nesting of arrays/objects in `text`, scanning outside strings; stops past `limit`.
-int NestingDepth(std::string_view text, int limit) {
-  int depth = 0;
-  int deepest = 0;
-  bool in_string = false;
-  bool escaped = false;
-  for (char c : text) {
-    if (in_string) {
-      if (escaped) {
-        escaped = false;
-      } else if (c == '\\') {
-        escaped = true;
-      } else if (c == '"') {
-        in_string = false;
-      }
-      continue;
-    }
-    if (c == '"') {
-      in_string = true;
-    } else if (c == '[' || c == '{') {
-      deepest = std::max(deepest, ++depth);
-      if (deepest > limit) return deepest;
-    } else if (c == ']' || c == '}') {
-      --depth;
-    }
-  }
-  return deepest;
-}
-
-std::string LineColumn(std::string_view text, size_t byte) {
-  size_t line = 1;
-  size_t column = 1;
-  for (size_t i = 0; i < std::min(byte, text.size()); ++i) {
-    if (text[i] == '\n') {
-      ++line;
-      column = 1;
-    } else {
-      ++column;
-    }
-  }
-  return "line " + std::to_string(line) + ", column " + std::to_string(column);
-}
 
 std::string ResolvePath(const std::string& base_dir, const std::string& path) {
   const fs::path p(path);
@@ -436,12 +102,12 @@ void ReadFloors(Reader& r, const json& root, IdTable& ids, BuildingData& out) {
     const auto id = r.Id(f, path, "id", true);
     const auto name = r.String(f, path, "name", true);
     const auto elevation = r.Number(f, path, "elevation_m", true);
-    const auto height = r.Number(f, path, "height_m", false, Reader::Positive());
+    const auto height = r.Number(f, path, "height_m", false, JsonReader::Positive());
     if (const json* image = r.Member(f, path, "image", false)) {
       const std::string ipath = Child(path, "image");
       if (r.Object(*image, ipath, {"path", "px_per_m", "origin_px"})) {
         const auto file = r.String(*image, ipath, "path", true);
-        const auto px_per_m = r.Number(*image, ipath, "px_per_m", true, Reader::Positive());
+        const auto px_per_m = r.Number(*image, ipath, "px_per_m", true, JsonReader::Positive());
         const auto origin = r.VectorMember<2>(*image, ipath, "origin_px", true);
         if (file && file->empty()) r.Error(Child(ipath, "path"), "must not be empty");
         if (file && !file->empty() && px_per_m && origin) {
@@ -475,7 +141,7 @@ void ReadWalls(Reader& r, const json& root, IdTable& floors, BuildingData& out) 
     const auto floor = floors.Resolve(r.Id(w, path, "floor", true), Child(path, "floor"));
     const json* line = r.Member(w, path, "polyline", true);
     const auto points = line ? r.Points(*line, Child(path, "polyline"), 2) : std::nullopt;
-    const auto height = r.Number(w, path, "height_m", false, Reader::Positive());
+    const auto height = r.Number(w, path, "height_m", false, JsonReader::Positive());
     if (!floor || !points) continue;
     out.walls.push_back({*floor, *points, height.value_or(out.floors[*floor].height_m)});
   }
@@ -555,7 +221,7 @@ void ReadLinks(Reader& r, const json& root, IdTable& landmarks, BuildingData& ou
     if (!r.Object(l, path, {"from", "to", "length_m", "accessible", "oneway", "kind"})) continue;
     const auto from = landmarks.Resolve(r.Id(l, path, "from", true), Child(path, "from"));
     const auto to = landmarks.Resolve(r.Id(l, path, "to", true), Child(path, "to"));
-    const auto length = r.Number(l, path, "length_m", false, Reader::Positive());
+    const auto length = r.Number(l, path, "length_m", false, JsonReader::Positive());
     const auto accessible = r.Bool(l, path, "accessible");
     const auto oneway = r.Bool(l, path, "oneway");
     const auto kind = r.String(l, path, "kind", false);
@@ -622,10 +288,10 @@ std::optional<Intrinsics> ReadIntrinsics(Reader& r, const json& j, const std::st
   }
   const auto width = r.Integer(j, path, "width", true, 1, 65535);
   const auto height = r.Integer(j, path, "height", true, 1, 65535);
-  const auto fx = r.Number(j, path, "fx", true, Reader::Positive());
-  const auto fy = r.Number(j, path, "fy", true, Reader::Positive());
-  const auto cx = r.Number(j, path, "cx", true, Reader::NonNegative());
-  const auto cy = r.Number(j, path, "cy", true, Reader::NonNegative());
+  const auto fx = r.Number(j, path, "fx", true, JsonReader::Positive());
+  const auto fy = r.Number(j, path, "fy", true, JsonReader::Positive());
+  const auto cx = r.Number(j, path, "cx", true, JsonReader::NonNegative());
+  const auto cy = r.Number(j, path, "cy", true, JsonReader::NonNegative());
   Intrinsics k;
   if (const json* d = r.Member(j, path, "distortion", false)) {
     const std::string dpath = Child(path, "distortion");
@@ -715,9 +381,12 @@ std::optional<Eigen::Matrix3d> ReadRotation(Reader& r, const json& c, const std:
   if (rotation) {
     const std::string rpath = Child(path, "rotation");
     if (!r.Object(*rotation, rpath, {"yaw_deg", "pitch_deg", "roll_deg"})) return std::nullopt;
-    const auto yaw = r.Number(*rotation, rpath, "yaw_deg", true, Reader::Between(-360.0, 360.0));
-    const auto pitch = r.Number(*rotation, rpath, "pitch_deg", true, Reader::Between(-90.0, 90.0));
-    const auto roll = r.Number(*rotation, rpath, "roll_deg", false, Reader::Between(-180.0, 180.0));
+    const auto yaw =
+        r.Number(*rotation, rpath, "yaw_deg", true, JsonReader::Between(-360.0, 360.0));
+    const auto pitch =
+        r.Number(*rotation, rpath, "pitch_deg", true, JsonReader::Between(-90.0, 90.0));
+    const auto roll =
+        r.Number(*rotation, rpath, "roll_deg", false, JsonReader::Between(-180.0, 180.0));
     if (!yaw || !pitch) return std::nullopt;
     return CamFromFloorRotation(*yaw, *pitch, roll.value_or(0.0));
   }
@@ -756,7 +425,7 @@ void ReadCameras(Reader& r, const json& root, IdTable& floors, IdTable& ids, Bui
     const auto name = r.String(c, path, "name", false);
     const auto floor = floors.Resolve(r.Id(c, path, "floor", true), Child(path, "floor"));
     const auto source = ReadSource(r, c, path, &camera.source_redacted);
-    const auto fps = r.Number(c, path, "fps", false, Reader::PositiveAtMost(60.0));
+    const auto fps = r.Number(c, path, "fps", false, JsonReader::PositiveAtMost(60.0));
     const json* kj = r.Member(c, path, "intrinsics", true);
     const auto intrinsics = kj ? ReadIntrinsics(r, *kj, Child(path, "intrinsics")) : std::nullopt;
     const auto position = r.VectorMember<3>(c, path, "position", true);
@@ -778,8 +447,8 @@ std::optional<PoiPlane> ReadPlane(Reader& r, const json& j, const std::string& p
   if (!r.Object(j, path, {"normal", "up", "width_m", "height_m"})) return std::nullopt;
   const auto normal = r.VectorMember<3>(j, path, "normal", true);
   const auto up = r.VectorMember<3>(j, path, "up", true);
-  const auto width = r.Number(j, path, "width_m", true, Reader::Positive());
-  const auto height = r.Number(j, path, "height_m", true, Reader::Positive());
+  const auto width = r.Number(j, path, "width_m", true, JsonReader::Positive());
+  const auto height = r.Number(j, path, "height_m", true, JsonReader::Positive());
   if (!normal || !up || !width || !height) return std::nullopt;
   if (normal->norm() < 1e-9) {
     r.Error(Child(path, "normal"), "must not be the zero vector");
@@ -910,8 +579,6 @@ void CheckBuildingId(Reader& r, const std::optional<std::string>& id) {
 
 }  // namespace
 
-std::string Problem::ToString() const { return path.empty() ? message : path + ": " + message; }
-
 std::optional<std::string> LoadOptions::Check() const {
   if (max_bytes == 0) return "max_bytes must be > 0";
   if (max_depth < 4) return "max_depth must be >= 4";
@@ -924,37 +591,9 @@ LoadResult LoadBuildingText(std::string_view text, const LoadOptions& options) {
     result.errors.push_back({"", "invalid load options: " + *bad});
     return result;
   }
-  if (text.size() > options.max_bytes) {
-    result.errors.push_back({"", "the file is " + std::to_string(text.size()) +
-                                     " bytes, more than the limit of " +
-                                     std::to_string(options.max_bytes)});
-    return result;
-  }
-  if (NestingDepth(text, options.max_depth) > options.max_depth) {
-    result.errors.push_back(
-        {"", "arrays and objects are nested deeper than " + std::to_string(options.max_depth)});
-    return result;
-  }
-  json root;
-  try {
-    root = json::parse(text.begin(), text.end());
-  } catch (const json::parse_error& e) {
-    std::string what = e.what();
-    // nlohmann's message: "[json.exception.parse_error.101] parse error at line 1, column 2: ..."
-    const size_t colon = what.find(": ");
-    const std::string detail = colon == std::string::npos ? what : what.substr(colon + 2);
-    result.errors.push_back(
-        {"", "not valid JSON at " + LineColumn(text, e.byte > 0 ? e.byte - 1 : 0) + ": " + detail});
-    return result;
-  } catch (const json::exception& e) {
-    // Other parser failures, e.g. a number too large for a double ("number overflow").
-    const std::string what = e.what();
-    const size_t bracket = what.find("] ");
-    result.errors.push_back(
-        {"",
-         "not valid JSON: " + (bracket == std::string::npos ? what : what.substr(bracket + 2))});
-    return result;
-  }
+  const auto parsed = ParseJson(text, options.max_bytes, options.max_depth, result.errors);
+  if (!parsed) return result;
+  const json& root = *parsed;
 
   Reader r(options);
   BuildingData data;
@@ -995,31 +634,12 @@ LoadResult LoadBuildingText(std::string_view text, const LoadOptions& options) {
 }
 
 LoadResult LoadBuildingFile(const std::string& path, LoadOptions options) {
-  std::error_code ec;
-  const auto size = fs::file_size(path, ec);
-  if (ec) {
-    LoadResult result;
-    result.errors.push_back({"", "cannot read " + path + ": " + ec.message()});
-    return result;
-  }
-  if (size > options.max_bytes) {
-    LoadResult result;
-    result.errors.push_back({"", path + " is " + std::to_string(size) +
-                                     " bytes, more than the limit of " +
-                                     std::to_string(options.max_bytes)});
-    return result;
-  }
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (!in.good() && !in.eof()) {
-    LoadResult result;
-    result.errors.push_back({"", "cannot read " + path});
-    return result;
-  }
+  LoadResult result;
+  std::string text;
+  if (!ReadTextFile(path, options.max_bytes, text, result.errors)) return result;
   options.base_dir = fs::path(path).parent_path().string();
   if (options.base_dir.empty()) options.base_dir = ".";
-  return LoadBuildingText(text.str(), options);
+  return LoadBuildingText(text, options);
 }
 
 BuildingSummary Summarize(const Building& b) {

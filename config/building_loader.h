@@ -10,16 +10,10 @@
 #include <string_view>
 #include <vector>
 
+#include "config/problem.h"
 #include "core/building/building.h"
 
 namespace camnav::config {
-
-struct Problem {
-  std::string path;  // JSON pointer, e.g. "/cameras/0/intrinsics/fx"; empty for the whole file
-  std::string message;
-
-  std::string ToString() const;  // "/cameras/0/intrinsics/fx: must be > 0"
-};
 
 struct LoadOptions {
   // Folder that relative `file:` sources and floor image paths are relative to.

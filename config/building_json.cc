@@ -9,6 +9,23 @@ using nlohmann::json;
 
 json Point(const Eigen::Vector2d& p) { return json::array({p.x(), p.y()}); }
 json Point(const Eigen::Vector3d& p) { return json::array({p.x(), p.y(), p.z()}); }
+json Points(const std::vector<Eigen::Vector2d>& points);
+
+}  // namespace
+
+json IntrinsicsJson(const Intrinsics& k) {
+  return {{"width", k.width},
+          {"height", k.height},
+          {"fx", k.fx},
+          {"fy", k.fy},
+          {"cx", k.cx},
+          {"cy", k.cy},
+          {"distortion", json::array({k.distortion[0], k.distortion[1], k.distortion[2],
+                                      k.distortion[3], k.distortion[4]})}};
+}
+
+namespace {
+
 json Points(const std::vector<Eigen::Vector2d>& points) {
   json out = json::array();
   for (const auto& p : points) out.push_back(Point(p));
@@ -72,13 +89,7 @@ json PublicBuildingJson(const Building& b) {
                 {"floor", b.floors()[c.floor].id},
                 {"fps", c.fps},
                 {"position", Point(c.position_in_floor)},
-                {"intrinsics",
-                 {{"width", c.intrinsics.width},
-                  {"height", c.intrinsics.height},
-                  {"fx", c.intrinsics.fx},
-                  {"fy", c.intrinsics.fy},
-                  {"cx", c.intrinsics.cx},
-                  {"cy", c.intrinsics.cy}}}};
+                {"intrinsics", IntrinsicsJson(c.intrinsics)}};
     if (c.cam_from_floor) {
       json m = json::array();
       for (int r = 0; r < 3; ++r) {
@@ -109,6 +120,14 @@ json PublicBuildingJson(const Building& b) {
   }
   out["pois"] = std::move(pois);
   return out;
+}
+
+json RigidJson(const Rigid3d& t) {
+  json r = json::array();
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) r.push_back(t.rotation(i, j));
+  }
+  return {{"rotation", std::move(r)}, {"translation", Point(t.translation)}};
 }
 
 json ProblemsJson(const std::vector<Problem>& problems) {

@@ -12,6 +12,11 @@ namespace camnav::config {
 // Floors, areas, landmarks, links, cameras (without source) and POIs, in the file's field names.
 nlohmann::json PublicBuildingJson(const Building& building);
 
+// The intrinsics object of building-format.md.
+nlohmann::json IntrinsicsJson(const Intrinsics& intrinsics);
+// {"rotation": [9 numbers, row-major], "translation": [3 numbers]}
+nlohmann::json RigidJson(const Rigid3d& transform);
+
 nlohmann::json ProblemsJson(const std::vector<Problem>& problems);
 nlohmann::json SummaryJson(const BuildingSummary& summary);
 

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   CommandContext context;
   AddCheckCommand(app, context);
   AddFloorplanCommand(app, context);
+  AddSimCommand(app, context);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

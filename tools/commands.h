@@ -14,5 +14,6 @@ struct CommandContext {
 
 void AddCheckCommand(CLI::App& app, CommandContext& context);
 void AddFloorplanCommand(CLI::App& app, CommandContext& context);
+void AddSimCommand(CLI::App& app, CommandContext& context);
 
 }  // namespace camnav::tools

@@ -44,7 +44,7 @@ std::vector<PointLight> CeilingLights(const Building& b, size_t floor, double sp
   const double z = b.floors()[floor].height_m - 0.05;
   for (double x = e.lo.x() + 0.5 * spacing_m; x < e.hi.x(); x += spacing_m) {
     for (double y = e.lo.y() + 0.5 * spacing_m; y < e.hi.y(); y += spacing_m) {
-      lights.push_back({Eigen::Vector3d(x, y, z), 0.5, 4.0});
+      lights.push_back({Eigen::Vector3d(x, y, z), 0.35, 3.0});
     }
   }
   return lights;

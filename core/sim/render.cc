@@ -12,6 +12,7 @@ namespace {
 // Per-render constants of one surface.
 struct Prepared {
   const Surface* surface;
+  uint16_t id;             // 1 + index in the scene
   Eigen::Vector3d n;       // u x v (not normalised)
   Eigen::Vector3d a_axis;  // a = (P - o) . a_axis
   Eigen::Vector3d b_axis;  // b = (P - o) . b_axis
@@ -21,6 +22,8 @@ struct Prepared {
   double texels_v;
   double texels_per_m;
   bool wrap;
+  // Pixels the surface may cover (inclusive); the whole image when it reaches behind the camera.
+  int x0, x1, y0, y1;
 };
 
 struct Hit {
@@ -30,23 +33,24 @@ struct Hit {
   double b = 0.0;
 };
 
-Eigen::Vector3f Shade(const Scene& scene, const Prepared& p, const Eigen::Vector3d& point,
-                      const Eigen::Vector3d& ray, const Eigen::Vector3f& albedo) {
-  const Surface& s = *p.surface;
-  const Eigen::Vector3f base = albedo.cwiseProduct(s.tint);
-  if (!s.lit) return base;
+// Irradiance at `point` on the surface side facing the viewer: ambient plus point lights with
+// a windowed inverse-square falloff (zero beyond 3 ranges, so far lights cost little).
+double Irradiance(const Scene& scene, const Prepared& p, const Eigen::Vector3d& point,
+                  const Eigen::Vector3d& ray) {
   const Eigen::Vector3d n = p.unit_n.dot(ray) > 0 ? Eigen::Vector3d(-p.unit_n) : p.unit_n;
   double light = scene.lighting.ambient;
   for (const PointLight& l : scene.lighting.lights) {
     const Eigen::Vector3d to_light = l.position - point;
-    const double d = to_light.norm();
-    if (d < 1e-6) continue;
-    const double cos_in = n.dot(to_light) / d;
-    if (cos_in <= 0) continue;
-    const double falloff = 1.0 / (1.0 + (d / l.range_m) * (d / l.range_m));
-    light += l.intensity * cos_in * falloff;
+    const double d2 = to_light.squaredNorm();
+    const double cutoff2 = 9.0 * l.range_m * l.range_m;
+    if (d2 >= cutoff2 || d2 < 1e-12) continue;
+    const double along = n.dot(to_light);
+    if (along <= 0) continue;
+    const double window = (1.0 - d2 / cutoff2) * (1.0 - d2 / cutoff2);
+    const double falloff = window / (1.0 + d2 / (l.range_m * l.range_m));
+    light += l.intensity * along / std::sqrt(d2) * falloff;
   }
-  return static_cast<float>(light) * base.cwiseProduct(scene.lighting.tint);
+  return light;
 }
 
 }  // namespace
@@ -64,10 +68,12 @@ Rendering Render(const Scene& scene, const Intrinsics& k, const Rigid3d& cam_fro
 
   std::vector<Prepared> prepared;
   prepared.reserve(scene.surfaces.size());
-  for (const Surface& s : scene.surfaces) {
+  for (size_t i = 0; i < scene.surfaces.size(); ++i) {
+    const Surface& s = scene.surfaces[i];
     if (!s.texture) continue;
     Prepared p;
     p.surface = &s;
+    p.id = static_cast<uint16_t>(std::min<size_t>(i + 1, 65535));
     p.n = s.u_edge.cross(s.v_edge);
     const double n2 = p.n.squaredNorm();
     if (n2 <= 1e-18) continue;
@@ -83,6 +89,40 @@ Rendering Render(const Scene& scene, const Intrinsics& k, const Rigid3d& cam_fro
     p.texels_u = reps_u * s.texture->width();
     p.texels_v = reps_v * s.texture->height();
     p.texels_per_m = std::max(p.texels_u / len_u, p.texels_v / len_v);
+    // Screen-space bounds from points along the edges (edges curve under distortion).
+    p.x0 = 0;
+    p.x1 = k.width - 1;
+    p.y0 = 0;
+    p.y1 = k.height - 1;
+    bool behind = false;
+    double lo_x = 1e18, hi_x = -1e18, lo_y = 1e18, hi_y = -1e18;
+    constexpr int kSteps = 8;
+    const Eigen::Vector3d corners[4] = {s.origin, s.origin + s.u_edge,
+                                        s.origin + s.u_edge + s.v_edge, s.origin + s.v_edge};
+    for (int c = 0; c < 4 && !behind; ++c) {
+      for (int step = 0; step < kSteps; ++step) {
+        const Eigen::Vector3d q =
+            corners[c] + (corners[(c + 1) % 4] - corners[c]) * (static_cast<double>(step) / kSteps);
+        const Eigen::Vector3d in_cam = cam_from_floor * q;
+        if (in_cam.z() < options.near_m) {
+          behind = true;
+          break;
+        }
+        const auto px = ProjectToPixel(k, in_cam);
+        lo_x = std::min(lo_x, px->x());
+        hi_x = std::max(hi_x, px->x());
+        lo_y = std::min(lo_y, px->y());
+        hi_y = std::max(hi_y, px->y());
+      }
+    }
+    if (!behind) {
+      const double pad = 2.0 + (k.HasDistortion() ? 0.01 * k.width : 0.0);
+      p.x0 = static_cast<int>(std::max(0.0, std::floor(lo_x - pad)));
+      p.x1 = static_cast<int>(std::min(k.width - 1.0, std::ceil(hi_x + pad)));
+      p.y0 = static_cast<int>(std::max(0.0, std::floor(lo_y - pad)));
+      p.y1 = static_cast<int>(std::min(k.height - 1.0, std::ceil(hi_y + pad)));
+      if (p.x0 > p.x1 || p.y0 > p.y1) continue;  // off screen
+    }
     prepared.push_back(p);
   }
 
@@ -92,10 +132,14 @@ Rendering Render(const Scene& scene, const Intrinsics& k, const Rigid3d& cam_fro
   out.linear.create(k.height, k.width, CV_32FC3);
   out.depth.create(k.height, k.width, CV_32FC1);
   out.labels.create(k.height, k.width, CV_16UC1);
+  out.surface_ids.create(k.height, k.width, CV_16UC1);
 
+  std::vector<const Prepared*> row_candidates;
+  std::vector<const Prepared*> candidates;
   auto cast = [&](const Eigen::Vector3d& ray) {
     Hit best;
-    for (const Prepared& p : prepared) {
+    for (const Prepared* pp : candidates) {
+      const Prepared& p = *pp;
       const double nd = p.n.dot(ray);
       if (std::abs(nd) < 1e-12) continue;
       const double lambda = p.n_dot_o_minus_c / nd;
@@ -119,8 +163,19 @@ Rendering Render(const Scene& scene, const Intrinsics& k, const Rigid3d& cam_fro
     auto* row = out.linear.ptr<cv::Vec3f>(y);
     auto* depth_row = out.depth.ptr<float>(y);
     auto* label_row = out.labels.ptr<uint16_t>(y);
+    auto* id_row = out.surface_ids.ptr<uint16_t>(y);
+    row_candidates.clear();
+    for (const Prepared& p : prepared) {
+      if (y >= p.y0 && y <= p.y1) row_candidates.push_back(&p);
+    }
     for (int x = 0; x < k.width; ++x) {
+      candidates.clear();
+      for (const Prepared* p : row_candidates) {
+        if (x >= p->x0 && x <= p->x1) candidates.push_back(p);
+      }
       Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+      const Prepared* shaded_surface = nullptr;
+      float shaded_light = 0.0f;
       for (int sy = 0; sy < n; ++sy) {
         for (int sx = 0; sx < n; ++sx) {
           const Eigen::Vector2d pixel(x + (sx + 0.5) / n - 0.5, y + (sy + 0.5) / n - 0.5);
@@ -138,7 +193,17 @@ Rendering Render(const Scene& scene, const Intrinsics& k, const Rigid3d& cam_fro
           const Eigen::Vector3f albedo =
               hit.p->surface->texture->Sample(hit.a * hit.p->texels_u, hit.b * hit.p->texels_v,
                                               metres * hit.p->texels_per_m, hit.p->wrap);
-          sum += Shade(scene, *hit.p, point, ray, albedo);
+          const Surface& surface = *hit.p->surface;
+          Eigen::Vector3f colour = albedo.cwiseProduct(surface.tint);
+          if (surface.lit) {
+            // Lighting varies slowly: one irradiance per surface per pixel.
+            if (hit.p != shaded_surface) {
+              shaded_surface = hit.p;
+              shaded_light = static_cast<float>(Irradiance(scene, *hit.p, point, ray));
+            }
+            colour = shaded_light * colour.cwiseProduct(scene.lighting.tint);
+          }
+          sum += colour;
         }
       }
       sum /= static_cast<float>(n * n);
@@ -150,6 +215,7 @@ Rendering Render(const Scene& scene, const Intrinsics& k, const Rigid3d& cam_fro
       depth_row[x] = hit ? static_cast<float>(centre.lambda * centre_ray_cam.z()) : 0.0f;
       label_row[x] =
           hit ? static_cast<uint16_t>(std::clamp(centre.p->surface->label, 0, 65535)) : uint16_t{0};
+      id_row[x] = hit ? centre.p->id : uint16_t{0};
     }
   }
   return out;

@@ -21,9 +21,10 @@ struct RenderOptions {
 };
 
 struct Rendering {
-  cv::Mat linear;  // CV_32FC3, linear light, before the camera's response (nuisance.h)
-  cv::Mat depth;   // CV_32FC1, camera z of the pixel centre's hit; 0 where nothing is hit
-  cv::Mat labels;  // CV_16UC1, Surface::label at the pixel centre (people > 0)
+  cv::Mat linear;       // CV_32FC3, linear light, before the camera's response (nuisance.h)
+  cv::Mat depth;        // CV_32FC1, camera z of the pixel centre's hit; 0 where nothing is hit
+  cv::Mat labels;       // CV_16UC1, Surface::label at the pixel centre (people > 0)
+  cv::Mat surface_ids;  // CV_16UC1, 1 + index into Scene::surfaces at the pixel centre; 0: none
 };
 
 Rendering Render(const Scene& scene, const Intrinsics& intrinsics, const Rigid3d& cam_from_floor,

@@ -25,11 +25,6 @@ cv::Mat ToLinear(const cv::Mat& bgr8) {
   return f;
 }
 
-double Wrap(double x, double period) {
-  const double r = std::fmod(x, period);
-  return r < 0 ? r + period : r;
-}
-
 }  // namespace
 
 Texture::Texture(const cv::Mat& bgr, const cv::Mat& alpha) {
@@ -46,31 +41,37 @@ Texture::Texture(const cv::Mat& bgr, const cv::Mat& alpha) {
 
 Eigen::Vector3f Texture::SampleLevel(size_t level, double s, double t, bool wrap) const {
   const cv::Mat& img = levels_[level];
-  const double scale = static_cast<double>(img.cols) / levels_[0].cols;
-  // Texel centres are at integer + 0.5 in texel units.
-  double x = s * scale - 0.5;
-  double y = t * static_cast<double>(img.rows) / levels_[0].rows - 0.5;
   const int w = img.cols;
   const int h = img.rows;
+  // Texel centres are at integer + 0.5 in texel units.
+  double x = s * static_cast<double>(w) / levels_[0].cols - 0.5;
+  double y = t * static_cast<double>(h) / levels_[0].rows - 0.5;
+  int x0, x1, y0, y1;
+  float fx, fy;
   if (wrap) {
-    x = Wrap(x, w);
-    y = Wrap(y, h);
+    x -= w * std::floor(x / w);
+    y -= h * std::floor(y / h);
+    x0 = std::min(static_cast<int>(x), w - 1);
+    y0 = std::min(static_cast<int>(y), h - 1);
+    fx = static_cast<float>(x - x0);
+    fy = static_cast<float>(y - y0);
+    x1 = x0 + 1 == w ? 0 : x0 + 1;
+    y1 = y0 + 1 == h ? 0 : y0 + 1;
   } else {
     x = std::clamp(x, 0.0, static_cast<double>(w - 1));
     y = std::clamp(y, 0.0, static_cast<double>(h - 1));
+    x0 = static_cast<int>(x);
+    y0 = static_cast<int>(y);
+    fx = static_cast<float>(x - x0);
+    fy = static_cast<float>(y - y0);
+    x1 = std::min(x0 + 1, w - 1);
+    y1 = std::min(y0 + 1, h - 1);
   }
-  const int x0 = static_cast<int>(std::floor(x));
-  const int y0 = static_cast<int>(std::floor(y));
-  const float fx = static_cast<float>(x - x0);
-  const float fy = static_cast<float>(y - y0);
-  auto at = [&](int xi, int yi) {
-    xi = wrap ? (xi % w + w) % w : std::clamp(xi, 0, w - 1);
-    yi = wrap ? (yi % h + h) % h : std::clamp(yi, 0, h - 1);
-    const auto& p = img.at<cv::Vec3f>(yi, xi);
-    return Eigen::Vector3f(p[0], p[1], p[2]);
-  };
-  return (1 - fy) * ((1 - fx) * at(x0, y0) + fx * at(x0 + 1, y0)) +
-         fy * ((1 - fx) * at(x0, y0 + 1) + fx * at(x0 + 1, y0 + 1));
+  const auto* r0 = img.ptr<cv::Vec3f>(y0);
+  const auto* r1 = img.ptr<cv::Vec3f>(y1);
+  const cv::Vec3f v =
+      (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x1]);
+  return {v[0], v[1], v[2]};
 }
 
 Eigen::Vector3f Texture::Sample(double s, double t, double footprint, bool wrap) const {

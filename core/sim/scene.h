@@ -60,11 +60,11 @@ struct Surface {
 struct PointLight {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   double intensity = 1.0;
-  double range_m = 6.0;  // falloff 1 / (1 + (d / range)^2)
+  double range_m = 6.0;  // falloff 1 / (1 + (d / range)^2), windowed to zero at 3 ranges
 };
 
 struct Lighting {
-  double ambient = 0.55;
+  double ambient = 0.35;
   std::vector<PointLight> lights;
   Eigen::Vector3f tint = Eigen::Vector3f::Ones();  // colour of the light (BGR)
 };

@@ -57,3 +57,8 @@ if(CLANGXX)
                    bash ${PROJECT_SOURCE_DIR}/scripts/fuzz 60 fuzz_building_loader)
   set_tests_properties(fuzz_building_loader_60s PROPERTIES LABELS fuzz TIMEOUT 900)
 endif()
+
+add_test(NAME camnav_sim
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/sim_test.py
+                 $<TARGET_FILE:camnav> ${PROJECT_SOURCE_DIR})
+set_tests_properties(camnav_sim PROPERTIES LABELS integration TIMEOUT 600)

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   AddCheckCommand(app, context);
   AddFloorplanCommand(app, context);
   AddSimCommand(app, context);
+  AddViewsCommand(app, context);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -15,5 +15,6 @@ struct CommandContext {
 void AddCheckCommand(CLI::App& app, CommandContext& context);
 void AddFloorplanCommand(CLI::App& app, CommandContext& context);
 void AddSimCommand(CLI::App& app, CommandContext& context);
+void AddViewsCommand(CLI::App& app, CommandContext& context);
 
 }  // namespace camnav::tools

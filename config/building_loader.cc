@@ -282,47 +282,6 @@ void WarnIfDisconnected(Reader& r, const BuildingData& b) {
   r.Warn("/links", message);
 }
 
-std::optional<Intrinsics> ReadIntrinsics(Reader& r, const json& j, const std::string& path) {
-  if (!r.Object(j, path, {"width", "height", "fx", "fy", "cx", "cy", "distortion"})) {
-    return std::nullopt;
-  }
-  const auto width = r.Integer(j, path, "width", true, 1, 65535);
-  const auto height = r.Integer(j, path, "height", true, 1, 65535);
-  const auto fx = r.Number(j, path, "fx", true, JsonReader::Positive());
-  const auto fy = r.Number(j, path, "fy", true, JsonReader::Positive());
-  const auto cx = r.Number(j, path, "cx", true, JsonReader::NonNegative());
-  const auto cy = r.Number(j, path, "cy", true, JsonReader::NonNegative());
-  Intrinsics k;
-  if (const json* d = r.Member(j, path, "distortion", false)) {
-    const std::string dpath = Child(path, "distortion");
-    if (!d->is_array() || d->size() < 4 || d->size() > 5) {
-      r.Error(dpath, "must be [k1, k2, p1, p2] or [k1, k2, p1, p2, k3]");
-      return std::nullopt;
-    }
-    for (size_t i = 0; i < d->size(); ++i) {
-      const auto v = r.NumberValue((*d)[i], Child(dpath, i));
-      if (!v) return std::nullopt;
-      k.distortion[i] = *v;
-    }
-  }
-  if (!width || !height || !fx || !fy || !cx || !cy) return std::nullopt;
-  k.width = *width;
-  k.height = *height;
-  k.fx = *fx;
-  k.fy = *fy;
-  k.cx = *cx;
-  k.cy = *cy;
-  if (*cx > *width) {
-    r.Error(Child(path, "cx"), "must be <= width (" + std::to_string(*width) + ")");
-    return std::nullopt;
-  }
-  if (*cy > *height) {
-    r.Error(Child(path, "cy"), "must be <= height (" + std::to_string(*height) + ")");
-    return std::nullopt;
-  }
-  return k;
-}
-
 std::optional<std::string> ReadSource(Reader& r, const json& c, const std::string& path,
                                       std::string* redacted) {
   const auto source = r.String(c, path, "source", true);
@@ -631,6 +590,18 @@ LoadResult LoadBuildingText(std::string_view text, const LoadOptions& options) {
   result.errors = std::move(r.errors());
   if (result.errors.empty()) result.building = std::make_shared<const Building>(std::move(data));
   return result;
+}
+
+std::optional<Intrinsics> LoadIntrinsicsFile(const std::string& path,
+                                             std::vector<Problem>& errors) {
+  std::string text;
+  if (!ReadTextFile(path, size_t{1} << 20, text, errors)) return std::nullopt;
+  const auto parsed = ParseJson(text, size_t{1} << 20, 8, errors);
+  if (!parsed) return std::nullopt;
+  JsonReader r;
+  auto k = ReadIntrinsics(r, *parsed, "");
+  for (auto& e : r.errors()) errors.push_back(std::move(e));
+  return errors.empty() ? k : std::nullopt;
 }
 
 LoadResult LoadBuildingFile(const std::string& path, LoadOptions options) {

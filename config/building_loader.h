@@ -51,4 +51,8 @@ LoadResult LoadBuildingFile(const std::string& path, LoadOptions options = {});
 
 BuildingSummary Summarize(const Building& building);
 
+// Reads an intrinsics file (the intrinsics object of the building format); empty with
+// `errors` filled when it is not valid.
+std::optional<Intrinsics> LoadIntrinsicsFile(const std::string& path, std::vector<Problem>& errors);
+
 }  // namespace camnav::config

@@ -155,4 +155,45 @@ bool ReadTextFile(const std::string& path, size_t max_bytes, std::string& text,
   return true;
 }
 
+std::optional<Intrinsics> ReadIntrinsics(JsonReader& r, const json& j, const std::string& path) {
+  if (!r.Object(j, path, {"width", "height", "fx", "fy", "cx", "cy", "distortion"})) {
+    return std::nullopt;
+  }
+  const auto width = r.Integer(j, path, "width", true, 1, 65535);
+  const auto height = r.Integer(j, path, "height", true, 1, 65535);
+  const auto fx = r.Number(j, path, "fx", true, JsonReader::Positive());
+  const auto fy = r.Number(j, path, "fy", true, JsonReader::Positive());
+  const auto cx = r.Number(j, path, "cx", true, JsonReader::NonNegative());
+  const auto cy = r.Number(j, path, "cy", true, JsonReader::NonNegative());
+  Intrinsics k;
+  if (const json* d = r.Member(j, path, "distortion", false)) {
+    const std::string dpath = Child(path, "distortion");
+    if (!d->is_array() || d->size() < 4 || d->size() > 5) {
+      r.Error(dpath, "must be [k1, k2, p1, p2] or [k1, k2, p1, p2, k3]");
+      return std::nullopt;
+    }
+    for (size_t i = 0; i < d->size(); ++i) {
+      const auto v = r.NumberValue((*d)[i], Child(dpath, i));
+      if (!v) return std::nullopt;
+      k.distortion[i] = *v;
+    }
+  }
+  if (!width || !height || !fx || !fy || !cx || !cy) return std::nullopt;
+  k.width = *width;
+  k.height = *height;
+  k.fx = *fx;
+  k.fy = *fy;
+  k.cx = *cx;
+  k.cy = *cy;
+  if (*cx > *width) {
+    r.Error(Child(path, "cx"), "must be <= width (" + std::to_string(*width) + ")");
+    return std::nullopt;
+  }
+  if (*cy > *height) {
+    r.Error(Child(path, "cy"), "must be <= height (" + std::to_string(*height) + ")");
+    return std::nullopt;
+  }
+  return k;
+}
+
 }  // namespace camnav::config

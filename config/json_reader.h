@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "config/problem.h"
+#include "core/geometry/camera.h"
 #include "core/geometry/polygon.h"
 
 namespace camnav::config {
@@ -290,5 +291,8 @@ class IdTable {
   std::string kind_;
   std::map<std::string, Entry> ids_;
 };
+
+// The intrinsics object of building-format.md at `path`.
+std::optional<Intrinsics> ReadIntrinsics(JsonReader& r, const json& j, const std::string& path);
 
 }  // namespace camnav::config

@@ -247,29 +247,7 @@ ScenarioLoad LoadScenarioFile(const std::string& file) {
     if (phone != nullptr &&
         r.Object(*phone, "/phone", {"intrinsics", "response", "jpeg_quality", "exposure_time_s"})) {
       if (const json* k = r.Member(*phone, "/phone", "intrinsics", true)) {
-        const std::string kp = "/phone/intrinsics";
-        if (r.Object(*k, kp, {"width", "height", "fx", "fy", "cx", "cy", "distortion"})) {
-          const auto w = r.Integer(*k, kp, "width", true, 16, 8192);
-          const auto h = r.Integer(*k, kp, "height", true, 16, 8192);
-          const auto fx = r.Number(*k, kp, "fx", true, JsonReader::Positive());
-          const auto fy = r.Number(*k, kp, "fy", true, JsonReader::Positive());
-          const auto cx = r.Number(*k, kp, "cx", true, JsonReader::NonNegative());
-          const auto cy = r.Number(*k, kp, "cy", true, JsonReader::NonNegative());
-          if (const json* d = r.Member(*k, kp, "distortion", false)) {
-            if (auto v = r.Vector<5>(*d, kp + "/distortion")) {
-              for (int i = 0; i < 5; ++i) s.phone.distortion[static_cast<size_t>(i)] = (*v)[i];
-            }
-          }
-          if (w && h && fx && fy && cx && cy) {
-            s.phone.width = *w;
-            s.phone.height = *h;
-            s.phone.fx = *fx;
-            s.phone.fy = *fy;
-            s.phone.cx = *cx;
-            s.phone.cy = *cy;
-            if (const auto bad = s.phone.Check()) r.Error(kp, *bad);
-          }
-        }
+        if (auto intrinsics = ReadIntrinsics(r, *k, "/phone/intrinsics")) s.phone = *intrinsics;
       }
       if (const json* resp = r.Member(*phone, "/phone", "response", false)) {
         ReadResponse(r, *resp, "/phone/response", s.phone_response);

@@ -1,8 +1,8 @@
 # core/: the vision and navigation library. No sockets, no SQLite, no JSON (ARCHITECTURE.md).
 # Each folder is one layer and one target; a layer lists the layers it may use.
 camnav_core_layer(geometry
-  SOURCES geometry/camera.cc geometry/rigid3.cc geometry/polygon.cc
-  LIBS Eigen3::Eigen)
+  SOURCES geometry/camera.cc geometry/rigid3.cc geometry/polygon.cc geometry/two_view.cc
+  LIBS Eigen3::Eigen opencv_core opencv_calib3d)
 
 camnav_core_layer(building
   SOURCES building/building.cc building/graph.cc
@@ -13,3 +13,8 @@ camnav_core_layer(sim
   SOURCES sim/scene.cc sim/render.cc sim/nuisance.cc sim/building_scene.cc sim/motion.cc
   DEPS building
   LIBS opencv_core opencv_imgproc)
+
+camnav_core_layer(features
+  SOURCES features/features.cc features/image_pair.cc
+  DEPS geometry
+  LIBS opencv_core opencv_imgproc opencv_features2d)

@@ -6,6 +6,7 @@ camnav_executable(camnav_unit_tests
     unit/geometry_test.cc
     unit/building_test.cc
     unit/sim_render_test.cc
+    unit/two_view_test.cc
     config/building_loader_test.cc
     config/bad_buildings_test.cc
     server/http_router_test.cc
@@ -62,3 +63,21 @@ add_test(NAME camnav_sim
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/sim_test.py
                  $<TARGET_FILE:camnav> ${PROJECT_SOURCE_DIR})
 set_tests_properties(camnav_sim PROPERTIES LABELS integration TIMEOUT 600)
+
+# Real photos with LIDAR ground truth, beside the project (../shared/data); skipped without them.
+set(CAMNAV_SHARED_DATA ${PROJECT_SOURCE_DIR}/../shared/data CACHE PATH "Test data with ground truth")
+add_test(NAME strecha_relpose
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/strecha_relpose_test.py
+                 $<TARGET_FILE:camnav> ${CAMNAV_SHARED_DATA}/strecha-herzjesu-p8 --max-angle-deg 22)
+set_tests_properties(strecha_relpose PROPERTIES LABELS integration SKIP_RETURN_CODE 77
+                     TIMEOUT 600)
+add_test(NAME strecha_relpose_all_pairs
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/strecha_relpose_test.py
+                 $<TARGET_FILE:camnav> ${CAMNAV_SHARED_DATA}/strecha-herzjesu-p8)
+set_tests_properties(strecha_relpose_all_pairs PROPERTIES LABELS accuracy SKIP_RETURN_CODE 77
+                     TIMEOUT 1200)
+
+camnav_executable(camnav_data_tests SOURCES data/strecha_intrinsics_test.cc
+  LIBS camnav_core_features nlohmann_json::nlohmann_json opencv_imgcodecs GTest::gtest_main)
+target_compile_definitions(camnav_data_tests PRIVATE CAMNAV_SHARED_DATA="${CAMNAV_SHARED_DATA}")
+gtest_discover_tests(camnav_data_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 600)

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   AddFloorplanCommand(app, context);
   AddSimCommand(app, context);
   AddViewsCommand(app, context);
+  AddRelposeCommand(app, context);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

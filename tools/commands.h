@@ -16,5 +16,6 @@ void AddCheckCommand(CLI::App& app, CommandContext& context);
 void AddFloorplanCommand(CLI::App& app, CommandContext& context);
 void AddSimCommand(CLI::App& app, CommandContext& context);
 void AddViewsCommand(CLI::App& app, CommandContext& context);
+void AddRelposeCommand(CLI::App& app, CommandContext& context);
 
 }  // namespace camnav::tools

@@ -1,0 +1,203 @@
+#include "core/geometry/two_view.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Geometry>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+namespace camnav {
+namespace {
+
+// Gauss-Newton on the Sampson errors over (rotation, translation direction), the rotation
+// updated on the left by a small angle-axis, the translation kept on the unit sphere.
+void RefineSampson(const std::vector<Eigen::Vector3d>& x1, const std::vector<Eigen::Vector3d>& x2,
+                   Eigen::Matrix3d& rotation, Eigen::Vector3d& translation) {
+  auto residuals = [&](const Eigen::Matrix3d& r, const Eigen::Vector3d& t) {
+    const Eigen::Matrix3d e = Skew(t) * r;
+    Eigen::VectorXd res(static_cast<Eigen::Index>(x1.size()));
+    for (size_t i = 0; i < x1.size(); ++i) {
+      res[static_cast<Eigen::Index>(i)] = SampsonDistance(e, x1[i], x2[i]);
+    }
+    return res;
+  };
+  double lambda = 1e-3;
+  Eigen::VectorXd res = residuals(rotation, translation);
+  double cost = res.squaredNorm();
+  for (int iter = 0; iter < 30; ++iter) {
+    // Tangent basis of the translation's sphere.
+    Eigen::Vector3d b1 = translation.unitOrthogonal();
+    Eigen::Vector3d b2 = translation.cross(b1);
+    const double h = 1e-7;
+    Eigen::MatrixXd jac(res.size(), 5);
+    for (int k = 0; k < 5; ++k) {
+      Eigen::Matrix3d r = rotation;
+      Eigen::Vector3d t = translation;
+      if (k < 3) {
+        r = Eigen::AngleAxisd(h, Eigen::Vector3d::Unit(k)).toRotationMatrix() * rotation;
+      } else {
+        t = (translation + h * (k == 3 ? b1 : b2)).normalized();
+      }
+      jac.col(k) = (residuals(r, t) - res) / h;
+    }
+    const Eigen::MatrixXd jtj = jac.transpose() * jac;
+    const Eigen::VectorXd jtr = jac.transpose() * res;
+    bool accepted = false;
+    double decrease = 0.0;
+    for (int tries = 0; tries < 10 && !accepted; ++tries) {
+      Eigen::MatrixXd a = jtj;
+      a.diagonal() *= (1.0 + lambda);
+      const Eigen::VectorXd step = a.ldlt().solve(-jtr);
+      const Eigen::Vector3d w = step.head<3>();
+      const Eigen::Matrix3d r =
+          (w.norm() > 0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix()
+                        : Eigen::Matrix3d::Identity()) *
+          rotation;
+      const Eigen::Vector3d t = (translation + step[3] * b1 + step[4] * b2).normalized();
+      const Eigen::VectorXd new_res = residuals(r, t);
+      const double new_cost = new_res.squaredNorm();
+      if (new_cost < cost) {
+        rotation = r;
+        translation = t;
+        res = new_res;
+        decrease = cost - new_cost;
+        cost = new_cost;
+        lambda = std::max(1e-9, lambda / 10);
+        accepted = true;
+      } else {
+        lambda *= 10;
+      }
+    }
+    if (!accepted || decrease <= 1e-10 * cost) return;
+  }
+}
+
+}  // namespace
+
+std::optional<std::string> RelativePoseOptions::Check() const {
+  if (!(ransac_threshold_px > 0)) return "ransac_threshold_px must be > 0";
+  if (!(confidence > 0 && confidence < 1)) return "confidence must be in (0, 1)";
+  if (max_iterations < 1) return "max_iterations must be >= 1";
+  if (min_inliers < 5) return "min_inliers must be >= 5";
+  return std::nullopt;
+}
+
+Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d s;
+  s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return s;
+}
+
+double SampsonDistance(const Eigen::Matrix3d& e, const Eigen::Vector3d& x1,
+                       const Eigen::Vector3d& x2) {
+  const Eigen::Vector3d ex1 = e * x1;
+  const Eigen::Vector3d etx2 = e.transpose() * x2;
+  const double num = x2.dot(ex1);
+  const double den =
+      ex1.x() * ex1.x() + ex1.y() * ex1.y() + etx2.x() * etx2.x() + etx2.y() * etx2.y();
+  return den > 0 ? num / std::sqrt(den) : 0.0;
+}
+
+double RotationAngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  const double c = std::clamp(((a.transpose() * b).trace() - 1.0) / 2.0, -1.0, 1.0);
+  return std::acos(c) * 180.0 / M_PI;
+}
+
+double DirectionAngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const double c = std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0);
+  return std::acos(c) * 180.0 / M_PI;
+}
+
+RelativePose EstimateRelativePose(const std::vector<Eigen::Vector2d>& pixels1, const Intrinsics& k1,
+                                  const std::vector<Eigen::Vector2d>& pixels2, const Intrinsics& k2,
+                                  const RelativePoseOptions& options) {
+  RelativePose out;
+  out.matches = static_cast<int>(std::min(pixels1.size(), pixels2.size()));
+  if (const auto bad = options.Check()) {
+    out.failure = "BAD_OPTIONS";
+    out.message = *bad;
+    return out;
+  }
+  if (pixels1.size() != pixels2.size() || out.matches < std::max(5, options.min_inliers)) {
+    out.failure = "TOO_FEW_MATCHES";
+    out.message = std::to_string(out.matches) + " matches, at least " +
+                  std::to_string(std::max(5, options.min_inliers)) + " needed";
+    return out;
+  }
+  std::vector<Eigen::Vector3d> x1, x2;
+  std::vector<cv::Point2d> n1, n2;
+  for (size_t i = 0; i < pixels1.size(); ++i) {
+    x1.push_back(RayThroughPixel(k1, pixels1[i]));
+    x2.push_back(RayThroughPixel(k2, pixels2[i]));
+    n1.emplace_back(x1.back().x(), x1.back().y());
+    n2.emplace_back(x2.back().x(), x2.back().y());
+  }
+  const double focal = 0.25 * (k1.fx + k1.fy + k2.fx + k2.fy);
+  const double threshold = options.ransac_threshold_px / focal;
+  cv::Mat mask;
+  const cv::Mat e =
+      cv::findEssentialMat(n1, n2, cv::Mat::eye(3, 3, CV_64F), cv::RANSAC, options.confidence,
+                           threshold, options.max_iterations, mask);
+  if (e.rows != 3 || e.cols != 3) {
+    // Several solutions stacked (3k x 3) happen only for degenerate sets; take none.
+    out.failure = "NO_ESSENTIAL_MATRIX";
+    out.message = "RANSAC found no essential matrix";
+    return out;
+  }
+  cv::Mat r_cv, t_cv;
+  int good = cv::recoverPose(e, n1, n2, cv::Mat::eye(3, 3, CV_64F), r_cv, t_cv, mask);
+  Eigen::Matrix3d r;
+  Eigen::Vector3d t;
+  cv::cv2eigen(r_cv, r);
+  cv::cv2eigen(t_cv, t);
+  std::vector<Eigen::Vector3d> in1, in2;
+  out.inlier_mask.assign(pixels1.size(), false);
+  for (size_t i = 0; i < pixels1.size(); ++i) {
+    if (mask.at<uint8_t>(static_cast<int>(i))) {
+      out.inlier_mask[i] = true;
+      in1.push_back(x1[i]);
+      in2.push_back(x2[i]);
+    }
+  }
+  if (good < options.min_inliers) {
+    out.failure = "TOO_FEW_INLIERS";
+    out.message = std::to_string(good) + " inliers in front of both cameras, at least " +
+                  std::to_string(options.min_inliers) + " needed";
+    return out;
+  }
+  if (options.refine) {
+    // Refine, then take again every match the refined model explains, a few times: RANSAC's
+    // model is only as good as its best minimal sample.
+    for (int round = 0; round < 3; ++round) {
+      RefineSampson(in1, in2, r, t);
+      const Eigen::Matrix3d e_refined = Skew(t) * r;
+      in1.clear();
+      in2.clear();
+      for (size_t i = 0; i < x1.size(); ++i) {
+        out.inlier_mask[i] = std::abs(SampsonDistance(e_refined, x1[i], x2[i])) < threshold;
+        if (out.inlier_mask[i]) {
+          in1.push_back(x1[i]);
+          in2.push_back(x2[i]);
+        }
+      }
+      if (static_cast<int>(in1.size()) < options.min_inliers) break;
+    }
+    good = static_cast<int>(in1.size());
+  }
+  const Eigen::Matrix3d essential = Skew(t) * r;
+  std::vector<double> errors;
+  for (size_t i = 0; i < in1.size(); ++i) {
+    errors.push_back(std::abs(SampsonDistance(essential, in1[i], in2[i])) * focal);
+  }
+  std::nth_element(errors.begin(), errors.begin() + static_cast<long>(errors.size() / 2),
+                   errors.end());
+  out.ok = true;
+  out.rotation = r;
+  out.translation = t.normalized();
+  out.inliers = good;
+  out.median_error_px = errors[errors.size() / 2];
+  return out;
+}
+
+}  // namespace camnav

@@ -1,0 +1,54 @@
+// Relative pose of two cameras with different intrinsics from matched pixels (iSAT section 4.2):
+// pixels are undistorted and normalised with each camera's own intrinsics, the essential matrix
+// is found by RANSAC (5-point), decomposed by SVD with the cheirality check, then refined on its
+// inliers by minimising the Sampson error.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/geometry/camera.h"
+
+namespace camnav {
+
+struct RelativePoseOptions {
+  double ransac_threshold_px = 1.0;  // epipolar distance, in pixels of the mean focal length
+  double confidence = 0.9999;
+  int max_iterations = 10000;
+  int min_inliers = 15;
+  bool refine = true;  // Sampson-error refinement of R, t on the RANSAC inliers
+
+  std::optional<std::string> Check() const;
+};
+
+struct RelativePose {
+  bool ok = false;
+  std::string failure;  // TOO_FEW_MATCHES, NO_ESSENTIAL_MATRIX, TOO_FEW_INLIERS, BAD_OPTIONS
+  std::string message;
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  // cam2_from_cam1
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();   // unit length, cam2 frame
+  int matches = 0;
+  int inliers = 0;
+  std::vector<bool> inlier_mask;
+  double median_error_px = 0.0;  // Sampson distance of the inliers, in pixels
+};
+
+// point_in_cam2 = rotation * point_in_cam1 + s * translation for some s > 0.
+RelativePose EstimateRelativePose(const std::vector<Eigen::Vector2d>& pixels1, const Intrinsics& k1,
+                                  const std::vector<Eigen::Vector2d>& pixels2, const Intrinsics& k2,
+                                  const RelativePoseOptions& options = {});
+
+// Sampson distance of a normalised correspondence under E (first-order geometric error).
+double SampsonDistance(const Eigen::Matrix3d& essential, const Eigen::Vector3d& x1,
+                       const Eigen::Vector3d& x2);
+
+Eigen::Matrix3d Skew(const Eigen::Vector3d& v);
+
+// Angle in degrees between two rotations, and between two directions.
+double RotationAngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b);
+double DirectionAngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
+
+}  // namespace camnav

@@ -1,0 +1,122 @@
+#include "core/geometry/two_view.h"
+
+#include <random>
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
+#include "core/geometry/camera.h"
+#include "core/geometry/rigid3.h"
+
+namespace camnav {
+namespace {
+
+struct Pair {
+  std::vector<Eigen::Vector2d> p1, p2;
+  Eigen::Matrix3d r;
+  Eigen::Vector3d t;
+};
+
+// Random points in front of two cameras with different intrinsics; `noise_px` Gaussian noise
+// on the pixels of both, `outliers` of them replaced by random pixels.
+Pair MakePair(const Intrinsics& k1, const Intrinsics& k2, double noise_px, double outlier_share,
+              uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::normal_distribution<double> n(0.0, noise_px > 0 ? noise_px : 1.0);
+  Pair out;
+  out.r = Eigen::AngleAxisd(0.35, Eigen::Vector3d(0.2, 1.0, 0.1).normalized()).toRotationMatrix();
+  const Eigen::Vector3d c2(1.5, 0.2, 0.4);  // camera 2's centre in camera 1's frame
+  out.t = -(out.r * c2);
+  while (out.p1.size() < 300) {
+    const Eigen::Vector3d x(3 * u(rng), 2 * u(rng), 6 + 3 * u(rng));
+    const auto a = ProjectToPixel(k1, x);
+    const auto b = ProjectToPixel(k2, out.r * x + out.t);
+    if (!a || !b || !k1.Contains(*a) || !k2.Contains(*b)) continue;
+    Eigen::Vector2d pa = *a, pb = *b;
+    if (noise_px > 0) {
+      pa += Eigen::Vector2d(n(rng), n(rng));
+      pb += Eigen::Vector2d(n(rng), n(rng));
+    }
+    if (std::uniform_real_distribution<double>(0, 1)(rng) < outlier_share) {
+      pb = Eigen::Vector2d((u(rng) + 1) * 0.5 * k2.width, (u(rng) + 1) * 0.5 * k2.height);
+    }
+    out.p1.push_back(pa);
+    out.p2.push_back(pb);
+  }
+  return out;
+}
+
+Intrinsics Phone() { return Intrinsics::FromFieldOfView(1280, 720, 66); }
+Intrinsics Cctv() {
+  Intrinsics k = Intrinsics::FromFieldOfView(1920, 1080, 90);
+  k.cx = 950;
+  k.cy = 548;
+  k.distortion = {-0.08, 0.01, 0.0005, -0.0003, 0};
+  return k;
+}
+
+TEST(RelativePose, ExactCorrespondencesGiveThePose) {
+  const Pair p = MakePair(Phone(), Cctv(), 0.0, 0.0, 1);
+  const RelativePose pose = EstimateRelativePose(p.p1, Phone(), p.p2, Cctv());
+  ASSERT_TRUE(pose.ok) << pose.failure << ": " << pose.message;
+  EXPECT_LT((pose.rotation - p.r).norm(), 1e-6);
+  EXPECT_LT((pose.translation - p.t.normalized()).norm(), 1e-6);
+  EXPECT_EQ(pose.inliers, 300);
+}
+
+TEST(RelativePose, NoiseAndOutliersStayWithinBounds) {
+  const Pair p = MakePair(Phone(), Cctv(), 0.7, 0.3, 2);
+  const RelativePose pose = EstimateRelativePose(p.p1, Phone(), p.p2, Cctv());
+  ASSERT_TRUE(pose.ok) << pose.message;
+  EXPECT_LT(RotationAngleDeg(pose.rotation, p.r), 0.2);
+  EXPECT_LT(DirectionAngleDeg(pose.translation, p.t), 1.0);
+  EXPECT_GT(pose.inliers, 140);  // of about 210 true matches, noise 0.7 px, threshold 1 px
+  EXPECT_LT(pose.median_error_px, 1.0);
+}
+
+TEST(RelativePose, RefusesTooFewMatches) {
+  const Pair p = MakePair(Phone(), Cctv(), 0.0, 0.0, 3);
+  const std::vector<Eigen::Vector2d> a(p.p1.begin(), p.p1.begin() + 10);
+  const std::vector<Eigen::Vector2d> b(p.p2.begin(), p.p2.begin() + 10);
+  const RelativePose pose = EstimateRelativePose(a, Phone(), b, Cctv());
+  EXPECT_FALSE(pose.ok);
+  EXPECT_EQ(pose.failure, "TOO_FEW_MATCHES");
+}
+
+TEST(RelativePose, RefusesPureNoise) {
+  Pair p = MakePair(Phone(), Cctv(), 0.0, 1.0, 4);  // every match an outlier
+  const RelativePose pose = EstimateRelativePose(p.p1, Phone(), p.p2, Cctv());
+  EXPECT_FALSE(pose.ok && pose.inliers > 60) << pose.inliers << " inliers from noise";
+}
+
+TEST(RelativePose, RefusesBadOptions) {
+  const Pair p = MakePair(Phone(), Cctv(), 0.0, 0.0, 5);
+  RelativePoseOptions options;
+  options.confidence = 2.0;
+  const RelativePose pose = EstimateRelativePose(p.p1, Phone(), p.p2, Cctv(), options);
+  EXPECT_EQ(pose.failure, "BAD_OPTIONS");
+}
+
+TEST(RelativePose, SampsonDistanceIsZeroOnTheEpipolarLine) {
+  const Eigen::Matrix3d r = CamFromFloorRotation(10, 5, 0);
+  const Eigen::Vector3d t(0.3, 0.1, -1.0);
+  const Eigen::Matrix3d e = Skew(t) * r;
+  const Eigen::Vector3d x(0.4, -0.2, 3.0);
+  const Eigen::Vector3d y = r * x + t;
+  EXPECT_NEAR(SampsonDistance(e, x / x.z(), y / y.z()), 0.0, 1e-12);
+  EXPECT_GT(std::abs(SampsonDistance(e, x / x.z(), y / y.z() + Eigen::Vector3d(0.01, 0, 0))), 1e-4);
+}
+
+TEST(Geometry, RayThroughPixelInvertsProjection) {
+  const Intrinsics k = Cctv();
+  for (const Eigen::Vector3d& x :
+       {Eigen::Vector3d(0.5, -0.3, 2.0), Eigen::Vector3d(-1, 0.6, 1.5)}) {
+    const auto px = ProjectToPixel(k, x);
+    ASSERT_TRUE(px);
+    EXPECT_LT((RayThroughPixel(k, *px) - x / x.z()).norm(), 1e-9);
+  }
+}
+
+}  // namespace
+}  // namespace camnav

@@ -29,7 +29,7 @@ include(CamnavTargets)
 
 # ---- dependencies (Debian 12 packages, see scripts/install-deps) ------------------------------
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d videoio)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(Boost 1.81 EXACT REQUIRED)
 find_package(Threads REQUIRED)

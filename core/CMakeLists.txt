@@ -18,3 +18,9 @@ camnav_core_layer(features
   SOURCES features/features.cc features/image_pair.cc
   DEPS geometry
   LIBS opencv_core opencv_imgproc opencv_features2d)
+
+# The camera-anchored fix: camera selection, POI detection, the iSAT chain and the anchor method.
+camnav_core_layer(locate
+  SOURCES locate/anchor.cc
+  DEPS features building
+  LIBS opencv_calib3d)

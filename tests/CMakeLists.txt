@@ -81,3 +81,8 @@ camnav_executable(camnav_data_tests SOURCES data/strecha_intrinsics_test.cc
   LIBS camnav_core_features nlohmann_json::nlohmann_json opencv_imgcodecs GTest::gtest_main)
 target_compile_definitions(camnav_data_tests PRIVATE CAMNAV_SHARED_DATA="${CAMNAV_SHARED_DATA}")
 gtest_discover_tests(camnav_data_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 600)
+
+add_test(NAME camnav_eval_smoke
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/eval_smoke_test.py
+                 $<TARGET_FILE:camnav> ${PROJECT_SOURCE_DIR})
+set_tests_properties(camnav_eval_smoke PROPERTIES LABELS integration TIMEOUT 900)

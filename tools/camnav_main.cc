@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   AddSimCommand(app, context);
   AddViewsCommand(app, context);
   AddRelposeCommand(app, context);
+  AddLocateCommand(app, context);
+  AddEvalCommand(app, context);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -116,7 +116,7 @@ class Simulation {
         out_(std::move(out)),
         jobs_(jobs) {}
 
-  int Run();
+  int Run(std::ostream& report);
 
  private:
   void BuildStyle();
@@ -480,7 +480,7 @@ void Simulation::WriteBuilding() {
   std::ofstream(fs::path(out_) / "building.json") << doc.dump(1) << "\n";
 }
 
-int Simulation::Run() {
+int Simulation::Run(std::ostream& report) {
   fs::create_directories(out_);
   BuildStyle();
   LayOutTimeline();
@@ -494,14 +494,15 @@ int Simulation::Run() {
   manifest["warnings"] = warnings_;
   std::ofstream(fs::path(out_) / "manifest.json") << manifest.dump(2) << "\n";
   for (const auto& w : warnings_) std::cerr << "sim: warning: " << w << "\n";
-  std::cout << "wrote " << out_ << ": " << frames_.size() << " phone frames in "
-            << sequences_.size() << " sequences, " << manifest["cameras"].size() << " cameras over "
-            << duration_ << " s\n";
+  report << "wrote " << out_ << ": " << frames_.size() << " phone frames in " << sequences_.size()
+         << " sequences, " << manifest["cameras"].size() << " cameras over " << duration_ << " s\n";
   return kOk;
 }
 
+}  // namespace
+
 int RunSim(const std::string& scenario_path, const std::string& out, std::optional<uint64_t> seed,
-           int jobs) {
+           int jobs, std::ostream& report) {
   const auto loaded = config::LoadScenarioFile(scenario_path);
   for (const auto& w : loaded.warnings) std::cerr << "warning: " << w.ToString() << "\n";
   if (!loaded.scenario) {
@@ -532,10 +533,8 @@ int RunSim(const std::string& scenario_path, const std::string& out, std::option
     }
   }
   Simulation sim(spec, building.building, *floor, seed.value_or(spec.seed), out, jobs);
-  return sim.Run();
+  return sim.Run(report);
 }
-
-}  // namespace
 
 void AddSimCommand(CLI::App& app, CommandContext& context) {
   auto* cmd = app.add_subcommand("sim", "Render a scenario: camera footage, phone frames, truth");
@@ -550,7 +549,7 @@ void AddSimCommand(CLI::App& app, CommandContext& context) {
   cmd->add_option("--seed", args->seed, "Random seed (default: the scenario's)");
   cmd->add_option("--jobs", args->jobs, "Threads to render with")->check(CLI::Range(1, 64));
   cmd->callback([&context, args] {
-    context.exit_code = RunSim(args->scenario, args->out, args->seed, args->jobs);
+    context.exit_code = RunSim(args->scenario, args->out, args->seed, args->jobs, std::cout);
   });
 }
 

@@ -1,6 +1,11 @@
 // The subcommands of `camnav`; each adds itself to the CLI and sets the exit code it ends with.
 #pragma once
 
+#include <cstdint>
+#include <optional>
+#include <ostream>
+#include <string>
+
 #include <CLI/CLI.hpp>
 
 namespace camnav::tools {
@@ -12,10 +17,17 @@ struct CommandContext {
   int exit_code = kOk;
 };
 
+// Renders a scenario into `out` (camnav sim); also what camnav eval renders with. The summary
+// line goes to `report`.
+int RunSim(const std::string& scenario_path, const std::string& out, std::optional<uint64_t> seed,
+           int jobs, std::ostream& report);
+
 void AddCheckCommand(CLI::App& app, CommandContext& context);
 void AddFloorplanCommand(CLI::App& app, CommandContext& context);
 void AddSimCommand(CLI::App& app, CommandContext& context);
 void AddViewsCommand(CLI::App& app, CommandContext& context);
 void AddRelposeCommand(CLI::App& app, CommandContext& context);
+void AddLocateCommand(CLI::App& app, CommandContext& context);
+void AddEvalCommand(CLI::App& app, CommandContext& context);
 
 }  // namespace camnav::tools

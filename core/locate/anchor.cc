@@ -1,0 +1,287 @@
+#include "core/locate/anchor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include <Eigen/Dense>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/geometry/camera.h"
+
+namespace camnav {
+namespace {
+
+// Intersects the ray of `pixel` from camera `cam` with the POI's plane; empty when parallel,
+// behind the camera, or outside the POI's rectangle (with a 10 % margin).
+std::optional<Eigen::Vector3d> PointOnPoi(const Camera& cam, const Poi& poi,
+                                          const Eigen::Vector2d& pixel) {
+  const Rigid3d floor_from_cam = cam.cam_from_floor->Inverse();
+  const Eigen::Vector3d ray = floor_from_cam.rotation * RayThroughPixel(cam.intrinsics, pixel);
+  const Eigen::Vector3d& n = poi.plane->normal_in_floor;
+  const double denom = n.dot(ray);
+  if (std::abs(denom) < 1e-9) return std::nullopt;
+  const double lambda = n.dot(poi.position_in_floor - cam.position_in_floor) / denom;
+  if (lambda <= 0) return std::nullopt;
+  const Eigen::Vector3d p = cam.position_in_floor + lambda * ray;
+  const Eigen::Vector3d right = poi.plane->up_in_floor.cross(n);
+  const Eigen::Vector3d d = p - poi.position_in_floor;
+  if (std::abs(d.dot(right)) > 0.55 * poi.plane->width_m ||
+      std::abs(d.dot(poi.plane->up_in_floor)) > 0.55 * poi.plane->height_m) {
+    return std::nullopt;
+  }
+  return p;
+}
+
+}  // namespace
+
+std::optional<std::string> LocateOptions::Check() const {
+  if (auto bad = phone_features.Check()) return "phone_features: " + *bad;
+  if (auto bad = matching.Check()) return "matching: " + *bad;
+  if (min_inliers < 6) return "min_inliers must be >= 6";
+  if (!(ransac_reprojection_px > 0)) return "ransac_reprojection_px must be > 0";
+  if (ransac_iterations < 10) return "ransac_iterations must be >= 10";
+  if (!(max_median_reprojection_px > 0)) return "max_median_reprojection_px must be > 0";
+  if (!(max_position_sigma_m > 0)) return "max_position_sigma_m must be > 0";
+  if (!(min_appearance_ncc >= -1 && min_appearance_ncc <= 1)) {
+    return "min_appearance_ncc must be in [-1, 1]";
+  }
+  return std::nullopt;
+}
+
+double HeadingDeg(const Rigid3d& cam_from_floor) {
+  const Eigen::Vector3d forward = cam_from_floor.rotation.row(2).transpose();
+  return std::atan2(forward.y(), forward.x()) * 180.0 / M_PI;
+}
+
+std::vector<PoiAnchors> BuildPoiAnchors(const Building& b, size_t camera, const cv::Mat& frame,
+                                        const FeatureOptions& options) {
+  std::vector<PoiAnchors> out;
+  const Camera& cam = b.cameras()[camera];
+  if (!cam.cam_from_floor || frame.empty()) return out;
+  for (size_t p = 0; p < b.pois().size(); ++p) {
+    const Poi& poi = b.pois()[p];
+    if (!poi.plane) continue;
+    for (const PoiView& view : poi.views) {
+      if (view.camera != camera) continue;
+      cv::Mat mask = cv::Mat::zeros(frame.size(), CV_8UC1);
+      std::vector<cv::Point> polygon;
+      for (const auto& q : view.region_px) {
+        polygon.emplace_back(static_cast<int>(std::lround(q.x())),
+                             static_cast<int>(std::lround(q.y())));
+      }
+      cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{polygon}, cv::Scalar(255));
+      // Grow the region a little: admins draw it tight, and features need their neighbourhood.
+      cv::dilate(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(9, 9)));
+      FeatureOptions region = options;
+      region.grid_cols = region.grid_rows = 3;
+      const Features f = ExtractFeatures(frame, region, mask);
+      PoiAnchors anchors;
+      if (frame.channels() == 3) {
+        cv::cvtColor(frame, anchors.frame, cv::COLOR_BGR2GRAY);
+      } else {
+        anchors.frame = frame;
+      }
+      anchors.camera = camera;
+      anchors.poi = p;
+      anchors.features.type = f.type;
+      std::vector<int> keep;
+      for (size_t i = 0; i < f.size(); ++i) {
+        const auto& pt = f.keypoints[i].pt;
+        if (auto x = PointOnPoi(cam, poi, Eigen::Vector2d(pt.x, pt.y))) {
+          anchors.points_in_floor.push_back(*x);
+          keep.push_back(static_cast<int>(i));
+        }
+      }
+      if (keep.empty()) continue;
+      anchors.features.descriptors.create(static_cast<int>(keep.size()), f.descriptors.cols,
+                                          f.descriptors.type());
+      for (size_t k = 0; k < keep.size(); ++k) {
+        anchors.features.keypoints.push_back(f.keypoints[static_cast<size_t>(keep[k])]);
+        f.descriptors.row(keep[k]).copyTo(anchors.features.descriptors.row(static_cast<int>(k)));
+      }
+      out.push_back(std::move(anchors));
+    }
+  }
+  return out;
+}
+
+double PoiAppearanceNcc(const Building& b, const PoiAnchors& anchors, const cv::Mat& phone_image,
+                        const Intrinsics& k, const Rigid3d& cam_from_floor) {
+  const Poi& poi = b.pois()[anchors.poi];
+  const Camera& cam = b.cameras()[anchors.camera];
+  if (!poi.plane || !cam.cam_from_floor || anchors.frame.empty() || phone_image.empty()) return -1;
+  std::vector<cv::Point2f> in_camera, in_phone;
+  for (const auto& corner : poi.plane->Corners(poi.position_in_floor)) {
+    const auto a = ProjectToPixel(cam.intrinsics, *cam.cam_from_floor * corner);
+    const auto p = ProjectToPixel(k, cam_from_floor * corner);
+    if (!a || !p) return -1;
+    in_camera.emplace_back(static_cast<float>(a->x()), static_cast<float>(a->y()));
+    in_phone.emplace_back(static_cast<float>(p->x()), static_cast<float>(p->y()));
+  }
+  const cv::Mat h = cv::getPerspectiveTransform(in_camera, in_phone);
+  cv::Mat warped;
+  cv::warpPerspective(anchors.frame, warped, h, phone_image.size(), cv::INTER_LINEAR,
+                      cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::Mat mask = cv::Mat::zeros(phone_image.size(), CV_8UC1);
+  std::vector<cv::Point> quad;
+  for (const auto& q : in_phone) quad.emplace_back(cvRound(q.x), cvRound(q.y));
+  cv::fillConvexPoly(mask, quad, cv::Scalar(255));
+  // Only where the camera's frame covers the POI too.
+  cv::Mat covered;
+  cv::warpPerspective(cv::Mat(anchors.frame.size(), CV_8UC1, cv::Scalar(255)), covered, h,
+                      phone_image.size(), cv::INTER_NEAREST);
+  mask &= covered;
+  if (cv::countNonZero(mask) < 200) return -1;
+  // Compare at the coarser of the two resolutions, blurred, so that sampling does not count.
+  cv::Mat a, c;
+  cv::GaussianBlur(phone_image, a, cv::Size(0, 0), 2.0);
+  cv::GaussianBlur(warped, c, cv::Size(0, 0), 2.0);
+  cv::Mat af, cf;
+  a.convertTo(af, CV_64F);
+  c.convertTo(cf, CV_64F);
+  cv::Scalar ma, sa, mc, sc;
+  cv::meanStdDev(af, ma, sa, mask);
+  cv::meanStdDev(cf, mc, sc, mask);
+  if (sa[0] < 1e-6 || sc[0] < 1e-6) return -1;
+  cv::Mat prod = (af - ma[0]).mul(cf - mc[0]);
+  const double cov = cv::mean(prod, mask)[0];
+  return cov / (sa[0] * sc[0]);
+}
+
+Fix LocateAnchor(const Building& b, const cv::Mat& phone_image, const Features& phone,
+                 const Intrinsics& k, const std::vector<PoiAnchors>& anchors,
+                 const LocateOptions& options) {
+  Fix fix;
+  fix.method = "anchor";
+  if (const auto bad = options.Check()) {
+    fix.failure = "BAD_INPUT";
+    fix.message = *bad;
+    return fix;
+  }
+  std::vector<cv::Point3d> object;
+  std::vector<cv::Point2d> image;
+  std::vector<std::pair<size_t, size_t>> source;  // (anchors index, camera) per correspondence
+  for (size_t a = 0; a < anchors.size(); ++a) {
+    for (const Match& m : MatchFeatures(phone, anchors[a].features, options.matching)) {
+      const auto& x = anchors[a].points_in_floor[static_cast<size_t>(m.train)];
+      object.emplace_back(x.x(), x.y(), x.z());
+      const auto& pt = phone.keypoints[static_cast<size_t>(m.query)].pt;
+      image.emplace_back(pt.x, pt.y);
+      source.emplace_back(a, anchors[a].camera);
+    }
+  }
+  fix.matches = static_cast<int>(object.size());
+  if (fix.matches < options.min_inliers) {
+    fix.failure = "NO_POI_MATCH";
+    fix.message = std::to_string(fix.matches) + " matches with the cameras' POIs, at least " +
+                  std::to_string(options.min_inliers) + " needed";
+    return fix;
+  }
+  cv::Mat camera_matrix;
+  cv::eigen2cv(k.K(), camera_matrix);
+  const cv::Mat dist(1, 5, CV_64F, const_cast<double*>(k.distortion.data()));
+  cv::Mat rvec, tvec;
+  std::vector<int> inliers;
+  const bool solved = cv::solvePnPRansac(
+      object, image, camera_matrix, dist, rvec, tvec, false, options.ransac_iterations,
+      static_cast<float>(options.ransac_reprojection_px), 0.999, inliers, cv::SOLVEPNP_SQPNP);
+  if (!solved || static_cast<int>(inliers.size()) < options.min_inliers) {
+    fix.failure = "TOO_FEW_INLIERS";
+    fix.message = std::to_string(inliers.size()) + " of " + std::to_string(fix.matches) +
+                  " matches agree on a pose, at least " + std::to_string(options.min_inliers) +
+                  " needed";
+    return fix;
+  }
+  std::vector<cv::Point3d> in_object;
+  std::vector<cv::Point2d> in_image;
+  std::map<size_t, int> per_anchor;
+  for (int i : inliers) {
+    in_object.push_back(object[static_cast<size_t>(i)]);
+    in_image.push_back(image[static_cast<size_t>(i)]);
+    ++per_anchor[source[static_cast<size_t>(i)].first];
+  }
+  cv::solvePnPRefineLM(in_object, in_image, camera_matrix, dist, rvec, tvec);
+  cv::Mat r_cv;
+  cv::Rodrigues(rvec, r_cv);
+  Eigen::Matrix3d r;
+  Eigen::Vector3d t;
+  cv::cv2eigen(r_cv, r);
+  cv::cv2eigen(tvec, t);
+  fix.cam_from_floor = {r, t};
+  // Reprojection errors and the Jacobian for the covariance.
+  std::vector<cv::Point2d> projected;
+  cv::Mat jacobian;
+  cv::projectPoints(in_object, rvec, tvec, camera_matrix, dist, projected, jacobian);
+  std::vector<double> errors;
+  for (size_t i = 0; i < projected.size(); ++i) {
+    errors.push_back(std::hypot(projected[i].x - in_image[i].x, projected[i].y - in_image[i].y));
+  }
+  std::vector<double> sorted = errors;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
+                   sorted.end());
+  fix.median_reprojection_px = sorted[sorted.size() / 2];
+  fix.inliers = static_cast<int>(inliers.size());
+  // Covariance of (rvec, tvec) ~ sigma^2 (J^T J)^-1, then of the centre C = -R^T t, numerically.
+  Eigen::MatrixXd j(jacobian.rows, 6);
+  for (int row = 0; row < jacobian.rows; ++row) {
+    for (int col = 0; col < 6; ++col) j(row, col) = jacobian.at<double>(row, col);
+  }
+  double sigma2 = 0.0;
+  for (double e : errors) sigma2 += e * e;
+  sigma2 /= std::max<double>(1.0, static_cast<double>(2 * errors.size()) - 6.0);
+  const Eigen::Matrix<double, 6, 6> jtj = (j.transpose() * j);
+  const Eigen::Matrix<double, 6, 6> cov_pose = sigma2 * jtj.inverse();
+  auto centre = [&](const Eigen::Matrix<double, 6, 1>& x) {
+    cv::Mat rv = (cv::Mat_<double>(3, 1) << x[0], x[1], x[2]);
+    cv::Mat rm;
+    cv::Rodrigues(rv, rm);
+    Eigen::Matrix3d re;
+    cv::cv2eigen(rm, re);
+    return Eigen::Vector3d(-(re.transpose() * x.tail<3>()));
+  };
+  Eigen::Matrix<double, 6, 1> x0;
+  x0 << rvec.at<double>(0), rvec.at<double>(1), rvec.at<double>(2), t;
+  Eigen::Matrix<double, 3, 6> jc;
+  for (int c = 0; c < 6; ++c) {
+    Eigen::Matrix<double, 6, 1> dx = Eigen::Matrix<double, 6, 1>::Zero();
+    dx[c] = 1e-6;
+    jc.col(c) = (centre(x0 + dx) - centre(x0 - dx)) / 2e-6;
+  }
+  fix.position_covariance = jc * cov_pose * jc.transpose();
+  fix.position_in_floor = centre(x0);
+  fix.heading_deg = HeadingDeg(fix.cam_from_floor);
+  const auto best =
+      std::max_element(per_anchor.begin(), per_anchor.end(),
+                       [](const auto& a, const auto& c) { return a.second < c.second; });
+  fix.camera = anchors[best->first].camera;
+  fix.poi = anchors[best->first].poi;
+  fix.floor = b.pois()[*fix.poi].floor;
+  fix.area = b.AreaAt(fix.floor, fix.position_in_floor.head<2>());
+  const double sigma = std::sqrt(std::max(0.0, fix.position_covariance.trace()));
+  if (fix.median_reprojection_px > options.max_median_reprojection_px) {
+    fix.failure = "WEAK_GEOMETRY";
+    fix.message = "median reprojection error " + std::to_string(fix.median_reprojection_px) +
+                  " px is over the limit";
+    return fix;
+  }
+  if (!std::isfinite(sigma) || sigma > options.max_position_sigma_m) {
+    fix.failure = "WEAK_GEOMETRY";
+    fix.message = "position uncertain by " + std::to_string(sigma) + " m (1 sigma)";
+    return fix;
+  }
+  fix.appearance_ncc =
+      PoiAppearanceNcc(b, anchors[best->first], phone_image, k, fix.cam_from_floor);
+  if (fix.appearance_ncc < options.min_appearance_ncc) {
+    fix.failure = "APPEARANCE_MISMATCH";
+    fix.message = "what the phone sees does not look like " + b.pois()[*fix.poi].id + " seen by " +
+                  b.cameras()[*fix.camera].id + " (NCC " + std::to_string(fix.appearance_ncc) + ")";
+    return fix;
+  }
+  fix.ok = true;
+  return fix;
+}
+
+}  // namespace camnav

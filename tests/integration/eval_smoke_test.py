@@ -1,0 +1,49 @@
+#!/usr/bin/env python3
+"""camnav eval end to end on a small rendered scenario: three frames showing a POI a camera
+sees and one showing a look-alike sign that no camera sees. Fails when a frame with a POI gets
+no fix or a fix more than 0.5 m off, or when the look-alike gets any fix."""
+import json, os, shutil, subprocess, sys, tempfile
+
+CAMNAV, SRC = sys.argv[1], sys.argv[2]
+work = tempfile.mkdtemp()
+failures, passed = [], 0
+
+def check(cond, what):
+    global passed
+    if cond:
+        passed += 1
+    else:
+        failures.append(what)
+        print("FAIL:", what, file=sys.stderr)
+
+try:
+    r = subprocess.run([CAMNAV, "eval", "--json", "--work", work, "--scenario",
+                        os.path.join(SRC, "tests", "sim", "smoke-eval.scenario.json")],
+                       capture_output=True, text=True, timeout=900)
+    check(r.returncode == 0, "eval exits 0: " + r.stderr[-400:])
+    report = json.loads(r.stdout)
+    for case in report["cases"]:
+        name = case["sequence"]
+        if case["eligible"]:
+            check(case["fixed"], name + ": fixed (failure: %s)" % case["failure"])
+            if case["fixed"]:
+                check(case["error_m"] < 0.5, name + ": error %.3f m < 0.5 m" % case["error_m"])
+                check(case["heading_error_deg"] < 3.0, name + ": heading error %.2f deg" % case["heading_error_deg"])
+        else:
+            check(not case["fixed"], name + ": no fix without a camera's POI in view")
+    check(report["total"]["auto"]["false_fixes"] == 0, "no false fixes")
+    check(len(report["cases"]) == 4, "four cases scored")
+    # The table form works too and reuses the cached rendering.
+    r = subprocess.run([CAMNAV, "eval", "--work", work, "--scenario",
+                        os.path.join(SRC, "tests", "sim", "smoke-eval.scenario.json")],
+                       capture_output=True, text=True, timeout=300)
+    check(r.returncode == 0 and "TOTAL auto" in r.stdout, "table output")
+    check("rendering" not in r.stderr, "second run reuses the rendering")
+    r = subprocess.run([CAMNAV, "eval", "--work", work, "--method", "nonsense", "--scenario",
+                        os.path.join(SRC, "tests", "sim", "smoke-eval.scenario.json")],
+                       capture_output=True, text=True)
+    check(r.returncode == 2 and "--method" in r.stderr, "unknown method: exit 2")
+finally:
+    shutil.rmtree(work)
+print("%d passed, %d failed" % (passed, len(failures)))
+sys.exit(1 if failures else 0)

@@ -1,0 +1,315 @@
+// camnav eval --scenario S.scenario.json | --suite DIR [--method M ...] [--json]: renders the
+// scenarios (cached), runs the localization on every single-pose frame through the same code as
+// `camnav locate`, and scores it against the ground truth, which only this scorer reads.
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "config/building_loader.h"
+#include "config/scenario.h"
+#include "tools/commands.h"
+#include "tools/locate_pipeline.h"
+
+namespace camnav::tools {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct EvalArgs {
+  std::string scenario, suite, work, features = "brisk";
+  std::vector<std::string> methods{"auto"};
+  std::optional<uint64_t> seed;
+  bool json = false;
+  int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+};
+
+struct Attempt {
+  std::string scenario, sequence, method;
+  std::optional<double> distance_m, angle_deg;
+  bool eligible = false;  // a POI is in the phone's view and in some camera's
+  bool fixed = false;
+  double error_m = 0.0;  // on the floor (x, y)
+  double error_3d_m = 0.0;
+  double heading_error_deg = 0.0;
+  std::string failure;
+  double phone_ms = 0.0, pose_ms = 0.0;
+};
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(v.begin(), v.end());
+  const double idx = p * static_cast<double>(v.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(idx));
+  const size_t hi = std::min(v.size() - 1, lo + 1);
+  return v[lo] + (idx - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+json Summarize(const std::vector<const Attempt*>& attempts) {
+  std::vector<double> errors, headings, phone_ms, pose_ms;
+  int eligible = 0, fixed_eligible = 0, false_fixes = 0, fixes = 0;
+  for (const Attempt* a : attempts) {
+    eligible += a->eligible;
+    phone_ms.push_back(a->phone_ms);
+    pose_ms.push_back(a->pose_ms);
+    if (!a->fixed) continue;
+    ++fixes;
+    if (a->eligible) ++fixed_eligible;
+    if (a->error_m > 2.0) ++false_fixes;
+    errors.push_back(a->error_m);
+    headings.push_back(a->heading_error_deg);
+  }
+  double mean = 0;
+  for (double e : errors) mean += e;
+  mean = errors.empty() ? std::numeric_limits<double>::quiet_NaN()
+                        : mean / static_cast<double>(errors.size());
+  auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  return {
+      {"attempts", attempts.size()},
+      {"eligible", eligible},
+      {"fixes", fixes},
+      {"fix_rate", eligible ? json(static_cast<double>(fixed_eligible) / eligible) : json(nullptr)},
+      {"false_fixes", false_fixes},
+      {"false_fix_rate", attempts.empty() ? json(nullptr)
+                                          : json(static_cast<double>(false_fixes) /
+                                                 static_cast<double>(attempts.size()))},
+      {"error_mean_m", num(mean)},
+      {"error_median_m", num(Percentile(errors, 0.5))},
+      {"error_p95_m", num(Percentile(errors, 0.95))},
+      {"heading_error_median_deg", num(Percentile(headings, 0.5))},
+      {"phone_features_ms_median", num(Percentile(phone_ms, 0.5))},
+      {"pose_ms_median", num(Percentile(pose_ms, 0.5))}};
+}
+
+std::string Cell(const json& v, int precision = 2) {
+  if (v.is_null()) return "-";
+  std::ostringstream out;
+  if (v.is_number_float()) {
+    out << std::fixed << std::setprecision(precision) << v.get<double>();
+  } else {
+    out << v.dump();
+  }
+  return out.str();
+}
+
+// Renders `scenario` into the work folder unless a rendering of the same file and seed is there.
+std::optional<std::string> Rendered(const std::string& scenario, const EvalArgs& args,
+                                    const config::ScenarioSpec& spec) {
+  const uint64_t seed = args.seed.value_or(spec.seed);
+  const std::string work = args.work.empty() ? "build-eval" : args.work;
+  const fs::path out = fs::path(work) / (spec.name + "-seed" + std::to_string(seed));
+  const fs::path manifest = out / "manifest.json";
+  if (fs::exists(manifest)) {
+    std::ifstream in(manifest);
+    const json m = json::parse(in, nullptr, false);
+    if (!m.is_discarded() && m.value("scenario", "") == fs::absolute(scenario).string() &&
+        m.value("seed", uint64_t{0}) == seed &&
+        fs::last_write_time(manifest) >= fs::last_write_time(scenario)) {
+      return out.string();
+    }
+  }
+  std::cerr << "eval: rendering " << scenario << " into " << out.string() << "\n";
+  if (RunSim(scenario, out.string(), seed, args.jobs, std::cerr) != kOk) return std::nullopt;
+  return out.string();
+}
+
+int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<Attempt>& out) {
+  const auto loaded = config::LoadScenarioFile(scenario);
+  if (!loaded.scenario) {
+    for (const auto& e : loaded.errors) std::cerr << scenario << ": " << e.ToString() << "\n";
+    return kBadInput;
+  }
+  const auto dir = Rendered(scenario, args, *loaded.scenario);
+  if (!dir) return kBadInput;
+  std::ifstream mf(fs::path(*dir) / "manifest.json");
+  const json manifest = json::parse(mf);
+  const auto building = config::LoadBuildingFile((fs::path(*dir) / "building.json").string());
+  if (!building.ok()) {
+    std::cerr << *dir << "/building.json: not valid\n";
+    return kInternalError;
+  }
+  const Building& b = *building.building;
+  std::vector<config::Problem> problems;
+  const auto phone =
+      config::LoadIntrinsicsFile((fs::path(*dir) / "phone/intrinsics.json").string(), problems);
+  if (!phone) return kInternalError;
+  LocateOptions options;
+  options.phone_features.type = *ParseFeatureType(args.features);
+  // POIs some camera can see: a phone frame showing one of them is eligible for a fix.
+  std::set<std::string> anchored;
+  for (const Poi& p : b.pois()) {
+    if (!p.views.empty()) anchored.insert(p.id);
+  }
+  std::map<std::pair<size_t, size_t>, std::vector<PoiAnchors>> anchor_cache;
+  for (const json& seq : manifest["sequences"]) {
+    if (seq["kind"] != "pose") continue;
+    std::ifstream tf(fs::path(*dir) / seq["truth"].get<std::string>());
+    std::string line;
+    std::getline(tf, line);
+    const json truth = json::parse(line);
+    const cv::Mat image = cv::imread((fs::path(*dir) / truth["file"].get<std::string>()).string(),
+                                     cv::IMREAD_GRAYSCALE);
+    std::vector<PoiAnchors> anchors;
+    for (const auto& [cam_id, index] : truth["camera_frames"].items()) {
+      const auto cam = b.FindCamera(cam_id);
+      if (!cam) continue;
+      const auto key = std::make_pair(*cam, index.get<size_t>());
+      auto it = anchor_cache.find(key);
+      if (it == anchor_cache.end()) {
+        char name[32];
+        std::snprintf(name, sizeof name, "%05zu.png", key.second);
+        const cv::Mat frame =
+            cv::imread((fs::path(*dir) / "cameras" / cam_id / name).string(), cv::IMREAD_GRAYSCALE);
+        it = anchor_cache.emplace(key, AnchorsForFrames(b, {{*cam, frame}}, options)).first;
+      }
+      anchors.insert(anchors.end(), it->second.begin(), it->second.end());
+    }
+    bool eligible = false;
+    for (const json& v : truth["visible_pois"]) {
+      if (anchored.count(v["id"]) && v["pixels"].get<int>() >= 400) eligible = true;
+    }
+    for (const std::string& method : args.methods) {
+      Attempt a;
+      a.scenario = loaded.scenario->name;
+      a.sequence = seq["id"];
+      a.method = method;
+      a.eligible = eligible;
+      if (seq.contains("distance_m")) a.distance_m = seq["distance_m"].get<double>();
+      if (seq.contains("angle_deg")) a.angle_deg = std::abs(seq["angle_deg"].get<double>());
+      LocateTimings t;
+      const Fix fix = LocateImage(b, image, *phone, anchors, method, options, &t);
+      a.phone_ms = t.phone_features_ms;
+      a.pose_ms = t.pose_ms;
+      a.fixed = fix.ok;
+      a.failure = fix.failure;
+      if (fix.ok) {
+        const Eigen::Vector3d gt(truth["position"][0], truth["position"][1], truth["position"][2]);
+        a.error_m = (fix.position_in_floor.head<2>() - gt.head<2>()).norm();
+        a.error_3d_m = (fix.position_in_floor - gt).norm();
+        a.heading_error_deg =
+            std::abs(std::remainder(fix.heading_deg - truth["heading_deg"].get<double>(), 360.0));
+      }
+      out.push_back(a);
+    }
+  }
+  return kOk;
+}
+
+int RunEval(const EvalArgs& args) {
+  for (const auto& m : args.methods) {
+    if (!KnownMethod(m)) {
+      std::cerr << "camnav eval: --method " << m << " is not available (anchor, auto)\n";
+      return kBadInput;
+    }
+  }
+  if (!ParseFeatureType(args.features)) {
+    std::cerr << "camnav eval: --features must be brisk, orb or sift\n";
+    return kBadInput;
+  }
+  std::vector<std::string> scenarios;
+  if (!args.scenario.empty()) scenarios.push_back(args.scenario);
+  if (!args.suite.empty()) {
+    std::error_code ec;
+    for (const auto& e : fs::recursive_directory_iterator(args.suite, ec)) {
+      const std::string p = e.path().string();
+      if (p.size() > 14 && p.substr(p.size() - 14) == ".scenario.json") scenarios.push_back(p);
+    }
+    if (ec) {
+      std::cerr << "camnav eval: --suite " << args.suite << ": " << ec.message() << "\n";
+      return kBadInput;
+    }
+    std::sort(scenarios.begin(), scenarios.end());
+  }
+  if (scenarios.empty()) {
+    std::cerr << "camnav eval: give --scenario or a --suite holding *.scenario.json files\n";
+    return kBadInput;
+  }
+  std::vector<Attempt> attempts;
+  for (const auto& s : scenarios) {
+    if (const int rc = EvalScenario(s, args, attempts); rc != kOk) return rc;
+  }
+  // Groups: per method, per scenario and sweep cell; and per method overall.
+  std::map<std::string, std::vector<const Attempt*>> groups;
+  std::map<std::string, std::vector<const Attempt*>> totals;
+  for (const Attempt& a : attempts) {
+    std::ostringstream key;
+    key << a.method << " | " << a.scenario;
+    if (a.distance_m && a.eligible) key << " | d=" << *a.distance_m << "m a=" << *a.angle_deg;
+    if (!a.eligible) key << " | no POI in view";
+    groups[key.str()].push_back(&a);
+    totals[a.method].push_back(&a);
+  }
+  json report = {{"features", args.features},
+                 {"groups", json::object()},
+                 {"total", json::object()},
+                 {"cases", json::array()}};
+  for (const auto& [k, v] : groups) report["groups"][k] = Summarize(v);
+  for (const auto& [k, v] : totals) report["total"][k] = Summarize(v);
+  for (const Attempt& a : attempts) {
+    report["cases"].push_back(
+        {{"scenario", a.scenario},
+         {"sequence", a.sequence},
+         {"method", a.method},
+         {"eligible", a.eligible},
+         {"fixed", a.fixed},
+         {"error_m", a.fixed ? json(a.error_m) : json(nullptr)},
+         {"heading_error_deg", a.fixed ? json(a.heading_error_deg) : json(nullptr)},
+         {"failure", a.failure}});
+  }
+  if (args.json) {
+    std::cout << report.dump(1) << "\n";
+    return kOk;
+  }
+  std::cout << std::left << std::setw(58) << "group" << std::right << std::setw(5) << "n"
+            << std::setw(7) << "fix%" << std::setw(6) << "false" << std::setw(8) << "mean"
+            << std::setw(8) << "median" << std::setw(8) << "p95" << std::setw(9) << "head.med"
+            << std::setw(9) << "ms.feat" << std::setw(9) << "ms.pose"
+            << "\n";
+  auto row = [](const std::string& name, const json& s) {
+    std::cout << std::left << std::setw(58) << name.substr(0, 57) << std::right << std::setw(5)
+              << s["attempts"].get<size_t>() << std::setw(7)
+              << (s["fix_rate"].is_null() ? std::string("-")
+                                          : Cell(json(100.0 * s["fix_rate"].get<double>()), 0))
+              << std::setw(6) << s["false_fixes"].get<int>() << std::setw(8)
+              << Cell(s["error_mean_m"]) << std::setw(8) << Cell(s["error_median_m"])
+              << std::setw(8) << Cell(s["error_p95_m"]) << std::setw(9)
+              << Cell(s["heading_error_median_deg"]) << std::setw(9)
+              << Cell(s["phone_features_ms_median"], 0) << std::setw(9)
+              << Cell(s["pose_ms_median"], 0) << "\n";
+  };
+  for (const auto& [k, s] : report["groups"].items()) row(k, s);
+  for (const auto& [k, s] : report["total"].items()) row("TOTAL " + k, s);
+  std::cout << "errors in metres on the floor; a false fix is a fix more than 2 m off; fix% counts "
+               "frames showing a POI that a camera sees\n";
+  return kOk;
+}
+
+}  // namespace
+
+void AddEvalCommand(CLI::App& app, CommandContext& context) {
+  auto* cmd = app.add_subcommand("eval", "Score localization on rendered scenarios");
+  auto a = std::make_shared<EvalArgs>();
+  cmd->add_option("--scenario", a->scenario, "A *.scenario.json file");
+  cmd->add_option("--suite", a->suite, "A folder of *.scenario.json files");
+  cmd->add_option("--method", a->methods, "Methods to compare (anchor, auto)")
+      ->capture_default_str();
+  cmd->add_option("--features", a->features, "brisk, orb or sift")->capture_default_str();
+  cmd->add_option("--work", a->work, "Where renderings are cached (default build-eval/)");
+  cmd->add_option("--seed", a->seed, "Render with this seed instead of the scenario's");
+  cmd->add_option("--jobs", a->jobs, "Threads to render with")->check(CLI::Range(1, 64));
+  cmd->add_flag("--json", a->json, "Print one JSON document");
+  cmd->callback([&context, a] { context.exit_code = RunEval(*a); });
+}
+
+}  // namespace camnav::tools

@@ -1,0 +1,169 @@
+// camnav locate --building B --phone-image IMG --phone-intrinsics K.json
+//   [--camera-image CAM_ID=IMG ...] [--method anchor|auto] [--json]  (docs/interfaces.md)
+#include <chrono>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "config/building_loader.h"
+#include "tools/commands.h"
+#include "tools/locate_pipeline.h"
+
+namespace camnav::tools {
+namespace {
+
+using nlohmann::json;
+
+struct LocateArgs {
+  std::string building, phone_image, phone_intrinsics, method = "auto";
+  std::vector<std::string> camera_images;
+  bool json = false;
+};
+
+int Fail(bool as_json, int code, const std::string& error, const std::string& message) {
+  if (as_json) {
+    std::cout << json{{"ok", false}, {"error", {{"code", error}, {"message", message}}}}.dump()
+              << "\n";
+  } else {
+    std::cerr << "camnav locate: " << error << ": " << message << "\n";
+  }
+  return code;
+}
+
+// The first frame of a camera's source (file:, rtsp://, v4l2:), as the daemon would read it.
+cv::Mat ReadSource(const Camera& cam) {
+  std::string source = cam.source;
+  cv::VideoCapture capture;
+  if (source.rfind("file:", 0) == 0) {
+    const std::string path = source.substr(5);
+    if (path.find('%') == std::string::npos) return cv::imread(path, cv::IMREAD_COLOR);
+    capture.open(path, cv::CAP_IMAGES);
+  } else if (source.rfind("v4l2:", 0) == 0) {
+    capture.open(source.substr(5), cv::CAP_V4L2);
+  } else {
+    capture.open(source, cv::CAP_FFMPEG);
+  }
+  cv::Mat frame;
+  if (capture.isOpened()) capture.read(frame);
+  return frame;
+}
+
+int RunLocate(const LocateArgs& a) {
+  const auto start = std::chrono::steady_clock::now();
+  if (!KnownMethod(a.method)) {
+    return Fail(a.json, kBadInput, "BAD_OPTION",
+                "--method " + a.method + " is not available (anchor, auto)");
+  }
+  const auto loaded = config::LoadBuildingFile(a.building);
+  if (!loaded.ok()) {
+    std::string message;
+    for (const auto& e : loaded.errors) message += (message.empty() ? "" : "; ") + e.ToString();
+    return Fail(a.json, kBadInput, "BAD_BUILDING", a.building + ": " + message);
+  }
+  const Building& b = *loaded.building;
+  std::vector<config::Problem> problems;
+  const auto k = config::LoadIntrinsicsFile(a.phone_intrinsics, problems);
+  if (!k) {
+    return Fail(a.json, kBadInput, "BAD_INTRINSICS",
+                "--phone-intrinsics: " + (problems.empty() ? "" : problems[0].ToString()));
+  }
+  const cv::Mat phone = cv::imread(a.phone_image, cv::IMREAD_GRAYSCALE);
+  if (phone.empty()) {
+    return Fail(a.json, kBadInput, "BAD_IMAGE", "--phone-image: cannot read " + a.phone_image);
+  }
+  if (phone.cols != k->width || phone.rows != k->height) {
+    return Fail(a.json, kBadInput, "SIZE_MISMATCH",
+                "--phone-image is " + std::to_string(phone.cols) + "x" +
+                    std::to_string(phone.rows) + " but --phone-intrinsics say " +
+                    std::to_string(k->width) + "x" + std::to_string(k->height));
+  }
+  std::map<size_t, cv::Mat> frames;
+  for (const std::string& spec : a.camera_images) {
+    const size_t eq = spec.find('=');
+    if (eq == std::string::npos) {
+      return Fail(a.json, kBadInput, "BAD_OPTION", "--camera-image must be CAM_ID=IMAGE: " + spec);
+    }
+    const auto cam = b.FindCamera(spec.substr(0, eq));
+    if (!cam) {
+      return Fail(a.json, kBadInput, "UNKNOWN_CAMERA",
+                  "--camera-image: no camera \"" + spec.substr(0, eq) + "\" in the building");
+    }
+    cv::Mat img = cv::imread(spec.substr(eq + 1), cv::IMREAD_GRAYSCALE);
+    if (img.empty()) {
+      return Fail(a.json, kBadInput, "BAD_IMAGE",
+                  "--camera-image: cannot read " + spec.substr(eq + 1));
+    }
+    frames[*cam] = std::move(img);
+  }
+  if (a.camera_images.empty()) {
+    for (size_t c = 0; c < b.cameras().size(); ++c) {
+      cv::Mat frame = ReadSource(b.cameras()[c]);
+      if (frame.empty()) {
+        std::cerr << "camnav locate: camera " << b.cameras()[c].id << ": no frame from "
+                  << b.cameras()[c].source_redacted << "\n";
+        continue;
+      }
+      frames[c] = std::move(frame);
+    }
+  }
+  for (const auto& [c, img] : frames) {
+    const Intrinsics& ck = b.cameras()[c].intrinsics;
+    if (img.cols != ck.width || img.rows != ck.height) {
+      return Fail(a.json, kBadInput, "SIZE_MISMATCH",
+                  "camera " + b.cameras()[c].id + "'s frame is " + std::to_string(img.cols) + "x" +
+                      std::to_string(img.rows) + ", its intrinsics say " +
+                      std::to_string(ck.width) + "x" + std::to_string(ck.height));
+    }
+  }
+  const LocateOptions options;
+  const Fix fix =
+      LocateImage(b, phone, *k, AnchorsForFrames(b, frames, options), a.method, options);
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  if (!fix.ok) return Fail(a.json, kCannotDo, fix.failure, fix.message);
+  const json out = {
+      {"ok", true},
+      {"floor", b.floors()[fix.floor].id},
+      {"position",
+       {fix.position_in_floor.x(), fix.position_in_floor.y(), fix.position_in_floor.z()}},
+      {"heading_deg", fix.heading_deg},
+      {"camera", b.cameras()[*fix.camera].id},
+      {"poi", b.pois()[*fix.poi].id},
+      {"method", fix.method},
+      {"inliers", fix.inliers},
+      {"matches", fix.matches},
+      {"median_reprojection_px", fix.median_reprojection_px},
+      {"position_sigma_m", std::sqrt(fix.position_covariance.trace())},
+      {"appearance_ncc", fix.appearance_ncc},
+      {"area", fix.area ? json(b.areas()[*fix.area].id) : json(nullptr)},
+      {"elapsed_ms", ms}};
+  if (a.json) {
+    std::cout << out.dump() << "\n";
+  } else {
+    std::cout << "at (" << fix.position_in_floor.x() << ", " << fix.position_in_floor.y() << ") on "
+              << b.floors()[fix.floor].id << ", facing " << fix.heading_deg << " deg, in "
+              << (fix.area ? b.areas()[*fix.area].name : "no area") << " (" << fix.inliers
+              << " inliers, " << b.pois()[*fix.poi].id << " seen by " << b.cameras()[*fix.camera].id
+              << ")\n";
+  }
+  return kOk;
+}
+
+}  // namespace
+
+void AddLocateCommand(CLI::App& app, CommandContext& context) {
+  auto* cmd = app.add_subcommand("locate", "Place one phone image on the floorplan");
+  auto a = std::make_shared<LocateArgs>();
+  cmd->add_option("--building", a->building, "Building file")->required();
+  cmd->add_option("--phone-image", a->phone_image, "Phone image")->required();
+  cmd->add_option("--phone-intrinsics", a->phone_intrinsics, "Its intrinsics (JSON)")->required();
+  cmd->add_option("--camera-image", a->camera_images,
+                  "CAM_ID=IMAGE, a camera's current frame (default: read from its source)");
+  cmd->add_option("--method", a->method, "anchor or auto")->capture_default_str();
+  cmd->add_flag("--json", a->json, "Print one JSON document");
+  cmd->callback([&context, a] { context.exit_code = RunLocate(*a); });
+}
+
+}  // namespace camnav::tools

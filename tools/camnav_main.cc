@@ -2,7 +2,26 @@
 #include <exception>
 #include <iostream>
 
+#include <nlohmann/json.hpp>
+
 #include "tools/commands.h"
+
+namespace camnav::tools {
+
+int ReportFailure(const char* command, bool as_json, int exit_code, const std::string& error_code,
+                  const std::string& message) {
+  if (as_json) {
+    std::cout << nlohmann::json{{"ok", false},
+                                {"error", {{"code", error_code}, {"message", message}}}}
+                     .dump()
+              << "\n";
+  } else {
+    std::cerr << "camnav " << command << ": " << error_code << ": " << message << "\n";
+  }
+  return exit_code;
+}
+
+}  // namespace camnav::tools
 
 int main(int argc, char** argv) {
   using namespace camnav::tools;

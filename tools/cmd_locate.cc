@@ -23,13 +23,7 @@ struct LocateArgs {
 };
 
 int Fail(bool as_json, int code, const std::string& error, const std::string& message) {
-  if (as_json) {
-    std::cout << json{{"ok", false}, {"error", {{"code", error}, {"message", message}}}}.dump()
-              << "\n";
-  } else {
-    std::cerr << "camnav locate: " << error << ": " << message << "\n";
-  }
-  return code;
+  return ReportFailure("locate", as_json, code, error, message);
 }
 
 // The first frame of a camera's source (file:, rtsp://, v4l2:), as the daemon would read it.

@@ -25,13 +25,7 @@ struct RelposeArgs {
 };
 
 int Fail(bool as_json, int code, const std::string& error, const std::string& message) {
-  if (as_json) {
-    std::cout << json{{"ok", false}, {"error", {{"code", error}, {"message", message}}}}.dump()
-              << "\n";
-  } else {
-    std::cerr << "camnav relpose: " << message << "\n";
-  }
-  return code;
+  return ReportFailure("relpose", as_json, code, error, message);
 }
 
 int RunRelpose(const RelposeArgs& a) {

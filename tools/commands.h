@@ -22,6 +22,11 @@ struct CommandContext {
 int RunSim(const std::string& scenario_path, const std::string& out, std::optional<uint64_t> seed,
            int jobs, std::ostream& report);
 
+// Prints a failure as {"ok": false, "error": {code, message}} (with --json) or a line on stderr,
+// and returns `exit_code`.
+int ReportFailure(const char* command, bool as_json, int exit_code, const std::string& error_code,
+                  const std::string& message);
+
 void AddCheckCommand(CLI::App& app, CommandContext& context);
 void AddFloorplanCommand(CLI::App& app, CommandContext& context);
 void AddSimCommand(CLI::App& app, CommandContext& context);

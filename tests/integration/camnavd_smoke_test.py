@@ -3,19 +3,12 @@
 --healthcheck, and that SIGTERM stops it cleanly within 5 s. Also: a bad building file stops it
 at start with exit 2 and the problem's JSON path."""
 import json, os, signal, subprocess, sys, tempfile, time, urllib.request, urllib.error
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from checks import Checks  # noqa: E402
 
 CAMNAVD, SRC = sys.argv[1], sys.argv[2]
 DEMO = os.path.join(SRC, "floorplans", "demo", "building.json")
-failures = []
-passed = 0
-
-def check(cond, what):
-    global passed
-    if cond:
-        passed += 1
-    else:
-        failures.append(what)
-        print("FAIL:", what, file=sys.stderr)
+check = Checks()
 
 def get(base, path, method="GET"):
     req = urllib.request.Request(base + path, method=method)
@@ -92,5 +85,4 @@ run = subprocess.run([CAMNAVD, "--building", DEMO, "--listen", "nonsense"],
                      capture_output=True, text=True, timeout=20)
 check(run.returncode == 2 and "--listen" in run.stderr, "a bad --listen: exit 2 naming it")
 
-print("%d passed, %d failed" % (passed, len(failures)))
-sys.exit(1 if failures else 0)
+check.finish()

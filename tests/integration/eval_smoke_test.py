@@ -3,18 +3,12 @@
 sees and one showing a look-alike sign that no camera sees. Fails when a frame with a POI gets
 no fix or a fix more than 0.5 m off, or when the look-alike gets any fix."""
 import json, os, shutil, subprocess, sys, tempfile
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from checks import Checks  # noqa: E402
 
 CAMNAV, SRC = sys.argv[1], sys.argv[2]
 work = tempfile.mkdtemp()
-failures, passed = [], 0
-
-def check(cond, what):
-    global passed
-    if cond:
-        passed += 1
-    else:
-        failures.append(what)
-        print("FAIL:", what, file=sys.stderr)
+check = Checks()
 
 try:
     r = subprocess.run([CAMNAV, "eval", "--json", "--work", work, "--scenario",
@@ -45,5 +39,4 @@ try:
     check(r.returncode == 2 and "--method" in r.stderr, "unknown method: exit 2")
 finally:
     shutil.rmtree(work)
-print("%d passed, %d failed" % (passed, len(failures)))
-sys.exit(1 if failures else 0)
+check.finish()

@@ -3,18 +3,12 @@
 that the same seed gives byte-identical files whatever the thread count, that another seed does
 not, and that a broken scenario is refused naming the JSON path."""
 import filecmp, json, math, os, shutil, subprocess, sys, tempfile
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from checks import Checks  # noqa: E402
 
 CAMNAV, SRC = sys.argv[1], sys.argv[2]
 SCENARIO = os.path.join(SRC, "tests", "sim", "tiny.scenario.json")
-failures, passed = [], 0
-
-def check(cond, what):
-    global passed
-    if cond:
-        passed += 1
-    else:
-        failures.append(what)
-        print("FAIL:", what, file=sys.stderr)
+check = Checks()
 
 def sim(out, *extra):
     return subprocess.run([CAMNAV, "sim", "--scenario", SCENARIO, "--out", out, *extra],
@@ -87,5 +81,4 @@ try:
 finally:
     shutil.rmtree(tmp)
 
-print("%d passed, %d failed" % (passed, len(failures)))
-sys.exit(1 if failures else 0)
+check.finish()

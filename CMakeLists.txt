@@ -40,6 +40,7 @@ add_subdirectory(core)
 add_subdirectory(config)
 add_subdirectory(server)
 add_subdirectory(tools)
+add_subdirectory(bench)
 
 if(CAMNAV_BUILD_TESTS)
   enable_testing()

@@ -44,6 +44,7 @@ struct Attempt {
   double error_3d_m = 0.0;
   double heading_error_deg = 0.0;
   std::string failure;
+  double appearance_ncc = 0.0;
   double phone_ms = 0.0, pose_ms = 0.0;
 };
 
@@ -193,6 +194,7 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
       a.pose_ms = t.pose_ms;
       a.fixed = fix.ok;
       a.failure = fix.failure;
+      a.appearance_ncc = fix.appearance_ncc;
       if (fix.ok) {
         const Eigen::Vector3d gt(truth["position"][0], truth["position"][1], truth["position"][2]);
         a.error_m = (fix.position_in_floor.head<2>() - gt.head<2>()).norm();
@@ -265,6 +267,7 @@ int RunEval(const EvalArgs& args) {
          {"fixed", a.fixed},
          {"error_m", a.fixed ? json(a.error_m) : json(nullptr)},
          {"heading_error_deg", a.fixed ? json(a.heading_error_deg) : json(nullptr)},
+         {"appearance_ncc", a.appearance_ncc},
          {"failure", a.failure}});
   }
   if (args.json) {

@@ -17,7 +17,7 @@ namespace {
 using nlohmann::json;
 
 struct LocateArgs {
-  std::string building, phone_image, phone_intrinsics, method = "auto";
+  std::string building, phone_image, phone_intrinsics, method = "auto", features = "brisk";
   std::vector<std::string> camera_images;
   bool json = false;
 };
@@ -111,7 +111,10 @@ int RunLocate(const LocateArgs& a) {
                       std::to_string(ck.width) + "x" + std::to_string(ck.height));
     }
   }
-  const LocateOptions options;
+  LocateOptions options;
+  const auto type = ParseFeatureType(a.features);
+  if (!type) return Fail(a.json, kBadInput, "BAD_OPTION", "--features must be brisk, orb or sift");
+  options.phone_features.type = *type;
   const Fix fix =
       LocateImage(b, phone, *k, AnchorsForFrames(b, frames, options), a.method, options);
   const double ms =
@@ -156,6 +159,7 @@ void AddLocateCommand(CLI::App& app, CommandContext& context) {
   cmd->add_option("--camera-image", a->camera_images,
                   "CAM_ID=IMAGE, a camera's current frame (default: read from its source)");
   cmd->add_option("--method", a->method, "anchor or auto")->capture_default_str();
+  cmd->add_option("--features", a->features, "brisk, orb or sift")->capture_default_str();
   cmd->add_flag("--json", a->json, "Print one JSON document");
   cmd->callback([&context, a] { context.exit_code = RunLocate(*a); });
 }

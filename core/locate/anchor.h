@@ -44,7 +44,7 @@ struct LocateOptions {
   // Appearance check: the camera's view of the POI, warped into the phone frame through the
   // fix's pose and the POI's plane, must correlate (NCC) with what the phone sees at least this
   // well. It tells apart look-alike signs that share most features.
-  double min_appearance_ncc = 0.6;
+  double min_appearance_ncc = 0.75;
 
   LocateOptions() { phone_features.max_features = 3000; }
   std::optional<std::string> Check() const;

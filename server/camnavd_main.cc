@@ -123,11 +123,10 @@ int main(int argc, char** argv) {
 
   asio::signal_set signals(io, SIGINT, SIGTERM);
   asio::steady_timer drain(io);
-  const auto deadline = std::chrono::steady_clock::now();
-  std::function<void()> wait_for_drain;
-  auto stop_deadline = std::make_shared<std::chrono::steady_clock::time_point>(deadline);
-  wait_for_drain = [&] {
-    if (server.active_connections() == 0 || std::chrono::steady_clock::now() >= *stop_deadline) {
+  // After a signal: check every 20 ms whether the connections have drained, up to the grace.
+  std::chrono::steady_clock::time_point stop_deadline;
+  std::function<void()> wait_for_drain = [&] {
+    if (server.active_connections() == 0 || std::chrono::steady_clock::now() >= stop_deadline) {
       Log(LogLevel::kInfo, "stopped", {{"open_connections", server.active_connections()}});
       io.stop();
       return;
@@ -138,7 +137,7 @@ int main(int argc, char** argv) {
   signals.async_wait([&](beast::error_code ec, int signal_number) {
     if (ec) return;
     Log(LogLevel::kInfo, "shutting down", {{"signal", signal_number}});
-    *stop_deadline = std::chrono::steady_clock::now() + options.shutdown_grace;
+    stop_deadline = std::chrono::steady_clock::now() + options.shutdown_grace;
     server.Stop();
     wait_for_drain();
   });

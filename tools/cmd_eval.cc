@@ -27,6 +27,10 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+// A frame counts as showing a POI (and so should get a fix) when at least this many of its
+// pixels see a POI that some camera has a view of: about 20 x 20 pixels.
+constexpr int kMinPoiPixels = 400;
+
 struct EvalArgs {
   std::string scenario, suite, work, features = "brisk";
   std::vector<std::string> methods{"auto"};
@@ -178,7 +182,7 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
     }
     bool eligible = false;
     for (const json& v : truth["visible_pois"]) {
-      if (anchored.count(v["id"]) && v["pixels"].get<int>() >= 400) eligible = true;
+      if (anchored.count(v["id"]) && v["pixels"].get<int>() >= kMinPoiPixels) eligible = true;
     }
     for (const std::string& method : args.methods) {
       Attempt a;

@@ -35,22 +35,12 @@ int RunFloorplan(const std::string& building_path, const std::string& floor_id,
     std::cerr << "--floor: unknown floor \"" << floor_id << "\"\n";
     return kBadInput;
   }
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  Eigen::Vector2d lo(kInf, kInf), hi(-kInf, -kInf);
-  auto extend = [&](const Eigen::Vector2d& p) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  };
-  for (const auto& w : b.walls()) {
-    if (w.floor == *floor) std::for_each(w.polyline.begin(), w.polyline.end(), extend);
-  }
-  for (const auto& a : b.areas()) {
-    if (a.floor == *floor) std::for_each(a.polygon.begin(), a.polygon.end(), extend);
-  }
-  if (!lo.allFinite()) {
-    std::cerr << "floor \"" << b.floors()[*floor].id << "\" has no walls or areas to draw\n";
+  const auto box = b.FloorBounds(*floor);
+  if (!box) {
+    std::cerr << "floor \"" << b.floors()[*floor].id << "\" has nothing to draw\n";
     return kCannotDo;
   }
+  const auto& [lo, hi] = *box;
   FloorImage geometry;
   if (b.floors()[*floor].image && px_per_m_arg <= 0.0) {
     geometry = *b.floors()[*floor].image;

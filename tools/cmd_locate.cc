@@ -9,6 +9,7 @@
 
 #include "config/building_loader.h"
 #include "tools/commands.h"
+#include "tools/image_checks.h"
 #include "tools/locate_pipeline.h"
 
 namespace camnav::tools {
@@ -67,11 +68,8 @@ int RunLocate(const LocateArgs& a) {
   if (phone.empty()) {
     return Fail(a.json, kBadInput, "BAD_IMAGE", "--phone-image: cannot read " + a.phone_image);
   }
-  if (phone.cols != k->width || phone.rows != k->height) {
-    return Fail(a.json, kBadInput, "SIZE_MISMATCH",
-                "--phone-image is " + std::to_string(phone.cols) + "x" +
-                    std::to_string(phone.rows) + " but --phone-intrinsics say " +
-                    std::to_string(k->width) + "x" + std::to_string(k->height));
+  if (const auto bad = SizeMismatch(phone, *k, "--phone-image")) {
+    return Fail(a.json, kBadInput, "SIZE_MISMATCH", *bad);
   }
   std::map<size_t, cv::Mat> frames;
   for (const std::string& spec : a.camera_images) {
@@ -103,13 +101,9 @@ int RunLocate(const LocateArgs& a) {
     }
   }
   for (const auto& [c, img] : frames) {
-    const Intrinsics& ck = b.cameras()[c].intrinsics;
-    if (img.cols != ck.width || img.rows != ck.height) {
-      return Fail(a.json, kBadInput, "SIZE_MISMATCH",
-                  "camera " + b.cameras()[c].id + "'s frame is " + std::to_string(img.cols) + "x" +
-                      std::to_string(img.rows) + ", its intrinsics say " +
-                      std::to_string(ck.width) + "x" + std::to_string(ck.height));
-    }
+    const auto bad =
+        SizeMismatch(img, b.cameras()[c].intrinsics, "camera " + b.cameras()[c].id + "'s frame");
+    if (bad) return Fail(a.json, kBadInput, "SIZE_MISMATCH", *bad);
   }
   LocateOptions options;
   const auto type = ParseFeatureType(a.features);

@@ -10,6 +10,7 @@
 #include "config/building_loader.h"
 #include "core/features/image_pair.h"
 #include "tools/commands.h"
+#include "tools/image_checks.h"
 
 namespace camnav::tools {
 namespace {
@@ -46,14 +47,9 @@ int RunRelpose(const RelposeArgs& a) {
     return Fail(a.json, kBadInput, "BAD_IMAGE", "--image1: cannot read " + a.image1);
   if (img2.empty())
     return Fail(a.json, kBadInput, "BAD_IMAGE", "--image2: cannot read " + a.image2);
-  for (const auto& [img, k, flag] :
-       {std::tuple{&img1, &*k1, "--image1"}, std::tuple{&img2, &*k2, "--image2"}}) {
-    if (img->cols != k->width || img->rows != k->height) {
-      return Fail(a.json, kBadInput, "SIZE_MISMATCH",
-                  std::string(flag) + " is " + std::to_string(img->cols) + "x" +
-                      std::to_string(img->rows) + " but its intrinsics say " +
-                      std::to_string(k->width) + "x" + std::to_string(k->height));
-    }
+  for (const auto& bad :
+       {SizeMismatch(img1, *k1, "--image1"), SizeMismatch(img2, *k2, "--image2")}) {
+    if (bad) return Fail(a.json, kBadInput, "SIZE_MISMATCH", *bad);
   }
   ImagePairOptions options;
   options.features.type = *type;

@@ -8,38 +8,12 @@
 #include <nlohmann/json.hpp>
 
 #include "config/building_loader.h"
-#include "core/geometry/polygon.h"
 #include "tools/commands.h"
 
 namespace camnav::tools {
 namespace {
 
 using nlohmann::json;
-
-double Cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  return a.x() * b.y() - a.y() * b.x();
-}
-
-// True when the open segments [p, q] and [a, b] cross.
-bool Crosses(const Eigen::Vector2d& p, const Eigen::Vector2d& q, const Eigen::Vector2d& a,
-             const Eigen::Vector2d& b) {
-  const double d1 = Cross2(q - p, a - p);
-  const double d2 = Cross2(q - p, b - p);
-  const double d3 = Cross2(b - a, p - a);
-  const double d4 = Cross2(b - a, q - a);
-  return ((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0));
-}
-
-bool WallBetween(const Building& b, size_t floor, const Eigen::Vector2d& from,
-                 const Eigen::Vector2d& to) {
-  for (const Wall& w : b.walls()) {
-    if (w.floor != floor) continue;
-    for (size_t i = 0; i + 1 < w.polyline.size(); ++i) {
-      if (Crosses(from, to, w.polyline[i], w.polyline[i + 1])) return true;
-    }
-  }
-  return false;
-}
 
 int RunViews(const std::string& path, const std::string& out_path) {
   config::LoadOptions options;
@@ -64,8 +38,8 @@ int RunViews(const std::string& path, const std::string& out_path) {
       if (cam.floor != poi.floor || !cam.cam_from_floor) continue;
       const Eigen::Vector3d to_cam = cam.position_in_floor - poi.position_in_floor;
       if (poi.plane->normal_in_floor.dot(to_cam) <= 0) continue;  // seen from behind
-      if (WallBetween(b, poi.floor, cam.position_in_floor.head<2>(),
-                      poi.position_in_floor.head<2>())) {
+      if (b.WallBetween(poi.floor, cam.position_in_floor.head<2>(),
+                        poi.position_in_floor.head<2>())) {
         continue;
       }
       json polygon = json::array();

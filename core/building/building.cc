@@ -1,5 +1,7 @@
 #include "core/building/building.h"
 
+#include <algorithm>
+
 #include <Eigen/Geometry>
 
 namespace camnav {
@@ -66,6 +68,40 @@ std::optional<size_t> Building::AreaAt(size_t floor, const Eigen::Vector2d& poin
     if (area.floor == floor && PolygonContains(area.polygon, point)) return i;
   }
   return std::nullopt;
+}
+
+std::optional<std::pair<Eigen::Vector2d, Eigen::Vector2d>> Building::FloorBounds(
+    size_t floor) const {
+  std::optional<std::pair<Eigen::Vector2d, Eigen::Vector2d>> box;
+  auto add = [&box](const Eigen::Vector2d& p) {
+    if (!box) {
+      box.emplace(p, p);
+    } else {
+      box->first = box->first.cwiseMin(p);
+      box->second = box->second.cwiseMax(p);
+    }
+  };
+  for (const Wall& w : data_.walls) {
+    if (w.floor == floor) std::for_each(w.polyline.begin(), w.polyline.end(), add);
+  }
+  for (const Area& a : data_.areas) {
+    if (a.floor == floor) std::for_each(a.polygon.begin(), a.polygon.end(), add);
+  }
+  for (const Landmark& l : data_.landmarks) {
+    if (l.floor == floor) add(l.position);
+  }
+  return box;
+}
+
+bool Building::WallBetween(size_t floor, const Eigen::Vector2d& from,
+                           const Eigen::Vector2d& to) const {
+  for (const Wall& w : data_.walls) {
+    if (w.floor != floor) continue;
+    for (size_t i = 0; i + 1 < w.polyline.size(); ++i) {
+      if (SegmentsCross(from, to, w.polyline[i], w.polyline[i + 1])) return true;
+    }
+  }
+  return false;
 }
 
 }  // namespace camnav

@@ -7,6 +7,7 @@
 #include <string>
 #include <string_view>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -144,6 +145,14 @@ class Building {
 
   // The area on `floor` containing `point`, the first listed one when areas overlap.
   std::optional<size_t> AreaAt(size_t floor, const Eigen::Vector2d& point) const;
+
+  // The bounding box (lowest, highest corner) of a floor's walls, areas and landmarks; empty
+  // when the floor has none.
+  std::optional<std::pair<Eigen::Vector2d, Eigen::Vector2d>> FloorBounds(size_t floor) const;
+
+  // True when a wall of `floor` crosses the straight line between two floor points
+  // (line of sight: walls reach the ceiling).
+  bool WallBetween(size_t floor, const Eigen::Vector2d& from, const Eigen::Vector2d& to) const;
 
  private:
   using Index = std::unordered_map<std::string, size_t>;

@@ -115,24 +115,28 @@ Features ExtractFeatures(const cv::Mat& image, const FeatureOptions& options, co
   return out;
 }
 
-Features SelectInPolygon(const Features& features, const std::vector<cv::Point2f>& polygon) {
+Features SelectRows(const Features& features, const std::vector<size_t>& rows) {
   Features out;
   out.type = features.type;
-  std::vector<int> rows;
-  for (size_t i = 0; i < features.keypoints.size(); ++i) {
-    if (cv::pointPolygonTest(polygon, features.keypoints[i].pt, false) >= 0) {
-      rows.push_back(static_cast<int>(i));
-    }
-  }
   out.keypoints.reserve(rows.size());
-  if (!rows.empty())
+  if (!rows.empty()) {
     out.descriptors.create(static_cast<int>(rows.size()), features.descriptors.cols,
                            features.descriptors.type());
+  }
   for (size_t k = 0; k < rows.size(); ++k) {
-    out.keypoints.push_back(features.keypoints[static_cast<size_t>(rows[k])]);
-    features.descriptors.row(rows[k]).copyTo(out.descriptors.row(static_cast<int>(k)));
+    out.keypoints.push_back(features.keypoints[rows[k]]);
+    features.descriptors.row(static_cast<int>(rows[k]))
+        .copyTo(out.descriptors.row(static_cast<int>(k)));
   }
   return out;
+}
+
+Features SelectInPolygon(const Features& features, const std::vector<cv::Point2f>& polygon) {
+  std::vector<size_t> rows;
+  for (size_t i = 0; i < features.keypoints.size(); ++i) {
+    if (cv::pointPolygonTest(polygon, features.keypoints[i].pt, false) >= 0) rows.push_back(i);
+  }
+  return SelectRows(features, rows);
 }
 
 std::vector<Match> MatchFeatures(const Features& a, const Features& b,

@@ -43,6 +43,9 @@ struct Features {
 Features ExtractFeatures(const cv::Mat& image, const FeatureOptions& options,
                          const cv::Mat& mask = cv::Mat());
 
+// The keypoints (and descriptors) at `rows`, in that order.
+Features SelectRows(const Features& features, const std::vector<size_t>& rows);
+
 // Keeps the keypoints (and descriptors) inside a polygon of pixels.
 Features SelectInPolygon(const Features& features, const std::vector<cv::Point2f>& polygon);
 

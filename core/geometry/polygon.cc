@@ -20,19 +20,22 @@ bool OnSegment(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::
 
 bool SegmentsIntersect(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
                        const Eigen::Vector2d& d, double eps) {
-  const double d1 = Cross(c, d, a);
-  const double d2 = Cross(c, d, b);
-  const double d3 = Cross(a, b, c);
-  const double d4 = Cross(a, b, d);
-  if (((d1 > eps && d2 < -eps) || (d1 < -eps && d2 > eps)) &&
-      ((d3 > eps && d4 < -eps) || (d3 < -eps && d4 > eps))) {
-    return true;
-  }
+  if (SegmentsCross(a, b, c, d, eps)) return true;
   return OnSegment(c, d, a, eps) || OnSegment(c, d, b, eps) || OnSegment(a, b, c, eps) ||
          OnSegment(a, b, d, eps);
 }
 
 }  // namespace
+
+bool SegmentsCross(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
+                   const Eigen::Vector2d& d, double eps) {
+  const double d1 = Cross(c, d, a);
+  const double d2 = Cross(c, d, b);
+  const double d3 = Cross(a, b, c);
+  const double d4 = Cross(a, b, d);
+  return ((d1 > eps && d2 < -eps) || (d1 < -eps && d2 > eps)) &&
+         ((d3 > eps && d4 < -eps) || (d3 < -eps && d4 > eps));
+}
 
 double SignedArea(const Polygon2d& polygon) {
   double twice = 0.0;

@@ -25,6 +25,11 @@ bool PolygonContains(const Polygon2d& polygon, const Eigen::Vector2d& point);
 // Distance from `point` to the polygon's boundary.
 double DistanceToBoundary(const Polygon2d& polygon, const Eigen::Vector2d& point);
 
+// True when the segments [a, b] and [c, d] cross at a point inside both (touching at an end
+// or running along each other does not count).
+bool SegmentsCross(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
+                   const Eigen::Vector2d& d, double eps = 0.0);
+
 // Distance from `point` to the segment [a, b].
 double DistanceToSegment(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
                          const Eigen::Vector2d& point);

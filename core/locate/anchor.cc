@@ -61,47 +61,41 @@ std::vector<PoiAnchors> BuildPoiAnchors(const Building& b, size_t camera, const 
   std::vector<PoiAnchors> out;
   const Camera& cam = b.cameras()[camera];
   if (!cam.cam_from_floor || frame.empty()) return out;
+  cv::Mat grey = frame;
+  if (frame.channels() == 3) cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+  FeatureOptions region = options;
+  region.grid_cols = region.grid_rows = 3;
   for (size_t p = 0; p < b.pois().size(); ++p) {
     const Poi& poi = b.pois()[p];
     if (!poi.plane) continue;
     for (const PoiView& view : poi.views) {
       if (view.camera != camera) continue;
-      cv::Mat mask = cv::Mat::zeros(frame.size(), CV_8UC1);
       std::vector<cv::Point> polygon;
       for (const auto& q : view.region_px) {
         polygon.emplace_back(static_cast<int>(std::lround(q.x())),
                              static_cast<int>(std::lround(q.y())));
       }
+      cv::Mat mask = cv::Mat::zeros(grey.size(), CV_8UC1);
       cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{polygon}, cv::Scalar(255));
       // Grow the region a little: admins draw it tight, and features need their neighbourhood.
       cv::dilate(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(9, 9)));
-      FeatureOptions region = options;
-      region.grid_cols = region.grid_rows = 3;
-      const Features f = ExtractFeatures(frame, region, mask);
-      PoiAnchors anchors;
-      if (frame.channels() == 3) {
-        cv::cvtColor(frame, anchors.frame, cv::COLOR_BGR2GRAY);
-      } else {
-        anchors.frame = frame;
-      }
-      anchors.camera = camera;
-      anchors.poi = p;
-      anchors.features.type = f.type;
-      std::vector<int> keep;
+      const Features f = ExtractFeatures(grey, region, mask);
+      std::vector<size_t> keep;
+      std::vector<Eigen::Vector3d> points;
       for (size_t i = 0; i < f.size(); ++i) {
-        const auto& pt = f.keypoints[i].pt;
+        const cv::Point2f& pt = f.keypoints[i].pt;
         if (auto x = PointOnPoi(cam, poi, Eigen::Vector2d(pt.x, pt.y))) {
-          anchors.points_in_floor.push_back(*x);
-          keep.push_back(static_cast<int>(i));
+          points.push_back(*x);
+          keep.push_back(i);
         }
       }
       if (keep.empty()) continue;
-      anchors.features.descriptors.create(static_cast<int>(keep.size()), f.descriptors.cols,
-                                          f.descriptors.type());
-      for (size_t k = 0; k < keep.size(); ++k) {
-        anchors.features.keypoints.push_back(f.keypoints[static_cast<size_t>(keep[k])]);
-        f.descriptors.row(keep[k]).copyTo(anchors.features.descriptors.row(static_cast<int>(k)));
-      }
+      PoiAnchors anchors;
+      anchors.camera = camera;
+      anchors.poi = p;
+      anchors.features = SelectRows(f, keep);
+      anchors.points_in_floor = std::move(points);
+      anchors.frame = grey;
       out.push_back(std::move(anchors));
     }
   }

@@ -2,48 +2,19 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 #include <Eigen/Geometry>
 
 namespace camnav::sim {
-namespace {
-
-struct Extent {
-  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
-  Eigen::Vector2d hi = Eigen::Vector2d::Constant(-std::numeric_limits<double>::infinity());
-  void Add(const Eigen::Vector2d& p) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  bool valid() const { return lo.allFinite() && hi.allFinite(); }
-};
-
-Extent FloorExtent(const Building& b, size_t floor) {
-  Extent e;
-  for (const Wall& w : b.walls()) {
-    if (w.floor != floor) continue;
-    for (const auto& p : w.polyline) e.Add(p);
-  }
-  for (const Area& a : b.areas()) {
-    if (a.floor != floor) continue;
-    for (const auto& p : a.polygon) e.Add(p);
-  }
-  for (const Landmark& l : b.landmarks()) {
-    if (l.floor == floor) e.Add(l.position);
-  }
-  return e;
-}
-
-}  // namespace
 
 std::vector<PointLight> CeilingLights(const Building& b, size_t floor, double spacing_m) {
   std::vector<PointLight> lights;
-  const Extent e = FloorExtent(b, floor);
-  if (!e.valid() || !(spacing_m > 0)) return lights;
+  const auto box = b.FloorBounds(floor);
+  if (!box || !(spacing_m > 0)) return lights;
+  const auto& [lo, hi] = *box;
   const double z = b.floors()[floor].height_m - 0.05;
-  for (double x = e.lo.x() + 0.5 * spacing_m; x < e.hi.x(); x += spacing_m) {
-    for (double y = e.lo.y() + 0.5 * spacing_m; y < e.hi.y(); y += spacing_m) {
+  for (double x = lo.x() + 0.5 * spacing_m; x < hi.x(); x += spacing_m) {
+    for (double y = lo.y() + 0.5 * spacing_m; y < hi.y(); y += spacing_m) {
       lights.push_back({Eigen::Vector3d(x, y, z), 0.35, 3.0});
     }
   }
@@ -71,12 +42,12 @@ BuiltScene BuildScene(const Building& b, size_t floor, const SceneStyle& style) 
       scene.surfaces.push_back(s);
     }
   }
-  const Extent e = FloorExtent(b, floor);
-  if (e.valid()) {
-    const Eigen::Vector2d size = e.hi - e.lo;
+  if (const auto box = b.FloorBounds(floor)) {
+    const auto& [lo, hi] = *box;
+    const Eigen::Vector2d size = hi - lo;
     if (style.floor) {
       Surface s;
-      s.origin = Eigen::Vector3d(e.lo.x(), e.hi.y(), 0.0);
+      s.origin = Eigen::Vector3d(lo.x(), hi.y(), 0.0);
       s.u_edge = Eigen::Vector3d(size.x(), 0.0, 0.0);
       s.v_edge = Eigen::Vector3d(0.0, -size.y(), 0.0);
       s.texture = style.floor;
@@ -86,7 +57,7 @@ BuiltScene BuildScene(const Building& b, size_t floor, const SceneStyle& style) 
     }
     if (style.ceiling) {
       Surface s;
-      s.origin = Eigen::Vector3d(e.lo.x(), e.lo.y(), height);
+      s.origin = Eigen::Vector3d(lo.x(), lo.y(), height);
       s.u_edge = Eigen::Vector3d(size.x(), 0.0, 0.0);
       s.v_edge = Eigen::Vector3d(0.0, size.y(), 0.0);
       s.texture = style.ceiling;

@@ -36,7 +36,7 @@ Texture::Texture(const cv::Mat& bgr, const cv::Mat& alpha) {
                cv::INTER_AREA);
     levels_.push_back(next);
   }
-  if (!alpha.empty()) alpha_levels_.push_back(alpha.clone());
+  if (!alpha.empty()) alpha_ = alpha.clone();
 }
 
 Eigen::Vector3f Texture::SampleLevel(size_t level, double s, double t, bool wrap) const {
@@ -86,8 +86,8 @@ Eigen::Vector3f Texture::Sample(double s, double t, double footprint, bool wrap)
 }
 
 float Texture::Alpha(double s, double t) const {
-  if (alpha_levels_.empty()) return 1.0f;
-  const cv::Mat& a = alpha_levels_[0];
+  if (alpha_.empty()) return 1.0f;
+  const cv::Mat& a = alpha_;
   const int x = std::clamp(static_cast<int>(s), 0, a.cols - 1);
   const int y = std::clamp(static_cast<int>(t), 0, a.rows - 1);
   return a.at<uint8_t>(y, x) / 255.0f;

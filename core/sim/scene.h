@@ -21,7 +21,7 @@ class Texture {
 
   int width() const { return levels_[0].cols; }
   int height() const { return levels_[0].rows; }
-  bool has_alpha() const { return !alpha_levels_.empty(); }
+  bool has_alpha() const { return !alpha_.empty(); }
 
   // Trilinear sample at texture coordinates (s, t) in texels of level 0 (x right, y down),
   // `footprint` texels of level 0 per sample. `wrap` repeats the texture, otherwise clamps.
@@ -31,8 +31,8 @@ class Texture {
 
  private:
   Eigen::Vector3f SampleLevel(size_t level, double s, double t, bool wrap) const;
-  std::vector<cv::Mat> levels_;        // CV_32FC3
-  std::vector<cv::Mat> alpha_levels_;  // CV_8UC1, level 0 only
+  std::vector<cv::Mat> levels_;  // CV_32FC3
+  cv::Mat alpha_;                // CV_8UC1, level 0 size; empty: opaque
 };
 
 // A parallelogram: points origin + a * u_edge + b * v_edge for a, b in [0, 1]. The texture's

@@ -2,7 +2,7 @@
 """camnavd end to end: starts the real daemon on a free loopback port, talks HTTP to it, checks
 --healthcheck, and that SIGTERM stops it cleanly within 5 s. Also: a bad building file stops it
 at start with exit 2 and the problem's JSON path."""
-import json, os, signal, subprocess, sys, tempfile, time, urllib.request, urllib.error
+import json, os, signal, socket, subprocess, sys, tempfile, time, urllib.request, urllib.error
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from checks import Checks  # noqa: E402
 
@@ -55,8 +55,15 @@ try:
     hc = subprocess.run([CAMNAVD, "--healthcheck", "--listen", "127.0.0.1:%d" % port],
                         capture_output=True, text=True, timeout=10)
     check(hc.returncode == 0, "--healthcheck exits 0 on a ready daemon")
+    # The request body limit (8 MiB): refused from the header alone, with a JSON 413.
+    big = socket.create_connection(("127.0.0.1", port), timeout=5)
+    big.sendall(b"POST /api/v1/locate HTTP/1.1\r\nHost: x\r\nContent-Length: 9437184\r\n\r\n")
+    reply = big.recv(4096)
+    big.close()
+    check(reply.startswith(b"HTTP/1.1 413") and b"TOO_LARGE" in reply, "oversize body: 413 TOO_LARGE")
+    status, _, _ = get(base, "/livez")
+    check(status == 200, "still serving after an oversize request")
     # An idle keep-alive connection must not hold up shutdown.
-    import socket
     idle = socket.create_connection(("127.0.0.1", port))
     idle.sendall(b"GET /livez HTTP/1.1\r\nHost: x\r\n\r\n")
     idle.recv(4096)

@@ -28,5 +28,25 @@ check warning-still-ok 0 "warning: /links: the landmark graph is not connected" 
 check no-args 2 "" check
 check unknown-command 2 "" frobnicate
 check help 0 "check" --help
+# Images whose size disagrees with their intrinsics, and unreadable ones, are refused (exit 2).
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+echo '{"width": 1280, "height": 720, "fx": 900, "fy": 900, "cx": 640, "cy": 360}' > "$tmp/k.json"
+echo '{"width": 850, "height": 400, "fx": 600, "fy": 600, "cx": 425, "cy": 200}' > "$tmp/k-plan.json"
+echo '{"width": 1280, "height": 720, "fx": -1, "fy": 900, "cx": 640, "cy": 360}' > "$tmp/bad-k.json"
+plan="$src/floorplans/demo/l2.png"  # 850x400
+check relpose-size 2 '"code":"SIZE_MISMATCH"' relpose --json --image1 "$plan" --intrinsics1 "$tmp/k.json" \
+  --image2 "$plan" --intrinsics2 "$tmp/k.json"
+check relpose-no-image 2 '"code":"BAD_IMAGE"' relpose --json --image1 /nonexistent.png \
+  --intrinsics1 "$tmp/k.json" --image2 "$plan" --intrinsics2 "$tmp/k.json"
+check relpose-bad-k 2 "/fx: must be > 0" relpose --image1 "$plan" --intrinsics1 "$tmp/bad-k.json" \
+  --image2 "$plan" --intrinsics2 "$tmp/k.json"
+check locate-size 2 '"code":"SIZE_MISMATCH"' locate --json --building "$src/floorplans/demo/building.json" \
+  --phone-image "$plan" --phone-intrinsics "$tmp/k.json"
+check locate-camera 2 '"code":"UNKNOWN_CAMERA"' locate --json \
+  --building "$src/floorplans/demo/building.json" --phone-image "$plan" \
+  --phone-intrinsics "$tmp/k-plan.json" --camera-image cam-nowhere="$plan"
+check locate-method 2 '"code":"BAD_OPTION"' locate --json --method isat \
+  --building "$src/floorplans/demo/building.json" --phone-image "$plan" --phone-intrinsics "$tmp/k.json"
 echo "$pass passed, $fail failed"
 [[ $fail -eq 0 ]]

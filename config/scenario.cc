@@ -245,7 +245,8 @@ ScenarioLoad LoadScenarioFile(const std::string& file) {
     }
     const json* phone = r.Member(root, "", "phone", true);
     if (phone != nullptr &&
-        r.Object(*phone, "/phone", {"intrinsics", "response", "jpeg_quality", "exposure_time_s"})) {
+        r.Object(*phone, "/phone",
+                 {"intrinsics", "response", "jpeg_quality", "exposure_time_s", "gravity_noise"})) {
       if (const json* k = r.Member(*phone, "/phone", "intrinsics", true)) {
         if (auto intrinsics = ReadIntrinsics(r, *k, "/phone/intrinsics")) s.phone = *intrinsics;
       }
@@ -256,6 +257,9 @@ ScenarioLoad LoadScenarioFile(const std::string& file) {
       if (auto v =
               r.Number(*phone, "/phone", "exposure_time_s", false, JsonReader::Between(0, 0.1))) {
         s.exposure_time_s = *v;
+      }
+      if (auto v = r.Number(*phone, "/phone", "gravity_noise", false, JsonReader::Between(0, 5))) {
+        s.gravity_noise = *v;
       }
     }
     if (const json* cams = r.Member(root, "", "cameras", false)) {

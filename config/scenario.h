@@ -61,7 +61,9 @@ struct ScenarioSpec {
   sim::CameraResponse phone_response;
   int jpeg_quality = 90;
   double exposure_time_s = 0.01;  // motion blur = image motion during this time
-  double camera_fps = 0.0;        // 0: each camera's fps from the building file
+  // Standard deviation (m/s^2, per axis) of the simulated accelerometer's gravity readings.
+  double gravity_noise = 0.05;
+  double camera_fps = 0.0;  // 0: each camera's fps from the building file
   sim::CameraResponse camera_response;
   int samples_per_axis = 2;
   std::vector<DaySpec> days{DaySpec{}};

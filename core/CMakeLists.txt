@@ -21,6 +21,7 @@ camnav_core_layer(features
 
 # The camera-anchored fix: camera selection, POI detection, the iSAT chain and the anchor method.
 camnav_core_layer(locate
-  SOURCES locate/anchor.cc
+  SOURCES locate/fix.cc locate/appearance.cc locate/anchor.cc locate/camera_frame.cc locate/isat.cc
+    locate/locate.cc
   DEPS features building
   LIBS opencv_calib3d)

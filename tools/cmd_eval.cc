@@ -36,6 +36,7 @@ struct EvalArgs {
   std::vector<std::string> methods{"auto"};
   std::optional<uint64_t> seed;
   bool json = false;
+  bool gravity = true;  // give the pipeline the phone's simulated gravity readings
   int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 };
 
@@ -119,7 +120,7 @@ std::optional<std::string> Rendered(const std::string& scenario, const EvalArgs&
     std::ifstream in(manifest);
     const json m = json::parse(in, nullptr, false);
     if (!m.is_discarded() && m.value("scenario", "") == fs::absolute(scenario).string() &&
-        m.value("seed", uint64_t{0}) == seed &&
+        m.value("seed", uint64_t{0}) == seed && m.value("renderer", 0) == kRendererVersion &&
         fs::last_write_time(manifest) >= fs::last_write_time(scenario)) {
       return out.string();
     }
@@ -156,7 +157,9 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
   for (const Poi& p : b.pois()) {
     if (!p.views.empty()) anchored.insert(p.id);
   }
-  std::map<std::pair<size_t, size_t>, std::vector<PoiAnchors>> anchor_cache;
+  std::vector<LocateMethod> methods;
+  for (const std::string& m : args.methods) methods.push_back(*ParseLocateMethod(m));
+  std::map<std::pair<size_t, size_t>, CameraFrameFeatures> frame_cache;
   for (const json& seq : manifest["sequences"]) {
     if (seq["kind"] != "pose") continue;
     std::ifstream tf(fs::path(*dir) / seq["truth"].get<std::string>());
@@ -165,20 +168,32 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
     const json truth = json::parse(line);
     const cv::Mat image = cv::imread((fs::path(*dir) / truth["file"].get<std::string>()).string(),
                                      cv::IMREAD_GRAYSCALE);
-    std::vector<PoiAnchors> anchors;
+    std::vector<CameraFrameFeatures> frames;
     for (const auto& [cam_id, index] : truth["camera_frames"].items()) {
       const auto cam = b.FindCamera(cam_id);
       if (!cam) continue;
       const auto key = std::make_pair(*cam, index.get<size_t>());
-      auto it = anchor_cache.find(key);
-      if (it == anchor_cache.end()) {
+      auto it = frame_cache.find(key);
+      if (it == frame_cache.end()) {
         char name[32];
         std::snprintf(name, sizeof name, "%05zu.png", key.second);
         const cv::Mat frame =
             cv::imread((fs::path(*dir) / "cameras" / cam_id / name).string(), cv::IMREAD_GRAYSCALE);
-        it = anchor_cache.emplace(key, AnchorsForFrames(b, {{*cam, frame}}, options)).first;
+        it = frame_cache.emplace(key, PrepareCameraFrame(b, *cam, frame, options, methods)).first;
       }
-      anchors.insert(anchors.end(), it->second.begin(), it->second.end());
+      frames.push_back(it->second);
+    }
+    // What the phone's sensors said with the frame (not ground truth: a noisy reading).
+    std::optional<Eigen::Vector3d> gravity;
+    if (args.gravity && seq.contains("sensors")) {
+      std::ifstream sf(fs::path(*dir) / seq["sensors"].get<std::string>());
+      std::string sensor_line;
+      if (std::getline(sf, sensor_line)) {
+        const json g = json::parse(sensor_line, nullptr, false);
+        if (!g.is_discarded() && g.contains("gravity")) {
+          gravity = Eigen::Vector3d(g["gravity"][0], g["gravity"][1], g["gravity"][2]);
+        }
+      }
     }
     bool eligible = false;
     for (const json& v : truth["visible_pois"]) {
@@ -193,7 +208,8 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
       if (seq.contains("distance_m")) a.distance_m = seq["distance_m"].get<double>();
       if (seq.contains("angle_deg")) a.angle_deg = std::abs(seq["angle_deg"].get<double>());
       LocateTimings t;
-      const Fix fix = LocateImage(b, image, *phone, anchors, method, options, &t);
+      const Fix fix =
+          LocateImage(b, image, *phone, frames, gravity, *ParseLocateMethod(method), options, &t);
       a.phone_ms = t.phone_features_ms;
       a.pose_ms = t.pose_ms;
       a.fixed = fix.ok;
@@ -214,8 +230,8 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
 
 int RunEval(const EvalArgs& args) {
   for (const auto& m : args.methods) {
-    if (!KnownMethod(m)) {
-      std::cerr << "camnav eval: --method " << m << " is not available (anchor, auto)\n";
+    if (!ParseLocateMethod(m)) {
+      std::cerr << "camnav eval: --method " << m << " is not available (anchor, isat, auto)\n";
       return kBadInput;
     }
   }
@@ -257,6 +273,7 @@ int RunEval(const EvalArgs& args) {
     totals[a.method].push_back(&a);
   }
   json report = {{"features", args.features},
+                 {"gravity", args.gravity},
                  {"groups", json::object()},
                  {"total", json::object()},
                  {"cases", json::array()}};
@@ -309,13 +326,15 @@ void AddEvalCommand(CLI::App& app, CommandContext& context) {
   auto a = std::make_shared<EvalArgs>();
   cmd->add_option("--scenario", a->scenario, "A *.scenario.json file");
   cmd->add_option("--suite", a->suite, "A folder of *.scenario.json files");
-  cmd->add_option("--method", a->methods, "Methods to compare (anchor, auto)")
+  cmd->add_option("--method", a->methods, "Methods to compare (anchor, isat, auto)")
       ->capture_default_str();
   cmd->add_option("--features", a->features, "brisk, orb or sift")->capture_default_str();
   cmd->add_option("--work", a->work, "Where renderings are cached (default build-eval/)");
   cmd->add_option("--seed", a->seed, "Render with this seed instead of the scenario's");
   cmd->add_option("--jobs", a->jobs, "Threads to render with")->check(CLI::Range(1, 64));
   cmd->add_flag("--json", a->json, "Print one JSON document");
+  cmd->add_flag("!--no-gravity", a->gravity,
+                "Withhold the phones' gravity readings (iSAT's upright-phone assumption)");
   cmd->callback([&context, a] { context.exit_code = RunEval(*a); });
 }
 

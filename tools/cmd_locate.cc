@@ -1,5 +1,6 @@
 // camnav locate --building B --phone-image IMG --phone-intrinsics K.json
-//   [--camera-image CAM_ID=IMG ...] [--method anchor|auto] [--json]  (docs/interfaces.md)
+//   [--camera-image CAM_ID=IMG ...] [--method anchor|isat|auto] [--gravity GX,GY,GZ] [--json]
+//   (docs/interfaces.md)
 #include <chrono>
 #include <iostream>
 
@@ -20,6 +21,7 @@ using nlohmann::json;
 struct LocateArgs {
   std::string building, phone_image, phone_intrinsics, method = "auto", features = "brisk";
   std::vector<std::string> camera_images;
+  std::vector<double> gravity;
   bool json = false;
 };
 
@@ -47,9 +49,20 @@ cv::Mat ReadSource(const Camera& cam) {
 
 int RunLocate(const LocateArgs& a) {
   const auto start = std::chrono::steady_clock::now();
-  if (!KnownMethod(a.method)) {
+  const auto method = ParseLocateMethod(a.method);
+  if (!method) {
     return Fail(a.json, kBadInput, "BAD_OPTION",
-                "--method " + a.method + " is not available (anchor, auto)");
+                "--method " + a.method + " is not available (anchor, isat, auto)");
+  }
+  std::optional<Eigen::Vector3d> gravity;
+  if (!a.gravity.empty()) {
+    if (a.gravity.size() != 3) {
+      return Fail(a.json, kBadInput, "BAD_OPTION", "--gravity must be three numbers GX,GY,GZ");
+    }
+    gravity = Eigen::Vector3d(a.gravity[0], a.gravity[1], a.gravity[2]);
+    if (const auto bad = CheckGravity(gravity)) {
+      return Fail(a.json, kBadInput, "BAD_OPTION", "--gravity: " + *bad);
+    }
   }
   const auto loaded = config::LoadBuildingFile(a.building);
   if (!loaded.ok()) {
@@ -109,8 +122,8 @@ int RunLocate(const LocateArgs& a) {
   const auto type = ParseFeatureType(a.features);
   if (!type) return Fail(a.json, kBadInput, "BAD_OPTION", "--features must be brisk, orb or sift");
   options.phone_features.type = *type;
-  const Fix fix =
-      LocateImage(b, phone, *k, AnchorsForFrames(b, frames, options), a.method, options);
+  const Fix fix = LocateImage(b, phone, *k, PrepareFrames(b, frames, options, {*method}), gravity,
+                              *method, options);
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   if (!fix.ok) return Fail(a.json, kCannotDo, fix.failure, fix.message);
@@ -152,7 +165,11 @@ void AddLocateCommand(CLI::App& app, CommandContext& context) {
   cmd->add_option("--phone-intrinsics", a->phone_intrinsics, "Its intrinsics (JSON)")->required();
   cmd->add_option("--camera-image", a->camera_images,
                   "CAM_ID=IMAGE, a camera's current frame (default: read from its source)");
-  cmd->add_option("--method", a->method, "anchor or auto")->capture_default_str();
+  cmd->add_option("--gravity", a->gravity,
+                  "GX,GY,GZ: the phone's gravity reading (m/s^2, phone camera axes)")
+      ->delimiter(',')
+      ->expected(3);
+  cmd->add_option("--method", a->method, "anchor, isat or auto")->capture_default_str();
   cmd->add_option("--features", a->features, "brisk, orb or sift")->capture_default_str();
   cmd->add_flag("--json", a->json, "Print one JSON document");
   cmd->callback([&context, a] { context.exit_code = RunLocate(*a); });

@@ -388,7 +388,7 @@ void Simulation::RenderPhone(json& manifest) {
   }
   sim::RenderOptions options;
   options.samples_per_axis = spec_.samples_per_axis;
-  std::vector<json> truth(frames_.size());
+  std::vector<json> truth(frames_.size()), sensors(frames_.size());
   std::atomic<size_t> done{0};
   ParallelFor(frames_.size(), jobs_, [&](size_t i) {
     const Frame& f = frames_[i];
@@ -435,6 +435,12 @@ void Simulation::RenderPhone(json& manifest) {
       line["people_mask"] = mask;
     }
     truth[i] = std::move(line);
+    // The phone's accelerometer: the direction gravity pulls, in the phone camera's axes.
+    std::mt19937_64 rng(Mix(seed_, "gravity#" + s.spec->id + "#" + std::to_string(f.index)));
+    std::normal_distribution<double> noise(0.0, spec_.gravity_noise);
+    const Eigen::Vector3d g = f.pose.cam_from_floor.rotation * Eigen::Vector3d(0, 0, -9.81) +
+                              Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    sensors[i] = {{"frame", f.index}, {"t", f.pose.t}, {"gravity", {g.x(), g.y(), g.z()}}};
     const size_t n = ++done;
     if (n % 50 == 0 || n == frames_.size()) {
       std::cerr << "sim: phone frames " << n << "/" << frames_.size() << "\n";
@@ -445,6 +451,8 @@ void Simulation::RenderPhone(json& manifest) {
     const std::string id = s.spec->id;
     std::ofstream out(fs::path(out_) / "truth" / (id + ".jsonl"));
     for (size_t i = 0; i < s.frames; ++i) out << truth[s.first_frame + i].dump() << "\n";
+    std::ofstream sensor_out(fs::path(out_) / "phone" / id / "sensors.jsonl");
+    for (size_t i = 0; i < s.frames; ++i) sensor_out << sensors[s.first_frame + i].dump() << "\n";
     json entry = {{"id", id},
                   {"kind", s.spec->kind == config::SequenceSpec::Kind::kWalk ? "walk" : "pose"},
                   {"frames", "phone/" + id + "/%05d.jpg"},
@@ -452,6 +460,7 @@ void Simulation::RenderPhone(json& manifest) {
                   {"fps", s.fps},
                   {"day", s.spec->day},
                   {"intrinsics", "phone/intrinsics.json"},
+                  {"sensors", "phone/" + id + "/sensors.jsonl"},
                   {"truth", "truth/" + id + ".jsonl"}};
     if (!s.spec->to.empty()) entry["to"] = s.spec->to;
     if (s.spec->kind == config::SequenceSpec::Kind::kPose && !s.spec->poi.empty()) {
@@ -484,10 +493,15 @@ int Simulation::Run(std::ostream& report) {
   fs::create_directories(out_);
   BuildStyle();
   LayOutTimeline();
-  json manifest = {{"format", "camnav.sim/1"},    {"scenario", fs::absolute(spec_.path).string()},
-                   {"name", spec_.name},          {"seed", seed_},
-                   {"building", "building.json"}, {"floor", b_->floors()[floor_].id},
-                   {"duration_s", duration_},     {"people", people_.size()}};
+  json manifest = {{"format", "camnav.sim/1"},
+                   {"renderer", kRendererVersion},
+                   {"scenario", fs::absolute(spec_.path).string()},
+                   {"name", spec_.name},
+                   {"seed", seed_},
+                   {"building", "building.json"},
+                   {"floor", b_->floors()[floor_].id},
+                   {"duration_s", duration_},
+                   {"people", people_.size()}};
   RenderCameras(manifest);
   RenderPhone(manifest);
   WriteBuilding();

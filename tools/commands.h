@@ -17,6 +17,10 @@ struct CommandContext {
   int exit_code = kOk;
 };
 
+// Bumped whenever camnav sim's output changes, so that camnav eval renders cached scenarios
+// again (it is written to each rendering's manifest).
+constexpr int kRendererVersion = 2;
+
 // Renders a scenario into `out` (camnav sim); also what camnav eval renders with. The summary
 // line goes to `report`.
 int RunSim(const std::string& scenario_path, const std::string& out, std::optional<uint64_t> seed,

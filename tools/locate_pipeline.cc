@@ -13,22 +13,20 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
-bool KnownMethod(const std::string& method) { return method == "anchor" || method == "auto"; }
-
-std::vector<PoiAnchors> AnchorsForFrames(const Building& building,
-                                         const std::map<size_t, cv::Mat>& camera_frames,
-                                         const LocateOptions& options) {
-  std::vector<PoiAnchors> anchors;
+std::vector<CameraFrameFeatures> PrepareFrames(const Building& building,
+                                               const std::map<size_t, cv::Mat>& camera_frames,
+                                               const LocateOptions& options,
+                                               const std::vector<LocateMethod>& methods) {
+  std::vector<CameraFrameFeatures> frames;
   for (const auto& [camera, frame] : camera_frames) {
-    for (auto& a : BuildPoiAnchors(building, camera, frame, options.phone_features)) {
-      anchors.push_back(std::move(a));
-    }
+    frames.push_back(PrepareCameraFrame(building, camera, frame, options, methods));
   }
-  return anchors;
+  return frames;
 }
 
 Fix LocateImage(const Building& building, const cv::Mat& phone_image, const Intrinsics& phone,
-                const std::vector<PoiAnchors>& anchors, const std::string& method,
+                const std::vector<CameraFrameFeatures>& frames,
+                const std::optional<Eigen::Vector3d>& gravity, LocateMethod method,
                 const LocateOptions& options, LocateTimings* timings) {
   LocateTimings local;
   LocateTimings& t = timings ? *timings : local;
@@ -38,14 +36,7 @@ Fix LocateImage(const Building& building, const cv::Mat& phone_image, const Intr
   const Features phone_features = ExtractFeatures(grey, options.phone_features);
   t.phone_features_ms = MsSince(t0);
   t0 = std::chrono::steady_clock::now();
-  Fix fix;
-  if (method == "anchor" || method == "auto") {
-    fix = LocateAnchor(building, grey, phone_features, phone, anchors, options);
-  } else {
-    fix.failure = "BAD_INPUT";
-    fix.message = "unknown method \"" + method + "\"";
-  }
-  if (method == "auto") fix.method = "auto:" + fix.method;
+  Fix fix = Locate(building, grey, phone_features, phone, frames, gravity, method, options);
   t.pose_ms = MsSince(t0);
   return fix;
 }

@@ -10,37 +10,44 @@
 namespace camnav {
 namespace {
 
-// Gauss-Newton on the Sampson errors over (rotation, translation direction), the rotation
-// updated on the left by a small angle-axis, the translation kept on the unit sphere.
-void RefineSampson(const std::vector<Eigen::Vector3d>& x1, const std::vector<Eigen::Vector3d>& x2,
-                   Eigen::Matrix3d& rotation, Eigen::Vector3d& translation) {
-  auto residuals = [&](const Eigen::Matrix3d& r, const Eigen::Vector3d& t) {
-    const Eigen::Matrix3d e = Skew(t) * r;
-    Eigen::VectorXd res(static_cast<Eigen::Index>(x1.size()));
-    for (size_t i = 0; i < x1.size(); ++i) {
-      res[static_cast<Eigen::Index>(i)] = SampsonDistance(e, x1[i], x2[i]);
-    }
-    return res;
-  };
+Eigen::VectorXd SampsonResiduals(const std::vector<Eigen::Vector3d>& x1,
+                                 const std::vector<Eigen::Vector3d>& x2, const Eigen::Matrix3d& r,
+                                 const Eigen::Vector3d& t) {
+  const Eigen::Matrix3d e = Skew(t) * r;
+  Eigen::VectorXd res(static_cast<Eigen::Index>(x1.size()));
+  for (size_t i = 0; i < x1.size(); ++i) {
+    res[static_cast<Eigen::Index>(i)] = SampsonDistance(e, x1[i], x2[i]);
+  }
+  return res;
+}
+
+// Forward-difference Jacobian of the Sampson residuals in PerturbRelativePose's coordinates.
+Eigen::MatrixXd SampsonJacobian(const std::vector<Eigen::Vector3d>& x1,
+                                const std::vector<Eigen::Vector3d>& x2, const Eigen::Matrix3d& r,
+                                const Eigen::Vector3d& t, const Eigen::VectorXd& res) {
+  const double h = 1e-7;
+  Eigen::MatrixXd jac(res.size(), 5);
+  for (int k = 0; k < 5; ++k) {
+    Eigen::Matrix<double, 5, 1> delta = Eigen::Matrix<double, 5, 1>::Zero();
+    delta[k] = h;
+    Eigen::Matrix3d rk;
+    Eigen::Vector3d tk;
+    PerturbRelativePose(r, t, delta, rk, tk);
+    jac.col(k) = (SampsonResiduals(x1, x2, rk, tk) - res) / h;
+  }
+  return jac;
+}
+
+}  // namespace
+
+void RefineRelativePose(const std::vector<Eigen::Vector3d>& x1,
+                        const std::vector<Eigen::Vector3d>& x2, Eigen::Matrix3d& rotation,
+                        Eigen::Vector3d& translation) {
   double lambda = 1e-3;
-  Eigen::VectorXd res = residuals(rotation, translation);
+  Eigen::VectorXd res = SampsonResiduals(x1, x2, rotation, translation);
   double cost = res.squaredNorm();
   for (int iter = 0; iter < 30; ++iter) {
-    // Tangent basis of the translation's sphere.
-    Eigen::Vector3d b1 = translation.unitOrthogonal();
-    Eigen::Vector3d b2 = translation.cross(b1);
-    const double h = 1e-7;
-    Eigen::MatrixXd jac(res.size(), 5);
-    for (int k = 0; k < 5; ++k) {
-      Eigen::Matrix3d r = rotation;
-      Eigen::Vector3d t = translation;
-      if (k < 3) {
-        r = Eigen::AngleAxisd(h, Eigen::Vector3d::Unit(k)).toRotationMatrix() * rotation;
-      } else {
-        t = (translation + h * (k == 3 ? b1 : b2)).normalized();
-      }
-      jac.col(k) = (residuals(r, t) - res) / h;
-    }
+    const Eigen::MatrixXd jac = SampsonJacobian(x1, x2, rotation, translation, res);
     const Eigen::MatrixXd jtj = jac.transpose() * jac;
     const Eigen::VectorXd jtr = jac.transpose() * res;
     bool accepted = false;
@@ -48,14 +55,11 @@ void RefineSampson(const std::vector<Eigen::Vector3d>& x1, const std::vector<Eig
     for (int tries = 0; tries < 10 && !accepted; ++tries) {
       Eigen::MatrixXd a = jtj;
       a.diagonal() *= (1.0 + lambda);
-      const Eigen::VectorXd step = a.ldlt().solve(-jtr);
-      const Eigen::Vector3d w = step.head<3>();
-      const Eigen::Matrix3d r =
-          (w.norm() > 0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix()
-                        : Eigen::Matrix3d::Identity()) *
-          rotation;
-      const Eigen::Vector3d t = (translation + step[3] * b1 + step[4] * b2).normalized();
-      const Eigen::VectorXd new_res = residuals(r, t);
+      const Eigen::Matrix<double, 5, 1> step = a.ldlt().solve(-jtr);
+      Eigen::Matrix3d r;
+      Eigen::Vector3d t;
+      PerturbRelativePose(rotation, translation, step, r, t);
+      const Eigen::VectorXd new_res = SampsonResiduals(x1, x2, r, t);
       const double new_cost = new_res.squaredNorm();
       if (new_cost < cost) {
         rotation = r;
@@ -73,7 +77,18 @@ void RefineSampson(const std::vector<Eigen::Vector3d>& x1, const std::vector<Eig
   }
 }
 
-}  // namespace
+Eigen::Matrix<double, 5, 5> RelativePoseCovariance(const std::vector<Eigen::Vector3d>& x1,
+                                                   const std::vector<Eigen::Vector3d>& x2,
+                                                   const Eigen::Matrix3d& rotation,
+                                                   const Eigen::Vector3d& translation) {
+  if (x1.size() <= 5) return Eigen::Matrix<double, 5, 5>::Zero();
+  // sigma^2 (J^T J)^-1 with sigma^2 from the residuals (5 parameters).
+  const Eigen::VectorXd res = SampsonResiduals(x1, x2, rotation, translation);
+  const Eigen::MatrixXd jac = SampsonJacobian(x1, x2, rotation, translation, res);
+  const double sigma2 = res.squaredNorm() / static_cast<double>(x1.size() - 5);
+  const Eigen::Matrix<double, 5, 5> jtj = jac.transpose() * jac;
+  return sigma2 * jtj.completeOrthogonalDecomposition().pseudoInverse();
+}
 
 std::optional<std::string> RelativePoseOptions::Check() const {
   if (!(ransac_threshold_px > 0)) return "ransac_threshold_px must be > 0";
@@ -81,6 +96,18 @@ std::optional<std::string> RelativePoseOptions::Check() const {
   if (max_iterations < 1) return "max_iterations must be >= 1";
   if (min_inliers < 5) return "min_inliers must be >= 5";
   return std::nullopt;
+}
+
+void PerturbRelativePose(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation,
+                         const Eigen::Matrix<double, 5, 1>& delta, Eigen::Matrix3d& rotation_out,
+                         Eigen::Vector3d& translation_out) {
+  const Eigen::Vector3d w = delta.head<3>();
+  rotation_out = (w.norm() > 0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix()
+                               : Eigen::Matrix3d::Identity()) *
+                 rotation;
+  const Eigen::Vector3d b1 = translation.unitOrthogonal();
+  const Eigen::Vector3d b2 = translation.cross(b1);
+  translation_out = (translation + delta[3] * b1 + delta[4] * b2).normalized();
 }
 
 Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
@@ -170,7 +197,7 @@ RelativePose EstimateRelativePose(const std::vector<Eigen::Vector2d>& pixels1, c
     // Refine, then take again every match the refined model explains, a few times: RANSAC's
     // model is only as good as its best minimal sample.
     for (int round = 0; round < 3; ++round) {
-      RefineSampson(in1, in2, r, t);
+      RefineRelativePose(in1, in2, r, t);
       const Eigen::Matrix3d e_refined = Skew(t) * r;
       in1.clear();
       in2.clear();
@@ -197,6 +224,7 @@ RelativePose EstimateRelativePose(const std::vector<Eigen::Vector2d>& pixels1, c
   out.translation = t.normalized();
   out.inliers = good;
   out.median_error_px = errors[errors.size() / 2];
+  out.covariance = RelativePoseCovariance(in1, in2, r, t);
   return out;
 }
 

@@ -34,12 +34,35 @@ struct RelativePose {
   int inliers = 0;
   std::vector<bool> inlier_mask;
   double median_error_px = 0.0;  // Sampson distance of the inliers, in pixels
+  // Covariance of (rotation, translation) in the coordinates of PerturbRelativePose, from the
+  // inliers' Sampson errors (normalised image units); zero when there are too few.
+  Eigen::Matrix<double, 5, 5> covariance = Eigen::Matrix<double, 5, 5>::Zero();
 };
+
+// The pose moved by `delta` in its tangent space: a small rotation (angle-axis, delta[0..2])
+// applied on the left, and the unit translation moved along two directions orthogonal to it
+// (delta[3], delta[4]), then normalised.
+void PerturbRelativePose(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation,
+                         const Eigen::Matrix<double, 5, 1>& delta, Eigen::Matrix3d& rotation_out,
+                         Eigen::Vector3d& translation_out);
 
 // point_in_cam2 = rotation * point_in_cam1 + s * translation for some s > 0.
 RelativePose EstimateRelativePose(const std::vector<Eigen::Vector2d>& pixels1, const Intrinsics& k1,
                                   const std::vector<Eigen::Vector2d>& pixels2, const Intrinsics& k2,
                                   const RelativePoseOptions& options = {});
+
+// Levenberg-Marquardt on the Sampson errors of normalised correspondences (x1[i], x2[i], z = 1)
+// over the rotation and the translation's direction, from the given pose.
+void RefineRelativePose(const std::vector<Eigen::Vector3d>& x1,
+                        const std::vector<Eigen::Vector3d>& x2, Eigen::Matrix3d& rotation,
+                        Eigen::Vector3d& translation);
+
+// The pose's covariance in PerturbRelativePose's coordinates from the Sampson errors of
+// normalised inlier correspondences; zero for 5 or fewer.
+Eigen::Matrix<double, 5, 5> RelativePoseCovariance(const std::vector<Eigen::Vector3d>& x1,
+                                                   const std::vector<Eigen::Vector3d>& x2,
+                                                   const Eigen::Matrix3d& rotation,
+                                                   const Eigen::Vector3d& translation);
 
 // Sampson distance of a normalised correspondence under E (first-order geometric error).
 double SampsonDistance(const Eigen::Matrix3d& essential, const Eigen::Vector3d& x1,

@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/geometry/camera.h"
+#include "core/locate/appearance.h"
 
 namespace camnav {
 namespace {
@@ -36,25 +37,6 @@ std::optional<Eigen::Vector3d> PointOnPoi(const Camera& cam, const Poi& poi,
 }
 
 }  // namespace
-
-std::optional<std::string> LocateOptions::Check() const {
-  if (auto bad = phone_features.Check()) return "phone_features: " + *bad;
-  if (auto bad = matching.Check()) return "matching: " + *bad;
-  if (min_inliers < 6) return "min_inliers must be >= 6";
-  if (!(ransac_reprojection_px > 0)) return "ransac_reprojection_px must be > 0";
-  if (ransac_iterations < 10) return "ransac_iterations must be >= 10";
-  if (!(max_median_reprojection_px > 0)) return "max_median_reprojection_px must be > 0";
-  if (!(max_position_sigma_m > 0)) return "max_position_sigma_m must be > 0";
-  if (!(min_appearance_ncc >= -1 && min_appearance_ncc <= 1)) {
-    return "min_appearance_ncc must be in [-1, 1]";
-  }
-  return std::nullopt;
-}
-
-double HeadingDeg(const Rigid3d& cam_from_floor) {
-  const Eigen::Vector3d forward = cam_from_floor.rotation.row(2).transpose();
-  return std::atan2(forward.y(), forward.x()) * 180.0 / M_PI;
-}
 
 std::vector<PoiAnchors> BuildPoiAnchors(const Building& b, size_t camera, const cv::Mat& frame,
                                         const FeatureOptions& options) {
@@ -115,46 +97,16 @@ double PoiAppearanceNcc(const Building& b, const PoiAnchors& anchors, const cv::
     in_camera.emplace_back(static_cast<float>(a->x()), static_cast<float>(a->y()));
     in_phone.emplace_back(static_cast<float>(p->x()), static_cast<float>(p->y()));
   }
-  const cv::Mat h = cv::getPerspectiveTransform(in_camera, in_phone);
-  cv::Mat warped;
-  cv::warpPerspective(anchors.frame, warped, h, phone_image.size(), cv::INTER_LINEAR,
-                      cv::BORDER_CONSTANT, cv::Scalar(0));
-  cv::Mat mask = cv::Mat::zeros(phone_image.size(), CV_8UC1);
-  std::vector<cv::Point> quad;
-  for (const auto& q : in_phone) quad.emplace_back(cvRound(q.x), cvRound(q.y));
-  cv::fillConvexPoly(mask, quad, cv::Scalar(255));
-  // Only where the camera's frame covers the POI too.
-  cv::Mat covered;
-  cv::warpPerspective(cv::Mat(anchors.frame.size(), CV_8UC1, cv::Scalar(255)), covered, h,
-                      phone_image.size(), cv::INTER_NEAREST);
-  mask &= covered;
-  if (cv::countNonZero(mask) < 200) return -1;
-  // Compare at the coarser of the two resolutions, blurred, so that sampling does not count.
-  cv::Mat a, c;
-  cv::GaussianBlur(phone_image, a, cv::Size(0, 0), 2.0);
-  cv::GaussianBlur(warped, c, cv::Size(0, 0), 2.0);
-  cv::Mat af, cf;
-  a.convertTo(af, CV_64F);
-  c.convertTo(cf, CV_64F);
-  cv::Scalar ma, sa, mc, sc;
-  cv::meanStdDev(af, ma, sa, mask);
-  cv::meanStdDev(cf, mc, sc, mask);
-  if (sa[0] < 1e-6 || sc[0] < 1e-6) return -1;
-  cv::Mat prod = (af - ma[0]).mul(cf - mc[0]);
-  const double cov = cv::mean(prod, mask)[0];
-  return cov / (sa[0] * sc[0]);
+  return WarpedNcc(anchors.frame, cv::getPerspectiveTransform(in_camera, in_phone), in_camera,
+                   phone_image);
 }
 
 Fix LocateAnchor(const Building& b, const cv::Mat& phone_image, const Features& phone,
                  const Intrinsics& k, const std::vector<PoiAnchors>& anchors,
                  const LocateOptions& options) {
+  if (const auto bad = options.Check()) return FailedFix("anchor", "BAD_INPUT", *bad);
   Fix fix;
   fix.method = "anchor";
-  if (const auto bad = options.Check()) {
-    fix.failure = "BAD_INPUT";
-    fix.message = *bad;
-    return fix;
-  }
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> image;
   std::vector<std::pair<size_t, size_t>> source;  // (anchors index, camera) per correspondence

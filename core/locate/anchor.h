@@ -5,8 +5,6 @@
 // held upright, and any number of POIs and cameras at once.
 #pragma once
 
-#include <optional>
-#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -15,6 +13,7 @@
 #include "core/building/building.h"
 #include "core/features/features.h"
 #include "core/geometry/rigid3.h"
+#include "core/locate/fix.h"
 
 namespace camnav {
 
@@ -31,47 +30,6 @@ struct PoiAnchors {
 // Computed once per camera frame and shared by all sessions.
 std::vector<PoiAnchors> BuildPoiAnchors(const Building& building, size_t camera,
                                         const cv::Mat& frame, const FeatureOptions& options);
-
-struct LocateOptions {
-  FeatureOptions phone_features;
-  MatchOptions matching;
-  int min_inliers = 15;
-  double ransac_reprojection_px = 4.0;
-  int ransac_iterations = 2000;
-  double max_median_reprojection_px = 3.0;
-  // A fix whose position's standard deviation (1 sigma, metres) is larger is refused.
-  double max_position_sigma_m = 0.75;
-  // Appearance check: the camera's view of the POI, warped into the phone frame through the
-  // fix's pose and the POI's plane, must correlate (NCC) with what the phone sees at least this
-  // well. It tells apart look-alike signs that share most features.
-  double min_appearance_ncc = 0.75;
-
-  LocateOptions() { phone_features.max_features = 3000; }
-  std::optional<std::string> Check() const;
-};
-
-struct Fix {
-  bool ok = false;
-  std::string
-      failure;  // NO_POI_MATCH, TOO_FEW_INLIERS, WEAK_GEOMETRY, APPEARANCE_MISMATCH, BAD_INPUT
-  std::string message;
-  std::string method;
-  size_t floor = 0;
-  Rigid3d cam_from_floor;
-  Eigen::Vector3d position_in_floor = Eigen::Vector3d::Zero();  // the phone camera's centre
-  double heading_deg = 0.0;
-  std::optional<size_t> area;
-  std::optional<size_t> camera;  // the camera and POI with the most inliers
-  std::optional<size_t> poi;
-  int matches = 0;
-  int inliers = 0;
-  double median_reprojection_px = 0.0;
-  double appearance_ncc = 0.0;
-  Eigen::Matrix3d position_covariance = Eigen::Matrix3d::Zero();  // m^2
-};
-
-// Heading (degrees counter-clockwise from +x) of a camera's optical axis on the floor.
-double HeadingDeg(const Rigid3d& cam_from_floor);
 
 // `phone_image` (grey) is the image `phone` was extracted from.
 Fix LocateAnchor(const Building& building, const cv::Mat& phone_image, const Features& phone,

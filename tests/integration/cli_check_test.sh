@@ -46,7 +46,11 @@ check locate-size 2 '"code":"SIZE_MISMATCH"' locate --json --building "$src/floo
 check locate-camera 2 '"code":"UNKNOWN_CAMERA"' locate --json \
   --building "$src/floorplans/demo/building.json" --phone-image "$plan" \
   --phone-intrinsics "$tmp/k-plan.json" --camera-image cam-nowhere="$plan"
-check locate-method 2 '"code":"BAD_OPTION"' locate --json --method isat \
+check locate-method 2 '"code":"BAD_OPTION"' locate --json --method magic \
+  --building "$src/floorplans/demo/building.json" --phone-image "$plan" --phone-intrinsics "$tmp/k.json"
+check locate-gravity 2 'gravity must be about 9.8' locate --json --gravity 0,0.1,0 \
+  --building "$src/floorplans/demo/building.json" --phone-image "$plan" --phone-intrinsics "$tmp/k.json"
+check locate-gravity-count 2 'gravity' locate --json --gravity 0,9.8 \
   --building "$src/floorplans/demo/building.json" --phone-image "$plan" --phone-intrinsics "$tmp/k.json"
 echo "$pass passed, $fail failed"
 [[ $fail -eq 0 ]]

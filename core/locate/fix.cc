@@ -1,0 +1,62 @@
+#include "core/locate/fix.h"
+
+#include <cmath>
+
+namespace camnav {
+
+std::optional<std::string> IsatOptions::Check() const {
+  if (auto bad = pose.Check()) return "pose: " + *bad;
+  if (min_poi_matches < 4) return "min_poi_matches must be >= 4";
+  if (!(homography_px > 0)) return "homography_px must be > 0";
+  if (!(min_parallax_deg >= 0 && min_parallax_deg < 90)) {
+    return "min_parallax_deg must be in [0, 90)";
+  }
+  if (!(planar_share > 0 && planar_share <= 1)) return "planar_share must be in (0, 1]";
+  if (!(min_phone_height_m < max_phone_height_m)) {
+    return "min_phone_height_m must be below max_phone_height_m";
+  }
+  if (!(ambiguity_m > 0)) return "ambiguity_m must be > 0";
+  if (!(ambiguity_ratio > 0 && ambiguity_ratio <= 1)) return "ambiguity_ratio must be in (0, 1]";
+  return std::nullopt;
+}
+
+std::optional<std::string> LocateOptions::Check() const {
+  if (auto bad = phone_features.Check()) return "phone_features: " + *bad;
+  if (auto bad = camera_features.Check()) return "camera_features: " + *bad;
+  if (auto bad = matching.Check()) return "matching: " + *bad;
+  if (auto bad = isat.Check()) return "isat: " + *bad;
+  if (min_inliers < 6) return "min_inliers must be >= 6";
+  if (!(ransac_reprojection_px > 0)) return "ransac_reprojection_px must be > 0";
+  if (ransac_iterations < 10) return "ransac_iterations must be >= 10";
+  if (!(max_median_reprojection_px > 0)) return "max_median_reprojection_px must be > 0";
+  if (!(max_position_sigma_m > 0)) return "max_position_sigma_m must be > 0";
+  if (!(min_appearance_ncc >= -1 && min_appearance_ncc <= 1)) {
+    return "min_appearance_ncc must be in [-1, 1]";
+  }
+  return std::nullopt;
+}
+
+double HeadingDeg(const Rigid3d& cam_from_floor) {
+  const Eigen::Vector3d forward = cam_from_floor.rotation.row(2).transpose();
+  return std::atan2(forward.y(), forward.x()) * 180.0 / M_PI;
+}
+
+std::optional<std::string> CheckGravity(const std::optional<Eigen::Vector3d>& g) {
+  if (!g) return std::nullopt;
+  if (!g->allFinite()) return "gravity must be three finite numbers";
+  const double n = g->norm();
+  if (n < 4.9 || n > 14.7) {
+    return "gravity must be about 9.8 m/s^2 long, not " + std::to_string(n);
+  }
+  return std::nullopt;
+}
+
+Fix FailedFix(const std::string& method, const std::string& failure, const std::string& message) {
+  Fix fix;
+  fix.method = method;
+  fix.failure = failure;
+  fix.message = message;
+  return fix;
+}
+
+}  // namespace camnav

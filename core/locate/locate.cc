@@ -1,0 +1,37 @@
+#include "core/locate/locate.h"
+
+#include "core/locate/anchor.h"
+#include "core/locate/isat.h"
+
+namespace camnav {
+
+Fix Locate(const Building& b, const cv::Mat& phone_image, const Features& phone,
+           const Intrinsics& k, const std::vector<CameraFrameFeatures>& frames,
+           const std::optional<Eigen::Vector3d>& gravity, LocateMethod method,
+           const LocateOptions& options) {
+  if (const auto bad = CheckGravity(gravity)) {
+    return FailedFix(LocateMethodName(method), "BAD_INPUT", *bad);
+  }
+  std::vector<PoiAnchors> anchors;
+  bool isat_frames = false;
+  for (const CameraFrameFeatures& f : frames) {
+    anchors.insert(anchors.end(), f.anchors.begin(), f.anchors.end());
+    isat_frames = isat_frames || f.features.size() > 0;
+  }
+  if (method == LocateMethod::kAnchor) {
+    return LocateAnchor(b, phone_image, phone, k, anchors, options);
+  }
+  if (method == LocateMethod::kIsat)
+    return LocateIsat(b, phone_image, phone, k, frames, gravity, options);
+  Fix fix;
+  if (!anchors.empty()) fix = LocateAnchor(b, phone_image, phone, k, anchors, options);
+  if (!fix.ok && isat_frames) {
+    Fix isat = LocateIsat(b, phone_image, phone, k, frames, gravity, options);
+    if (isat.ok || anchors.empty()) fix = std::move(isat);
+  }
+  if (fix.method.empty()) fix = FailedFix("anchor", "NO_POI_MATCH", "no camera frame shows a POI");
+  fix.method = "auto:" + fix.method;
+  return fix;
+}
+
+}  // namespace camnav

@@ -29,10 +29,11 @@ include(CamnavTargets)
 
 # ---- dependencies (Debian 12 packages, see scripts/install-deps) ------------------------------
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d videoio)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d video videoio)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(Boost 1.81 EXACT REQUIRED)
 find_package(Threads REQUIRED)
+find_package(Ceres 2.1 REQUIRED)
 find_package(CLI11 REQUIRED)
 
 # ---- the layers -------------------------------------------------------------------------------

@@ -22,6 +22,6 @@ camnav_core_layer(features
 # The camera-anchored fix: camera selection, POI detection, the iSAT chain and the anchor method.
 camnav_core_layer(locate
   SOURCES locate/fix.cc locate/appearance.cc locate/anchor.cc locate/camera_frame.cc locate/isat.cc
-    locate/locate.cc
+    locate/locate.cc locate/pose_refine.cc
   DEPS features building
-  LIBS opencv_calib3d)
+  LIBS opencv_calib3d opencv_video Ceres::ceres)

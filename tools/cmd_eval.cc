@@ -37,6 +37,7 @@ struct EvalArgs {
   std::optional<uint64_t> seed;
   bool json = false;
   bool gravity = true;  // give the pipeline the phone's simulated gravity readings
+  bool align = true;    // LocateOptions::align_poi
   int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 };
 
@@ -48,6 +49,8 @@ struct Attempt {
   double error_m = 0.0;  // on the floor (x, y)
   double error_3d_m = 0.0;
   double heading_error_deg = 0.0;
+  // Signed: the fix's distance to the POI it used over the true distance, minus one.
+  std::optional<double> scale_error;
   std::string failure;
   double appearance_ncc = 0.0;
   double phone_ms = 0.0, pose_ms = 0.0;
@@ -63,7 +66,7 @@ double Percentile(std::vector<double> v, double p) {
 }
 
 json Summarize(const std::vector<const Attempt*>& attempts) {
-  std::vector<double> errors, headings, phone_ms, pose_ms;
+  std::vector<double> errors, headings, scales, phone_ms, pose_ms;
   int eligible = 0, fixed_eligible = 0, false_fixes = 0, fixes = 0;
   for (const Attempt* a : attempts) {
     eligible += a->eligible;
@@ -75,6 +78,7 @@ json Summarize(const std::vector<const Attempt*>& attempts) {
     if (a->error_m > 2.0) ++false_fixes;
     errors.push_back(a->error_m);
     headings.push_back(a->heading_error_deg);
+    if (a->scale_error) scales.push_back(std::abs(*a->scale_error));
   }
   double mean = 0;
   for (double e : errors) mean += e;
@@ -94,6 +98,8 @@ json Summarize(const std::vector<const Attempt*>& attempts) {
       {"error_median_m", num(Percentile(errors, 0.5))},
       {"error_p95_m", num(Percentile(errors, 0.95))},
       {"heading_error_median_deg", num(Percentile(headings, 0.5))},
+      {"scale_error_median", num(Percentile(scales, 0.5))},
+      {"scale_error_p95", num(Percentile(scales, 0.95))},
       {"phone_features_ms_median", num(Percentile(phone_ms, 0.5))},
       {"pose_ms_median", num(Percentile(pose_ms, 0.5))}};
 }
@@ -152,6 +158,7 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
   if (!phone) return kInternalError;
   LocateOptions options;
   options.phone_features.type = *ParseFeatureType(args.features);
+  options.align_poi = args.align;
   // POIs some camera can see: a phone frame showing one of them is eligible for a fix.
   std::set<std::string> anchored;
   for (const Poi& p : b.pois()) {
@@ -219,6 +226,13 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
         const Eigen::Vector3d gt(truth["position"][0], truth["position"][1], truth["position"][2]);
         a.error_m = (fix.position_in_floor.head<2>() - gt.head<2>()).norm();
         a.error_3d_m = (fix.position_in_floor - gt).norm();
+        if (fix.poi) {
+          const Eigen::Vector3d& c = b.pois()[*fix.poi].position_in_floor;
+          const double truth_distance = (gt - c).norm();
+          if (truth_distance > 0.1) {
+            a.scale_error = (fix.position_in_floor - c).norm() / truth_distance - 1.0;
+          }
+        }
         a.heading_error_deg =
             std::abs(std::remainder(fix.heading_deg - truth["heading_deg"].get<double>(), 360.0));
       }
@@ -272,11 +286,8 @@ int RunEval(const EvalArgs& args) {
     groups[key.str()].push_back(&a);
     totals[a.method].push_back(&a);
   }
-  json report = {{"features", args.features},
-                 {"gravity", args.gravity},
-                 {"groups", json::object()},
-                 {"total", json::object()},
-                 {"cases", json::array()}};
+  json report = {{"features", args.features}, {"gravity", args.gravity}, {"align", args.align},
+                 {"groups", json::object()},  {"total", json::object()}, {"cases", json::array()}};
   for (const auto& [k, v] : groups) report["groups"][k] = Summarize(v);
   for (const auto& [k, v] : totals) report["total"][k] = Summarize(v);
   for (const Attempt& a : attempts) {
@@ -288,6 +299,7 @@ int RunEval(const EvalArgs& args) {
          {"fixed", a.fixed},
          {"error_m", a.fixed ? json(a.error_m) : json(nullptr)},
          {"heading_error_deg", a.fixed ? json(a.heading_error_deg) : json(nullptr)},
+         {"scale_error", a.scale_error ? json(*a.scale_error) : json(nullptr)},
          {"appearance_ncc", a.appearance_ncc},
          {"failure", a.failure}});
   }
@@ -298,7 +310,7 @@ int RunEval(const EvalArgs& args) {
   std::cout << std::left << std::setw(58) << "group" << std::right << std::setw(5) << "n"
             << std::setw(7) << "fix%" << std::setw(6) << "false" << std::setw(8) << "mean"
             << std::setw(8) << "median" << std::setw(8) << "p95" << std::setw(9) << "head.med"
-            << std::setw(9) << "ms.feat" << std::setw(9) << "ms.pose"
+            << std::setw(8) << "scale%" << std::setw(9) << "ms.feat" << std::setw(9) << "ms.pose"
             << "\n";
   auto row = [](const std::string& name, const json& s) {
     std::cout << std::left << std::setw(58) << name.substr(0, 57) << std::right << std::setw(5)
@@ -308,8 +320,11 @@ int RunEval(const EvalArgs& args) {
               << std::setw(6) << s["false_fixes"].get<int>() << std::setw(8)
               << Cell(s["error_mean_m"]) << std::setw(8) << Cell(s["error_median_m"])
               << std::setw(8) << Cell(s["error_p95_m"]) << std::setw(9)
-              << Cell(s["heading_error_median_deg"]) << std::setw(9)
-              << Cell(s["phone_features_ms_median"], 0) << std::setw(9)
+              << Cell(s["heading_error_median_deg"]) << std::setw(8)
+              << (s["scale_error_median"].is_null()
+                      ? std::string("-")
+                      : Cell(json(100.0 * s["scale_error_median"].get<double>()), 1))
+              << std::setw(9) << Cell(s["phone_features_ms_median"], 0) << std::setw(9)
               << Cell(s["pose_ms_median"], 0) << "\n";
   };
   for (const auto& [k, s] : report["groups"].items()) row(k, s);
@@ -333,6 +348,7 @@ void AddEvalCommand(CLI::App& app, CommandContext& context) {
   cmd->add_option("--seed", a->seed, "Render with this seed instead of the scenario's");
   cmd->add_option("--jobs", a->jobs, "Threads to render with")->check(CLI::Range(1, 64));
   cmd->add_flag("--json", a->json, "Print one JSON document");
+  cmd->add_flag("!--no-align", a->align, "Skip the POI region alignment after the feature pose");
   cmd->add_flag("!--no-gravity", a->gravity,
                 "Withhold the phones' gravity readings (iSAT's upright-phone assumption)");
   cmd->callback([&context, a] { context.exit_code = RunEval(*a); });

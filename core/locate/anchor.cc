@@ -11,6 +11,7 @@
 
 #include "core/geometry/camera.h"
 #include "core/locate/appearance.h"
+#include "core/locate/pose_refine.h"
 
 namespace camnav {
 namespace {
@@ -34,6 +35,96 @@ std::optional<Eigen::Vector3d> PointOnPoi(const Camera& cam, const Poi& poi,
     return std::nullopt;
   }
   return p;
+}
+
+// The POI's corners in the camera's frame and in the phone's at pose `cam_from_floor`.
+bool PoiCorners(const Building& b, const PoiAnchors& anchors, const Intrinsics& k,
+                const Rigid3d& cam_from_floor, std::vector<cv::Point2f>& in_camera,
+                std::vector<cv::Point2f>& in_phone) {
+  const Poi& poi = b.pois()[anchors.poi];
+  const Camera& cam = b.cameras()[anchors.camera];
+  if (!poi.plane || !cam.cam_from_floor) return false;
+  for (const auto& corner : poi.plane->Corners(poi.position_in_floor)) {
+    const auto a = ProjectToPixel(cam.intrinsics, *cam.cam_from_floor * corner);
+    const auto p = ProjectToPixel(k, cam_from_floor * corner);
+    if (!a || !p) return false;
+    in_camera.emplace_back(static_cast<float>(a->x()), static_cast<float>(a->y()));
+    in_phone.emplace_back(static_cast<float>(p->x()), static_cast<float>(p->y()));
+  }
+  return true;
+}
+
+// Correspondences from aligning the POI's whole region (AlignWarped): a grid of points on the
+// POI's rectangle and where the refined homography puts them in the phone frame. Empty when the
+// alignment fails.
+std::vector<std::pair<Eigen::Vector3d, Eigen::Vector2d>> AlignedPoints(
+    const Building& b, const PoiAnchors& anchors, const cv::Mat& phone_image, const Intrinsics& k,
+    const Rigid3d& cam_from_floor, double max_shift_px) {
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector2d>> out;
+  std::vector<cv::Point2f> in_camera, in_phone;
+  if (!PoiCorners(b, anchors, k, cam_from_floor, in_camera, in_phone)) return out;
+  const auto h = AlignWarped(anchors.frame, cv::getPerspectiveTransform(in_camera, in_phone),
+                             in_camera, phone_image, max_shift_px);
+  if (!h) return out;
+  const Poi& poi = b.pois()[anchors.poi];
+  const Camera& cam = b.cameras()[anchors.camera];
+  const Eigen::Vector3d right = poi.plane->up_in_floor.cross(poi.plane->normal_in_floor);
+  constexpr int kGrid = 8;
+  std::vector<cv::Point2f> cam_px;
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < kGrid; ++i) {
+    for (int j = 0; j < kGrid; ++j) {
+      const double u = (i + 0.5) / kGrid - 0.5, v = (j + 0.5) / kGrid - 0.5;
+      const Eigen::Vector3d x = poi.position_in_floor + u * poi.plane->width_m * right +
+                                v * poi.plane->height_m * poi.plane->up_in_floor;
+      const auto p = ProjectToPixel(cam.intrinsics, *cam.cam_from_floor * x);
+      if (!p) continue;
+      points.push_back(x);
+      cam_px.emplace_back(static_cast<float>(p->x()), static_cast<float>(p->y()));
+    }
+  }
+  if (points.empty()) return out;
+  std::vector<cv::Point2f> phone_px;
+  cv::perspectiveTransform(cam_px, phone_px, *h);
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector2d q(phone_px[i].x, phone_px[i].y);
+    if (k.Contains(q)) out.emplace_back(points[i], q);
+  }
+  return out;
+}
+
+// Re-solves the pose on the aligned POI regions of the anchors with enough inliers; keeps it
+// when the feature inliers still agree with it.
+void AlignToPois(const Building& b, const cv::Mat& phone_image, const Intrinsics& k,
+                 const std::vector<PoiAnchors>& anchors, const std::map<size_t, int>& per_anchor,
+                 const std::vector<Eigen::Vector3d>& feature_points,
+                 const std::vector<Eigen::Vector2d>& feature_pixels,
+                 const std::optional<Eigen::Vector3d>& gravity, const LocateOptions& options,
+                 Fix& fix) {
+  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector2d> pixels;
+  for (const auto& [a, count] : per_anchor) {
+    if (count < options.min_inliers) continue;
+    for (const auto& [x, q] : AlignedPoints(b, anchors[a], phone_image, k, fix.cam_from_floor,
+                                            options.align_max_shift_px)) {
+      points.push_back(x);
+      pixels.push_back(q);
+    }
+  }
+  if (points.size() < 8) return;
+  const RefinedPose aligned =
+      RefinePose(points, pixels, k, fix.cam_from_floor, gravity, options.refine);
+  std::vector<double> errors;
+  for (size_t i = 0; i < feature_points.size(); ++i) {
+    const auto p = ProjectToPixel(k, aligned.cam_from_floor * feature_points[i]);
+    errors.push_back(p ? (*p - feature_pixels[i]).norm() : 1e9);
+  }
+  std::nth_element(errors.begin(), errors.begin() + static_cast<long>(errors.size() / 2),
+                   errors.end());
+  const double median = errors[errors.size() / 2];
+  if (median > 1.5 * fix.median_reprojection_px + 0.5) return;
+  fix.cam_from_floor = aligned.cam_from_floor;
+  fix.position_in_floor = aligned.position_in_floor;
 }
 
 }  // namespace
@@ -86,16 +177,10 @@ std::vector<PoiAnchors> BuildPoiAnchors(const Building& b, size_t camera, const 
 
 double PoiAppearanceNcc(const Building& b, const PoiAnchors& anchors, const cv::Mat& phone_image,
                         const Intrinsics& k, const Rigid3d& cam_from_floor) {
-  const Poi& poi = b.pois()[anchors.poi];
-  const Camera& cam = b.cameras()[anchors.camera];
-  if (!poi.plane || !cam.cam_from_floor || anchors.frame.empty() || phone_image.empty()) return -1;
   std::vector<cv::Point2f> in_camera, in_phone;
-  for (const auto& corner : poi.plane->Corners(poi.position_in_floor)) {
-    const auto a = ProjectToPixel(cam.intrinsics, *cam.cam_from_floor * corner);
-    const auto p = ProjectToPixel(k, cam_from_floor * corner);
-    if (!a || !p) return -1;
-    in_camera.emplace_back(static_cast<float>(a->x()), static_cast<float>(a->y()));
-    in_phone.emplace_back(static_cast<float>(p->x()), static_cast<float>(p->y()));
+  if (anchors.frame.empty() || phone_image.empty() ||
+      !PoiCorners(b, anchors, k, cam_from_floor, in_camera, in_phone)) {
+    return -1;
   }
   return WarpedNcc(anchors.frame, cv::getPerspectiveTransform(in_camera, in_phone), in_camera,
                    phone_image);
@@ -103,6 +188,7 @@ double PoiAppearanceNcc(const Building& b, const PoiAnchors& anchors, const cv::
 
 Fix LocateAnchor(const Building& b, const cv::Mat& phone_image, const Features& phone,
                  const Intrinsics& k, const std::vector<PoiAnchors>& anchors,
+                 const std::optional<Eigen::Vector3d>& gravity_in_phone,
                  const LocateOptions& options) {
   if (const auto bad = options.Check()) return FailedFix("anchor", "BAD_INPUT", *bad);
   Fix fix;
@@ -149,55 +235,31 @@ Fix LocateAnchor(const Building& b, const cv::Mat& phone_image, const Features& 
     in_image.push_back(image[static_cast<size_t>(i)]);
     ++per_anchor[source[static_cast<size_t>(i)].first];
   }
-  cv::solvePnPRefineLM(in_object, in_image, camera_matrix, dist, rvec, tvec);
   cv::Mat r_cv;
   cv::Rodrigues(rvec, r_cv);
   Eigen::Matrix3d r;
   Eigen::Vector3d t;
   cv::cv2eigen(r_cv, r);
   cv::cv2eigen(tvec, t);
-  fix.cam_from_floor = {r, t};
-  // Reprojection errors and the Jacobian for the covariance.
-  std::vector<cv::Point2d> projected;
-  cv::Mat jacobian;
-  cv::projectPoints(in_object, rvec, tvec, camera_matrix, dist, projected, jacobian);
-  std::vector<double> errors;
-  for (size_t i = 0; i < projected.size(); ++i) {
-    errors.push_back(std::hypot(projected[i].x - in_image[i].x, projected[i].y - in_image[i].y));
+  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector2d> pixels;
+  for (size_t i = 0; i < in_object.size(); ++i) {
+    points.emplace_back(in_object[i].x, in_object[i].y, in_object[i].z);
+    pixels.emplace_back(in_image[i].x, in_image[i].y);
   }
-  std::vector<double> sorted = errors;
+  const RefinedPose refined =
+      RefinePose(points, pixels, k, {r, t}, gravity_in_phone, options.refine);
+  fix.cam_from_floor = refined.cam_from_floor;
+  std::vector<double> sorted = refined.errors_px;
   std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
                    sorted.end());
   fix.median_reprojection_px = sorted[sorted.size() / 2];
   fix.inliers = static_cast<int>(inliers.size());
-  // Covariance of (rvec, tvec) ~ sigma^2 (J^T J)^-1, then of the centre C = -R^T t, numerically.
-  Eigen::MatrixXd j(jacobian.rows, 6);
-  for (int row = 0; row < jacobian.rows; ++row) {
-    for (int col = 0; col < 6; ++col) j(row, col) = jacobian.at<double>(row, col);
-  }
-  double sigma2 = 0.0;
-  for (double e : errors) sigma2 += e * e;
-  sigma2 /= std::max<double>(1.0, static_cast<double>(2 * errors.size()) - 6.0);
-  const Eigen::Matrix<double, 6, 6> jtj = (j.transpose() * j);
-  const Eigen::Matrix<double, 6, 6> cov_pose = sigma2 * jtj.inverse();
-  auto centre = [&](const Eigen::Matrix<double, 6, 1>& x) {
-    cv::Mat rv = (cv::Mat_<double>(3, 1) << x[0], x[1], x[2]);
-    cv::Mat rm;
-    cv::Rodrigues(rv, rm);
-    Eigen::Matrix3d re;
-    cv::cv2eigen(rm, re);
-    return Eigen::Vector3d(-(re.transpose() * x.tail<3>()));
-  };
-  Eigen::Matrix<double, 6, 1> x0;
-  x0 << rvec.at<double>(0), rvec.at<double>(1), rvec.at<double>(2), t;
-  Eigen::Matrix<double, 3, 6> jc;
-  for (int c = 0; c < 6; ++c) {
-    Eigen::Matrix<double, 6, 1> dx = Eigen::Matrix<double, 6, 1>::Zero();
-    dx[c] = 1e-6;
-    jc.col(c) = (centre(x0 + dx) - centre(x0 - dx)) / 2e-6;
-  }
-  fix.position_covariance = jc * cov_pose * jc.transpose();
-  fix.position_in_floor = centre(x0);
+  fix.position_covariance = refined.position_covariance;
+  fix.position_in_floor = refined.position_in_floor;
+  if (options.align_poi)
+    AlignToPois(b, phone_image, k, anchors, per_anchor, points, pixels, gravity_in_phone, options,
+                fix);
   fix.heading_deg = HeadingDeg(fix.cam_from_floor);
   const auto best =
       std::max_element(per_anchor.begin(), per_anchor.end(),

@@ -1,8 +1,8 @@
 // The camera-anchored fix that uses everything the building file gives ("anchor"): each fixed
 // camera's known pose and each POI's plane turn the camera's features inside the POI's view
 // into 3-D points on the POI; the phone frame is matched against them and its full pose solved
-// by PnP (RANSAC, then Levenberg-Marquardt). No scale ambiguity, no assumption that the phone is
-// held upright, and any number of POIs and cameras at once.
+// by PnP (RANSAC, then a Ceres refinement with the gravity reading as a prior). No scale ambiguity,
+// no assumption that the phone is held upright, and any number of POIs and cameras at once.
 #pragma once
 
 #include <vector>
@@ -31,9 +31,11 @@ struct PoiAnchors {
 std::vector<PoiAnchors> BuildPoiAnchors(const Building& building, size_t camera,
                                         const cv::Mat& frame, const FeatureOptions& options);
 
-// `phone_image` (grey) is the image `phone` was extracted from.
+// `phone_image` (grey) is the image `phone` was extracted from. The phone's gravity reading,
+// when given, is a prior on its tilt in the refinement.
 Fix LocateAnchor(const Building& building, const cv::Mat& phone_image, const Features& phone,
                  const Intrinsics& phone_intrinsics, const std::vector<PoiAnchors>& anchors,
+                 const std::optional<Eigen::Vector3d>& gravity_in_phone,
                  const LocateOptions& options);
 
 // Normalised cross-correlation between the phone image and camera `anchors.camera`'s view of

@@ -2,6 +2,7 @@
 // the camera sees, once the camera's view is warped into the phone frame?
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include <opencv2/core/mat.hpp>
@@ -15,5 +16,13 @@ namespace camnav {
 // the overlap is under 200 pixels or either side is flat.
 double WarpedNcc(const cv::Mat& camera, const cv::Mat& phone_from_camera,
                  const std::vector<cv::Point2f>& region_in_camera, const cv::Mat& phone);
+
+// Refines `phone_from_camera` by aligning the warped camera region with the phone frame
+// (enhanced correlation coefficient, a homography): sub-pixel agreement over every pixel of the
+// region instead of a few keypoints. Empty when the alignment does not converge or would move the
+// region's corners by more than `max_shift_px`.
+std::optional<cv::Mat> AlignWarped(const cv::Mat& camera, const cv::Mat& phone_from_camera,
+                                   const std::vector<cv::Point2f>& region_in_camera,
+                                   const cv::Mat& phone, double max_shift_px);
 
 }  // namespace camnav

@@ -25,6 +25,8 @@ std::optional<std::string> LocateOptions::Check() const {
   if (auto bad = camera_features.Check()) return "camera_features: " + *bad;
   if (auto bad = matching.Check()) return "matching: " + *bad;
   if (auto bad = isat.Check()) return "isat: " + *bad;
+  if (auto bad = refine.Check()) return "refine: " + *bad;
+  if (!(align_max_shift_px > 0)) return "align_max_shift_px must be > 0";
   if (min_inliers < 6) return "min_inliers must be >= 6";
   if (!(ransac_reprojection_px > 0)) return "ransac_reprojection_px must be > 0";
   if (ransac_iterations < 10) return "ransac_iterations must be >= 10";

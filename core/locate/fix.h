@@ -9,6 +9,7 @@
 #include "core/features/features.h"
 #include "core/geometry/rigid3.h"
 #include "core/geometry/two_view.h"
+#include "core/locate/pose_refine.h"
 
 namespace camnav {
 
@@ -44,6 +45,12 @@ struct LocateOptions {
   FeatureOptions camera_features;  // over the whole camera frame (iSAT's relative pose)
   MatchOptions matching;
   IsatOptions isat;
+  PoseRefineOptions refine;
+  // After the feature-based pose, align each matched POI's whole region with the phone frame
+  // (sub-pixel, every pixel) and solve again on it; the alignment may move the POI's corners
+  // by at most align_max_shift_px.
+  bool align_poi = true;
+  double align_max_shift_px = 6.0;
   int min_inliers = 15;
   double ransac_reprojection_px = 4.0;
   int ransac_iterations = 2000;

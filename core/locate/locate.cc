@@ -19,12 +19,12 @@ Fix Locate(const Building& b, const cv::Mat& phone_image, const Features& phone,
     isat_frames = isat_frames || f.features.size() > 0;
   }
   if (method == LocateMethod::kAnchor) {
-    return LocateAnchor(b, phone_image, phone, k, anchors, options);
+    return LocateAnchor(b, phone_image, phone, k, anchors, gravity, options);
   }
   if (method == LocateMethod::kIsat)
     return LocateIsat(b, phone_image, phone, k, frames, gravity, options);
   Fix fix;
-  if (!anchors.empty()) fix = LocateAnchor(b, phone_image, phone, k, anchors, options);
+  if (!anchors.empty()) fix = LocateAnchor(b, phone_image, phone, k, anchors, gravity, options);
   if (!fix.ok && isat_frames) {
     Fix isat = LocateIsat(b, phone_image, phone, k, frames, gravity, options);
     if (isat.ok || anchors.empty()) fix = std::move(isat);

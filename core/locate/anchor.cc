@@ -59,12 +59,13 @@ bool PoiCorners(const Building& b, const PoiAnchors& anchors, const Intrinsics& 
 // alignment fails.
 std::vector<std::pair<Eigen::Vector3d, Eigen::Vector2d>> AlignedPoints(
     const Building& b, const PoiAnchors& anchors, const cv::Mat& phone_image, const Intrinsics& k,
-    const Rigid3d& cam_from_floor, double max_shift_px) {
+    const Rigid3d& cam_from_floor, const LocateOptions& options) {
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector2d>> out;
   std::vector<cv::Point2f> in_camera, in_phone;
   if (!PoiCorners(b, anchors, k, cam_from_floor, in_camera, in_phone)) return out;
-  const auto h = AlignWarped(anchors.frame, cv::getPerspectiveTransform(in_camera, in_phone),
-                             in_camera, phone_image, max_shift_px);
+  const auto h =
+      AlignWarped(anchors.frame, cv::getPerspectiveTransform(in_camera, in_phone), in_camera,
+                  phone_image, options.align_max_shift_px, options.align_iterations);
   if (!h) return out;
   const Poi& poi = b.pois()[anchors.poi];
   const Camera& cam = b.cameras()[anchors.camera];
@@ -105,8 +106,8 @@ void AlignToPois(const Building& b, const cv::Mat& phone_image, const Intrinsics
   std::vector<Eigen::Vector2d> pixels;
   for (const auto& [a, count] : per_anchor) {
     if (count < options.min_inliers) continue;
-    for (const auto& [x, q] : AlignedPoints(b, anchors[a], phone_image, k, fix.cam_from_floor,
-                                            options.align_max_shift_px)) {
+    for (const auto& [x, q] :
+         AlignedPoints(b, anchors[a], phone_image, k, fix.cam_from_floor, options)) {
       points.push_back(x);
       pixels.push_back(q);
     }
@@ -193,6 +194,7 @@ Fix LocateAnchor(const Building& b, const cv::Mat& phone_image, const Features& 
   if (const auto bad = options.Check()) return FailedFix("anchor", "BAD_INPUT", *bad);
   Fix fix;
   fix.method = "anchor";
+  Lap lap;
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> image;
   std::vector<std::pair<size_t, size_t>> source;  // (anchors index, camera) per correspondence
@@ -206,6 +208,7 @@ Fix LocateAnchor(const Building& b, const cv::Mat& phone_image, const Features& 
     }
   }
   fix.matches = static_cast<int>(object.size());
+  fix.stages.match_ms = lap();
   if (fix.matches < options.min_inliers) {
     fix.failure = "NO_POI_MATCH";
     fix.message = std::to_string(fix.matches) + " matches with the cameras' POIs, at least " +
@@ -257,9 +260,12 @@ Fix LocateAnchor(const Building& b, const cv::Mat& phone_image, const Features& 
   fix.inliers = static_cast<int>(inliers.size());
   fix.position_covariance = refined.position_covariance;
   fix.position_in_floor = refined.position_in_floor;
-  if (options.align_poi)
+  fix.stages.pose_ms = lap();
+  if (options.align_poi) {
     AlignToPois(b, phone_image, k, anchors, per_anchor, points, pixels, gravity_in_phone, options,
                 fix);
+  }
+  fix.stages.align_ms = lap();
   fix.heading_deg = HeadingDeg(fix.cam_from_floor);
   const auto best =
       std::max_element(per_anchor.begin(), per_anchor.end(),
@@ -282,6 +288,7 @@ Fix LocateAnchor(const Building& b, const cv::Mat& phone_image, const Features& 
   }
   fix.appearance_ncc =
       PoiAppearanceNcc(b, anchors[best->first], phone_image, k, fix.cam_from_floor);
+  fix.stages.check_ms = lap();
   if (fix.appearance_ncc < options.min_appearance_ncc) {
     fix.failure = "APPEARANCE_MISMATCH";
     fix.message = "what the phone sees does not look like " + b.pois()[*fix.poi].id + " seen by " +

@@ -1,5 +1,6 @@
 #include "core/locate/appearance.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <opencv2/core.hpp>
@@ -49,7 +50,7 @@ void WarpIntoBox(const cv::Mat& camera, const cv::Mat& phone_from_camera, const 
 
 std::optional<cv::Mat> AlignWarped(const cv::Mat& camera, const cv::Mat& phone_from_camera,
                                    const std::vector<cv::Point2f>& region_in_camera,
-                                   const cv::Mat& phone, double max_shift_px) {
+                                   const cv::Mat& phone, double max_shift_px, int max_iterations) {
   if (camera.empty() || phone.empty() || region_in_camera.size() < 3) return std::nullopt;
   std::vector<cv::Point2f> in_phone;
   const int margin = static_cast<int>(std::ceil(max_shift_px)) + 4;
@@ -57,19 +58,32 @@ std::optional<cv::Mat> AlignWarped(const cv::Mat& camera, const cv::Mat& phone_f
   if (!box) return std::nullopt;
   cv::Mat warped, mask;
   WarpIntoBox(camera, phone_from_camera, *box, in_phone, warped, mask);
+  // Align at most kMaxSide pixels across: the cost grows with the area, while a large region
+  // pins the pose well enough at a coarser scale.
+  constexpr double kMaxSide = 400.0;
+  const double scale = std::min(1.0, kMaxSide / std::max(box->width, box->height));
+  cv::Mat template_image = warped, input = phone(*box);
+  if (scale < 1.0) {
+    cv::resize(warped, template_image, cv::Size(), scale, scale, cv::INTER_AREA);
+    cv::resize(phone(*box), input, template_image.size(), 0, 0, cv::INTER_AREA);
+    cv::resize(mask, mask, template_image.size(), 0, 0, cv::INTER_NEAREST);
+  }
   cv::erode(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(5, 5)));
   if (cv::countNonZero(mask) < 400) return std::nullopt;
   cv::Mat w = cv::Mat::eye(3, 3, CV_32F);
   try {
     cv::findTransformECC(
-        warped, phone(*box), w, cv::MOTION_HOMOGRAPHY,
-        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-5), mask, 3);
+        template_image, input, w, cv::MOTION_HOMOGRAPHY,
+        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, max_iterations, 1e-5),
+        mask, 3);
   } catch (const cv::Exception&) {
     return std::nullopt;  // did not converge
   }
   cv::Mat w64;
   w.convertTo(w64, CV_64F);
-  const cv::Mat refined = Shift(*box).inv() * w64 * Shift(*box) * phone_from_camera;
+  const cv::Mat to_small = (cv::Mat_<double>(3, 3) << scale, 0, 0, 0, scale, 0, 0, 0, 1);
+  const cv::Mat refined =
+      Shift(*box).inv() * to_small.inv() * w64 * to_small * Shift(*box) * phone_from_camera;
   std::vector<cv::Point2f> moved;
   cv::perspectiveTransform(region_in_camera, moved, refined);
   for (size_t i = 0; i < moved.size(); ++i) {

@@ -23,6 +23,6 @@ double WarpedNcc(const cv::Mat& camera, const cv::Mat& phone_from_camera,
 // region's corners by more than `max_shift_px`.
 std::optional<cv::Mat> AlignWarped(const cv::Mat& camera, const cv::Mat& phone_from_camera,
                                    const std::vector<cv::Point2f>& region_in_camera,
-                                   const cv::Mat& phone, double max_shift_px);
+                                   const cv::Mat& phone, double max_shift_px, int max_iterations);
 
 }  // namespace camnav

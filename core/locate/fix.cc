@@ -1,5 +1,6 @@
 #include "core/locate/fix.h"
 
+#include <chrono>
 #include <cmath>
 
 namespace camnav {
@@ -27,6 +28,7 @@ std::optional<std::string> LocateOptions::Check() const {
   if (auto bad = isat.Check()) return "isat: " + *bad;
   if (auto bad = refine.Check()) return "refine: " + *bad;
   if (!(align_max_shift_px > 0)) return "align_max_shift_px must be > 0";
+  if (align_iterations < 1) return "align_iterations must be >= 1";
   if (min_inliers < 6) return "min_inliers must be >= 6";
   if (!(ransac_reprojection_px > 0)) return "ransac_reprojection_px must be > 0";
   if (ransac_iterations < 10) return "ransac_iterations must be >= 10";
@@ -51,6 +53,23 @@ std::optional<std::string> CheckGravity(const std::optional<Eigen::Vector3d>& g)
     return "gravity must be about 9.8 m/s^2 long, not " + std::to_string(n);
   }
   return std::nullopt;
+}
+
+namespace {
+int64_t NowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+}  // namespace
+
+Lap::Lap() : last_ns_(NowNs()) {}
+
+double Lap::operator()() {
+  const int64_t now = NowNs();
+  const double ms = static_cast<double>(now - last_ns_) / 1e6;
+  last_ns_ = now;
+  return ms;
 }
 
 Fix FailedFix(const std::string& method, const std::string& failure, const std::string& message) {

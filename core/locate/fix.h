@@ -1,6 +1,7 @@
 // What every localization method returns (a Fix) and the options they share.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 
@@ -51,6 +52,7 @@ struct LocateOptions {
   // by at most align_max_shift_px.
   bool align_poi = true;
   double align_max_shift_px = 6.0;
+  int align_iterations = 30;
   int min_inliers = 15;
   double ransac_reprojection_px = 4.0;
   int ransac_iterations = 2000;
@@ -67,6 +69,14 @@ struct LocateOptions {
     camera_features.max_features = 4000;
   }
   std::optional<std::string> Check() const;
+};
+
+// Where a fix's time went (milliseconds, wall clock).
+struct StageTimes {
+  double match_ms = 0.0;  // matching against the cameras' features
+  double pose_ms = 0.0;   // RANSAC and refinement (the whole iSAT chain for isat)
+  double align_ms = 0.0;  // POI region alignment and the pose on it
+  double check_ms = 0.0;  // appearance check
 };
 
 struct Fix {
@@ -87,6 +97,17 @@ struct Fix {
   double median_reprojection_px = 0.0;
   double appearance_ncc = 0.0;
   Eigen::Matrix3d position_covariance = Eigen::Matrix3d::Zero();  // m^2
+  StageTimes stages;
+};
+
+// Milliseconds since the last call (or construction): for StageTimes.
+class Lap {
+ public:
+  Lap();
+  double operator()();
+
+ private:
+  int64_t last_ns_;
 };
 
 // Heading (degrees counter-clockwise from +x) of a camera's optical axis on the floor.

@@ -1,0 +1,145 @@
+// Localization speed: every single-pose phone frame of a rendered scenario (camnav sim output),
+// located by `auto` with each feature type, one thread; per-stage medians and the distribution
+// of the whole, as ratios against SIFT measured in the same run.
+// Run: scripts/bench-locate (renders the 720p sweep first), or
+//      build/bin/camnav_bench_locate DIR [REPEATS]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "config/building_loader.h"
+#include "core/locate/locate.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace camnav;
+
+struct Frame {
+  cv::Mat phone;
+  std::map<size_t, cv::Mat> cameras;
+  std::optional<Eigen::Vector3d> gravity;
+};
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<size_t>(p * static_cast<double>(v.size() - 1) + 0.5)];
+}
+
+int Run(const fs::path& dir, int repeats) {
+  const auto loaded = config::LoadBuildingFile((dir / "building.json").string());
+  if (!loaded.ok()) {
+    std::cerr << dir.string() << "/building.json: not a valid building (render it first)\n";
+    return 2;
+  }
+  const Building& b = *loaded.building;
+  std::vector<config::Problem> problems;
+  const auto k = config::LoadIntrinsicsFile((dir / "phone/intrinsics.json").string(), problems);
+  std::ifstream mf(dir / "manifest.json");
+  const auto manifest = nlohmann::json::parse(mf, nullptr, false);
+  if (!k || manifest.is_discarded()) {
+    std::cerr << dir.string() << ": no phone intrinsics or manifest\n";
+    return 2;
+  }
+  std::vector<Frame> frames;
+  for (const auto& seq : manifest["sequences"]) {
+    if (seq["kind"] != "pose") continue;
+    std::ifstream tf(dir / seq["truth"].get<std::string>());
+    std::string line;
+    std::getline(tf, line);
+    // Only which camera frame goes with the phone frame is read here; nothing is scored.
+    const auto truth = nlohmann::json::parse(line);
+    Frame f;
+    f.phone = cv::imread((dir / truth["file"].get<std::string>()).string(), cv::IMREAD_GRAYSCALE);
+    for (const auto& [cam_id, index] : truth["camera_frames"].items()) {
+      char name[32];
+      std::snprintf(name, sizeof name, "%05zu.png", index.get<size_t>());
+      if (const auto cam = b.FindCamera(cam_id)) {
+        f.cameras[*cam] =
+            cv::imread((dir / "cameras" / cam_id / name).string(), cv::IMREAD_GRAYSCALE);
+      }
+    }
+    std::ifstream sf(dir / seq["sensors"].get<std::string>());
+    if (std::getline(sf, line)) {
+      const auto g = nlohmann::json::parse(line)["gravity"];
+      f.gravity = Eigen::Vector3d(g[0], g[1], g[2]);
+    }
+    frames.push_back(std::move(f));
+  }
+  cv::setNumThreads(1);
+  std::printf("%zu phone frames %dx%d, %d repeats, one thread, method auto\n", frames.size(),
+              k->width, k->height, repeats);
+  std::printf("%-6s %9s %9s %9s %8s %9s %9s %9s %9s %9s %10s\n", "type", "median", "p90", "max",
+              ">100ms", "features", "match", "pose", "align", "check", "vs SIFT");
+  double sift_median = 0.0;
+  std::string slowest;
+  for (const FeatureType type : {FeatureType::kSift, FeatureType::kBrisk, FeatureType::kOrb}) {
+    LocateOptions options;
+    options.phone_features.type = type;
+    std::vector<std::vector<CameraFrameFeatures>> prepared;
+    for (const Frame& f : frames) {
+      std::vector<CameraFrameFeatures> cams;
+      for (const auto& [c, img] : f.cameras) {
+        cams.push_back(PrepareCameraFrame(b, c, img, options, {LocateMethod::kAuto}));
+      }
+      prepared.push_back(std::move(cams));
+    }
+    std::vector<double> total, features, match, pose, align, check;
+    for (int r = 0; r < repeats; ++r) {
+      for (size_t i = 0; i < frames.size(); ++i) {
+        Lap lap;
+        const Features phone = ExtractFeatures(frames[i].phone, options.phone_features);
+        const double feature_ms = lap();
+        const Fix fix = Locate(b, frames[i].phone, phone, *k, prepared[i], frames[i].gravity,
+                               LocateMethod::kAuto, options);
+        total.push_back(feature_ms + lap());
+        features.push_back(feature_ms);
+        match.push_back(fix.stages.match_ms);
+        pose.push_back(fix.stages.pose_ms);
+        align.push_back(fix.stages.align_ms);
+        check.push_back(fix.stages.check_ms);
+      }
+    }
+    const double median = Percentile(total, 0.5);
+    slowest += std::string(FeatureTypeName(type)) + " p90 by stage: features " +
+               std::to_string(Percentile(features, 0.9)) + ", match " +
+               std::to_string(Percentile(match, 0.9)) + ", pose " +
+               std::to_string(Percentile(pose, 0.9)) + ", align " +
+               std::to_string(Percentile(align, 0.9)) + "\n";
+    if (type == FeatureType::kSift) sift_median = median;
+    const double over = static_cast<double>(
+        std::count_if(total.begin(), total.end(), [](double t) { return t > 100; }));
+    std::printf("%-6s %9.1f %9.1f %9.1f %7.0f%% %9.1f %9.1f %9.1f %9.1f %9.1f %9.2fx\n",
+                FeatureTypeName(type), median, Percentile(total, 0.9), Percentile(total, 1.0),
+                100.0 * over / static_cast<double>(total.size()), Percentile(features, 0.5),
+                Percentile(match, 0.5), Percentile(pose, 0.5), Percentile(align, 0.5),
+                Percentile(check, 0.5), median / sift_median);
+  }
+  std::printf("%s\n", slowest.c_str());
+  std::printf(
+      "milliseconds per phone frame (stage columns are medians); vs SIFT = median / "
+      "SIFT's median in this run\n");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || argc > 3) {
+    std::cerr << "usage: camnav_bench_locate RENDERED_SCENARIO_DIR [REPEATS]\n";
+    return 2;
+  }
+  const int repeats = argc == 3 ? std::max(1, std::atoi(argv[2])) : 3;
+  return Run(argv[1], repeats);
+}

@@ -7,10 +7,12 @@ camnav_executable(camnav_unit_tests
     unit/building_test.cc
     unit/sim_render_test.cc
     unit/two_view_test.cc
+    unit/locate_test.cc
     config/building_loader_test.cc
     config/bad_buildings_test.cc
     server/http_router_test.cc
-  LIBS camnav_config camnav_server camnav_core_sim GTest::gtest_main GTest::gmock)
+  LIBS camnav_config camnav_server camnav_core_sim camnav_core_locate GTest::gtest_main
+    GTest::gmock)
 target_compile_definitions(camnav_unit_tests PRIVATE
   CAMNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(camnav_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)

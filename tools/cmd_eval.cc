@@ -32,7 +32,8 @@ using nlohmann::json;
 constexpr int kMinPoiPixels = 400;
 
 struct EvalArgs {
-  std::string scenario, suite, work, features = "brisk";
+  std::string scenario, work, features = "brisk";
+  std::vector<std::string> suites;
   std::vector<std::string> methods{"auto"};
   std::optional<uint64_t> seed;
   bool json = false;
@@ -255,17 +256,19 @@ int RunEval(const EvalArgs& args) {
   }
   std::vector<std::string> scenarios;
   if (!args.scenario.empty()) scenarios.push_back(args.scenario);
-  if (!args.suite.empty()) {
+  for (const std::string& suite : args.suites) {
     std::error_code ec;
-    for (const auto& e : fs::recursive_directory_iterator(args.suite, ec)) {
+    std::vector<std::string> found;
+    for (const auto& e : fs::recursive_directory_iterator(suite, ec)) {
       const std::string p = e.path().string();
-      if (p.size() > 14 && p.substr(p.size() - 14) == ".scenario.json") scenarios.push_back(p);
+      if (p.size() > 14 && p.substr(p.size() - 14) == ".scenario.json") found.push_back(p);
     }
     if (ec) {
-      std::cerr << "camnav eval: --suite " << args.suite << ": " << ec.message() << "\n";
+      std::cerr << "camnav eval: --suite " << suite << ": " << ec.message() << "\n";
       return kBadInput;
     }
-    std::sort(scenarios.begin(), scenarios.end());
+    std::sort(found.begin(), found.end());
+    scenarios.insert(scenarios.end(), found.begin(), found.end());
   }
   if (scenarios.empty()) {
     std::cerr << "camnav eval: give --scenario or a --suite holding *.scenario.json files\n";
@@ -277,7 +280,7 @@ int RunEval(const EvalArgs& args) {
   }
   // Groups: per method, per scenario and sweep cell; and per method overall.
   std::map<std::string, std::vector<const Attempt*>> groups;
-  std::map<std::string, std::vector<const Attempt*>> totals;
+  std::map<std::string, std::vector<const Attempt*>> totals, ranges;
   for (const Attempt& a : attempts) {
     std::ostringstream key;
     key << a.method << " | " << a.scenario;
@@ -285,11 +288,17 @@ int RunEval(const EvalArgs& args) {
     if (!a.eligible) key << " | no POI in view";
     groups[key.str()].push_back(&a);
     totals[a.method].push_back(&a);
+    // The range the localization targets are stated for (iSAT's sweeps up to 15 m and 45 deg).
+    if (a.distance_m && a.eligible && *a.distance_m >= 5 && *a.distance_m <= 15 &&
+        *a.angle_deg >= 15 && *a.angle_deg <= 45) {
+      ranges[a.method].push_back(&a);
+    }
   }
   json report = {{"features", args.features}, {"gravity", args.gravity}, {"align", args.align},
                  {"groups", json::object()},  {"total", json::object()}, {"cases", json::array()}};
   for (const auto& [k, v] : groups) report["groups"][k] = Summarize(v);
   for (const auto& [k, v] : totals) report["total"][k] = Summarize(v);
+  for (const auto& [k, v] : ranges) report["range_5_15m_15_45deg"][k] = Summarize(v);
   for (const Attempt& a : attempts) {
     report["cases"].push_back(
         {{"scenario", a.scenario},
@@ -328,6 +337,9 @@ int RunEval(const EvalArgs& args) {
               << Cell(s["pose_ms_median"], 0) << "\n";
   };
   for (const auto& [k, s] : report["groups"].items()) row(k, s);
+  for (const auto& [k, s] : report["range_5_15m_15_45deg"].items()) {
+    row("RANGE 5-15 m, 15-45 deg " + k, s);
+  }
   for (const auto& [k, s] : report["total"].items()) row("TOTAL " + k, s);
   std::cout << "errors in metres on the floor; a false fix is a fix more than 2 m off; fix% counts "
                "frames showing a POI that a camera sees\n";
@@ -340,7 +352,7 @@ void AddEvalCommand(CLI::App& app, CommandContext& context) {
   auto* cmd = app.add_subcommand("eval", "Score localization on rendered scenarios");
   auto a = std::make_shared<EvalArgs>();
   cmd->add_option("--scenario", a->scenario, "A *.scenario.json file");
-  cmd->add_option("--suite", a->suite, "A folder of *.scenario.json files");
+  cmd->add_option("--suite", a->suites, "A folder of *.scenario.json files (may repeat)");
   cmd->add_option("--method", a->methods, "Methods to compare (anchor, isat, auto)")
       ->capture_default_str();
   cmd->add_option("--features", a->features, "brisk, orb or sift")->capture_default_str();

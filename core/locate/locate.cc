@@ -13,10 +13,13 @@ Fix Locate(const Building& b, const cv::Mat& phone_image, const Features& phone,
     return FailedFix(LocateMethodName(method), "BAD_INPUT", *bad);
   }
   std::vector<PoiAnchors> anchors;
-  bool isat_frames = false;
+  // For auto, the iSAT chain only on the cameras whose POIs the anchor method cannot use.
+  std::vector<CameraFrameFeatures> isat_frames;
   for (const CameraFrameFeatures& f : frames) {
     anchors.insert(anchors.end(), f.anchors.begin(), f.anchors.end());
-    isat_frames = isat_frames || f.features.size() > 0;
+    if (f.features.size() > 0 && UsesIsat(b, f.camera, LocateMethod::kAuto)) {
+      isat_frames.push_back(f);
+    }
   }
   if (method == LocateMethod::kAnchor) {
     return LocateAnchor(b, phone_image, phone, k, anchors, gravity, options);
@@ -25,8 +28,8 @@ Fix Locate(const Building& b, const cv::Mat& phone_image, const Features& phone,
     return LocateIsat(b, phone_image, phone, k, frames, gravity, options);
   Fix fix;
   if (!anchors.empty()) fix = LocateAnchor(b, phone_image, phone, k, anchors, gravity, options);
-  if (!fix.ok && isat_frames) {
-    Fix isat = LocateIsat(b, phone_image, phone, k, frames, gravity, options);
+  if (!fix.ok && !isat_frames.empty()) {
+    Fix isat = LocateIsat(b, phone_image, phone, k, isat_frames, gravity, options);
     if (isat.ok || anchors.empty()) fix = std::move(isat);
   }
   if (fix.method.empty()) fix = FailedFix("anchor", "NO_POI_MATCH", "no camera frame shows a POI");

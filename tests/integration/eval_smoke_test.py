@@ -11,22 +11,34 @@ work = tempfile.mkdtemp()
 check = Checks()
 
 try:
-    r = subprocess.run([CAMNAV, "eval", "--json", "--work", work, "--scenario",
+    r = subprocess.run([CAMNAV, "eval", "--json", "--work", work, "--method", "auto",
+                        "--method", "isat", "--scenario",
                         os.path.join(SRC, "tests", "sim", "smoke-eval.scenario.json")],
                        capture_output=True, text=True, timeout=900)
     check(r.returncode == 0, "eval exits 0: " + r.stderr[-400:])
     report = json.loads(r.stdout)
+    isat_fixes = 0
     for case in report["cases"]:
-        name = case["sequence"]
+        name = case["method"] + " " + case["sequence"]
+        if case["method"] == "isat":
+            # The paper's chain: fewer fixes, looser, but never a wrong one.
+            if case["fixed"]:
+                isat_fixes += case["eligible"]
+                check(case["eligible"], name + ": no fix without a camera's POI in view")
+                check(case["error_m"] < 1.0, name + ": error %.3f m < 1 m" % case["error_m"])
+                check(abs(case["scale_error"]) < 0.1, name + ": scale error %.3f" % case["scale_error"])
+            continue
         if case["eligible"]:
             check(case["fixed"], name + ": fixed (failure: %s)" % case["failure"])
             if case["fixed"]:
-                check(case["error_m"] < 0.5, name + ": error %.3f m < 0.5 m" % case["error_m"])
+                check(case["error_m"] < 0.3, name + ": error %.3f m < 0.3 m" % case["error_m"])
                 check(case["heading_error_deg"] < 3.0, name + ": heading error %.2f deg" % case["heading_error_deg"])
         else:
             check(not case["fixed"], name + ": no fix without a camera's POI in view")
+    check(isat_fixes >= 1, "isat fixes at least one frame (%d)" % isat_fixes)
     check(report["total"]["auto"]["false_fixes"] == 0, "no false fixes")
-    check(len(report["cases"]) == 4, "four cases scored")
+    check(report["total"]["isat"]["false_fixes"] == 0, "no false isat fixes")
+    check(len(report["cases"]) == 8, "four cases scored by two methods")
     # The table form works too and reuses the cached rendering.
     r = subprocess.run([CAMNAV, "eval", "--work", work, "--scenario",
                         os.path.join(SRC, "tests", "sim", "smoke-eval.scenario.json")],

@@ -1,0 +1,160 @@
+// The pieces of the localization methods that can be checked exactly: the iSAT closed forms,
+// levelling by gravity, the Ceres pose refinement and the region alignment.
+#include <cmath>
+#include <random>
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "core/geometry/rigid3.h"
+#include "core/locate/appearance.h"
+#include "core/locate/fix.h"
+#include "core/locate/isat.h"
+#include "core/locate/pose_refine.h"
+
+namespace camnav {
+namespace {
+
+TEST(IsatFloorRotation, RecoversTheRotationOfEq8) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-M_PI, M_PI);
+  for (int i = 0; i < 50; ++i) {
+    const double angle = u(rng);
+    const Eigen::Vector2d v(std::cos(u(rng)) * 3, std::sin(u(rng)) * 2 + 0.1);
+    const Eigen::Vector2d bc = 1.7 * (Eigen::Rotation2Dd(angle) * v);
+    EXPECT_NEAR(std::remainder(IsatFloorRotation(v, bc) - angle, 2 * M_PI), 0.0, 1e-12);
+  }
+}
+
+TEST(LevelFromPhone, MakesGravityTheYAxisAndKeepsTheHeading) {
+  for (double pitch : {-20.0, -5.0, 0.0, 12.0}) {
+    for (double roll : {-8.0, 0.0, 4.0}) {
+      const Eigen::Matrix3d cam_from_floor = CamFromFloorRotation(37.0, pitch, roll);
+      const Eigen::Vector3d gravity = cam_from_floor * Eigen::Vector3d(0, 0, -9.81);
+      const Eigen::Matrix3d level = LevelFromPhone(gravity);
+      EXPECT_NEAR((level * gravity.normalized() - Eigen::Vector3d::UnitY()).norm(), 0.0, 1e-12);
+      EXPECT_NEAR((level * level.transpose() - Eigen::Matrix3d::Identity()).norm(), 0.0, 1e-12);
+      EXPECT_NEAR(level.determinant(), 1.0, 1e-12);
+      // The levelled frame faces where the phone faces (heading 37 deg on the floor).
+      const Eigen::Matrix3d floor_from_level = cam_from_floor.transpose() * level.transpose();
+      const Eigen::Vector3d forward = floor_from_level.col(2);
+      EXPECT_NEAR(forward.z(), 0.0, 1e-12);
+      EXPECT_NEAR(std::atan2(forward.y(), forward.x()) * 180 / M_PI, 37.0, 1e-9);
+    }
+  }
+}
+
+TEST(CheckGravity, RefusesWhatNoPhoneMeasures) {
+  EXPECT_FALSE(CheckGravity(std::nullopt));
+  EXPECT_FALSE(CheckGravity(Eigen::Vector3d(0, 9.8, 0.3)));
+  EXPECT_TRUE(CheckGravity(Eigen::Vector3d(0, 0, 0)));
+  EXPECT_TRUE(CheckGravity(Eigen::Vector3d(0, 30, 0)));
+  EXPECT_TRUE(CheckGravity(Eigen::Vector3d(0, std::nan(""), 9.8)));
+}
+
+struct PlanarScene {
+  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector2d> pixels;
+  Rigid3d cam_from_floor;
+  Intrinsics k = Intrinsics::FromFieldOfView(1280, 720, 65);
+};
+
+// A 2 m x 1 m sign at 12 m: the far, flat case where yaw and sideways position trade off.
+PlanarScene FarSign(double noise_px, uint64_t seed) {
+  PlanarScene s;
+  s.cam_from_floor = CamFromFloor(CamFromFloorRotation(90, -4, 1.5), {10, 0, 1.5});
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::normal_distribution<double> n(0, noise_px);
+  for (int i = 0; i < 80; ++i) {
+    const Eigen::Vector3d x(10 + u(rng), 12.0, 2.0 + 0.5 * u(rng));
+    const auto p = ProjectToPixel(s.k, s.cam_from_floor * x);
+    s.points.push_back(x);
+    s.pixels.push_back(*p + Eigen::Vector2d(n(rng), n(rng)));
+  }
+  return s;
+}
+
+TEST(RefinePose, ConvergesToTheExactPoseWithoutNoise) {
+  const PlanarScene s = FarSign(0.0, 1);
+  Rigid3d start = s.cam_from_floor;
+  start.rotation =
+      Eigen::AngleAxisd(0.02, Eigen::Vector3d(0.3, 1, 0.2).normalized()) * start.rotation;
+  start.translation += Eigen::Vector3d(0.2, -0.1, 0.3);
+  const RefinedPose r = RefinePose(s.points, s.pixels, s.k, start, std::nullopt);
+  const Eigen::Vector3d centre =
+      -(s.cam_from_floor.rotation.transpose() * s.cam_from_floor.translation);
+  EXPECT_NEAR((r.position_in_floor - centre).norm(), 0.0, 1e-6);
+  EXPECT_LT(r.errors_px[0], 1e-6);
+}
+
+TEST(RefinePose, GravityNarrowsTheFarFlatCase) {
+  const Eigen::Vector3d centre(10, 0, 1.5);
+  double without = 0, with = 0, sigma_without = 0, sigma_with = 0;
+  for (uint64_t seed = 1; seed <= 20; ++seed) {
+    const PlanarScene s = FarSign(1.0, seed);
+    const Eigen::Vector3d gravity = s.cam_from_floor.rotation * Eigen::Vector3d(0, 0, -9.81);
+    const RefinedPose a = RefinePose(s.points, s.pixels, s.k, s.cam_from_floor, std::nullopt);
+    const RefinedPose b = RefinePose(s.points, s.pixels, s.k, s.cam_from_floor, gravity);
+    without += (a.position_in_floor - centre).squaredNorm();
+    with += (b.position_in_floor - centre).squaredNorm();
+    sigma_without += a.position_covariance.trace();
+    sigma_with += b.position_covariance.trace();
+  }
+  EXPECT_LT(with, 0.5 * without);
+  EXPECT_LT(sigma_with, 0.5 * sigma_without);
+  // The covariance is honest: within a factor of 2 of the error it describes.
+  EXPECT_GT(sigma_with / with, 0.25);
+  EXPECT_LT(sigma_with / with, 4.0);
+}
+
+TEST(AlignWarped, RecoversAShiftToASubPixel) {
+  cv::Mat camera(480, 640, CV_8UC1);
+  cv::RNG(5).fill(camera, cv::RNG::UNIFORM, 0, 255);
+  cv::GaussianBlur(camera, camera, cv::Size(0, 0), 2.0);
+  // The phone sees the camera's image moved by (3.3, -2.6) px and scaled by 1.005.
+  const cv::Mat truth = (cv::Mat_<double>(3, 3) << 1.005, 0, 3.3, 0, 1.005, -2.6, 0, 0, 1);
+  cv::Mat phone;
+  cv::warpPerspective(camera, phone, truth, camera.size(), cv::INTER_CUBIC);
+  const std::vector<cv::Point2f> region{{200, 150}, {440, 150}, {440, 330}, {200, 330}};
+  const auto h = AlignWarped(camera, cv::Mat::eye(3, 3, CV_64F), region, phone, 8.0, 50);
+  ASSERT_TRUE(h);
+  for (const auto& q : region) {
+    std::vector<cv::Point2f> in{q}, got, want;
+    cv::perspectiveTransform(in, got, *h);
+    cv::perspectiveTransform(in, want, truth);
+    EXPECT_LT(cv::norm(got[0] - want[0]), 0.5);  // from 3.3 to 5.5 px at the start
+  }
+  // A start far off (more than the allowed shift) is refused, not followed.
+  const cv::Mat far = (cv::Mat_<double>(3, 3) << 1, 0, 40, 0, 1, 0, 0, 0, 1);
+  EXPECT_FALSE(AlignWarped(camera, far, region, phone, 8.0, 50));
+}
+
+TEST(WarpedNcc, TellsTheSameViewFromAnother) {
+  cv::Mat camera(480, 640, CV_8UC1), other(480, 640, CV_8UC1);
+  cv::RNG(6).fill(camera, cv::RNG::UNIFORM, 0, 255);
+  cv::RNG(7).fill(other, cv::RNG::UNIFORM, 0, 255);
+  cv::GaussianBlur(camera, camera, cv::Size(0, 0), 3.0);
+  cv::GaussianBlur(other, other, cv::Size(0, 0), 3.0);
+  const std::vector<cv::Point2f> region{{100, 100}, {300, 100}, {300, 250}, {100, 250}};
+  const cv::Mat id = cv::Mat::eye(3, 3, CV_64F);
+  EXPECT_GT(WarpedNcc(camera, id, region, camera), 0.99);
+  EXPECT_LT(WarpedNcc(camera, id, region, other), 0.3);
+  const std::vector<cv::Point2f> outside{{-500, -500}, {-400, -500}, {-400, -400}};
+  EXPECT_EQ(WarpedNcc(camera, id, outside, camera), -1);
+}
+
+TEST(LocateOptions, ChecksNamesTheBadField) {
+  LocateOptions o;
+  EXPECT_FALSE(o.Check());
+  o.isat.max_phone_height_m = 0.1;
+  ASSERT_TRUE(o.Check());
+  EXPECT_NE(o.Check()->find("min_phone_height_m"), std::string::npos);
+  o = LocateOptions();
+  o.refine.gravity_sigma_deg = 0;
+  EXPECT_NE(o.Check()->find("refine: gravity_sigma_deg"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace camnav

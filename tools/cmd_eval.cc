@@ -14,6 +14,7 @@
 #include <thread>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "config/building_loader.h"
@@ -145,6 +146,14 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
   }
   const auto dir = Rendered(scenario, args, *loaded.scenario);
   if (!dir) return kBadInput;
+  // Locate on one thread, as a session does (OpenCV's own pool makes BRISK several times slower
+  // here, and times would not compare with scripts/bench-locate).
+  const int opencv_threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  struct RestoreThreads {
+    int n;
+    ~RestoreThreads() { cv::setNumThreads(n); }
+  } restore{opencv_threads};
   std::ifstream mf(fs::path(*dir) / "manifest.json");
   const json manifest = json::parse(mf);
   const auto building = config::LoadBuildingFile((fs::path(*dir) / "building.json").string());

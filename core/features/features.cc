@@ -1,6 +1,7 @@
 #include "core/features/features.h"
 
 #include <algorithm>
+#include <map>
 
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
@@ -78,6 +79,19 @@ std::optional<std::string> MatchOptions::Check() const {
   return std::nullopt;
 }
 
+namespace {
+
+// BRISK builds a ~47 MB table of its sampling pattern at every scale and rotation when created:
+// create it once per thread and setting, not once per frame (that cost 120 ms a frame).
+cv::Ptr<cv::Feature2D> Brisk(int threshold, int octaves) {
+  thread_local std::map<std::pair<int, int>, cv::Ptr<cv::Feature2D>> cache;
+  auto& detector = cache[{threshold, octaves}];
+  if (!detector) detector = cv::BRISK::create(threshold, octaves);
+  return detector;
+}
+
+}  // namespace
+
 Features ExtractFeatures(const cv::Mat& image, const FeatureOptions& options, const cv::Mat& mask) {
   Features out;
   out.type = options.type;
@@ -93,7 +107,7 @@ Features ExtractFeatures(const cv::Mat& image, const FeatureOptions& options, co
   const int over = options.max_features * 3;
   switch (options.type) {
     case FeatureType::kBrisk:
-      detector = cv::BRISK::create(options.brisk_threshold, options.brisk_octaves);
+      detector = Brisk(options.brisk_threshold, options.brisk_octaves);
       break;
     case FeatureType::kOrb:
       detector = cv::ORB::create(over);
@@ -142,7 +156,11 @@ Features SelectInPolygon(const Features& features, const std::vector<cv::Point2f
 std::vector<Match> MatchFeatures(const Features& a, const Features& b,
                                  const MatchOptions& options) {
   std::vector<Match> out;
-  if (a.size() < 1 || b.size() < 2 || a.descriptors.type() != b.descriptors.type()) return out;
+  // Features of different kinds do not match (and their descriptors cannot be compared).
+  if (a.size() < 1 || b.size() < 2 || a.type != b.type ||
+      a.descriptors.type() != b.descriptors.type() || a.descriptors.cols != b.descriptors.cols) {
+    return out;
+  }
   const int norm = a.binary() ? cv::NORM_HAMMING : cv::NORM_L2;
   cv::BFMatcher matcher(norm, false);
   std::vector<std::vector<cv::DMatch>> knn;

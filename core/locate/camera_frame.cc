@@ -48,7 +48,12 @@ CameraFrameFeatures PrepareCameraFrame(const Building& b, size_t camera, const c
     whole_frame = whole_frame || UsesIsat(b, camera, m);
     anchors = anchors || m != LocateMethod::kIsat;
   }
-  if (whole_frame) out.features = ExtractFeatures(out.grey, options.camera_features);
+  if (whole_frame) {
+    // The camera's features must be of the phone's kind to match.
+    FeatureOptions whole = options.camera_features;
+    whole.type = options.phone_features.type;
+    out.features = ExtractFeatures(out.grey, whole);
+  }
   if (anchors) out.anchors = BuildPoiAnchors(b, camera, out.grey, options.phone_features);
   return out;
 }

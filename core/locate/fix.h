@@ -43,7 +43,9 @@ struct IsatOptions {
 
 struct LocateOptions {
   FeatureOptions phone_features;
-  FeatureOptions camera_features;  // over the whole camera frame (iSAT's relative pose)
+  // Over the whole camera frame (iSAT's relative pose); of phone_features' type whatever `type`
+  // says here.
+  FeatureOptions camera_features;
   MatchOptions matching;
   IsatOptions isat;
   PoseRefineOptions refine;

@@ -60,7 +60,7 @@ std::optional<cv::Mat> AlignWarped(const cv::Mat& camera, const cv::Mat& phone_f
   WarpIntoBox(camera, phone_from_camera, *box, in_phone, warped, mask);
   // Align at most kMaxSide pixels across: the cost grows with the area, while a large region
   // pins the pose well enough at a coarser scale.
-  constexpr double kMaxSide = 400.0;
+  constexpr double kMaxSide = 320.0;
   const double scale = std::min(1.0, kMaxSide / std::max(box->width, box->height));
   cv::Mat template_image = warped, input = phone(*box);
   if (scale < 1.0) {

@@ -54,7 +54,7 @@ struct LocateOptions {
   // by at most align_max_shift_px.
   bool align_poi = true;
   double align_max_shift_px = 6.0;
-  int align_iterations = 30;
+  int align_iterations = 20;
   int min_inliers = 15;
   double ransac_reprojection_px = 4.0;
   int ransac_iterations = 2000;

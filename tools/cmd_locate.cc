@@ -122,8 +122,9 @@ int RunLocate(const LocateArgs& a) {
   const auto type = ParseFeatureType(a.features);
   if (!type) return Fail(a.json, kBadInput, "BAD_OPTION", "--features must be brisk, orb or sift");
   options.phone_features.type = *type;
+  LocateTimings timings;
   const Fix fix = LocateImage(b, phone, *k, PrepareFrames(b, frames, options, {*method}), gravity,
-                              *method, options);
+                              *method, options, &timings);
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   if (!fix.ok) return Fail(a.json, kCannotDo, fix.failure, fix.message);
@@ -142,6 +143,12 @@ int RunLocate(const LocateArgs& a) {
       {"position_sigma_m", std::sqrt(fix.position_covariance.trace())},
       {"appearance_ncc", fix.appearance_ncc},
       {"area", fix.area ? json(b.areas()[*fix.area].id) : json(nullptr)},
+      {"stages_ms",
+       {{"features", timings.phone_features_ms},
+        {"match", fix.stages.match_ms},
+        {"pose", fix.stages.pose_ms},
+        {"align", fix.stages.align_ms},
+        {"check", fix.stages.check_ms}}},
       {"elapsed_ms", ms}};
   if (a.json) {
     std::cout << out.dump() << "\n";

@@ -19,9 +19,14 @@ camnav_core_layer(features
   DEPS geometry
   LIBS opencv_core opencv_imgproc opencv_features2d)
 
+# Appearance-based place recognition: the vocabulary tree and bag-of-words scores.
+camnav_core_layer(place
+  SOURCES place/vocabulary.cc
+  LIBS opencv_core)
+
 # The camera-anchored fix: camera selection, POI detection, the iSAT chain and the anchor method.
 camnav_core_layer(locate
   SOURCES locate/fix.cc locate/appearance.cc locate/anchor.cc locate/camera_frame.cc locate/isat.cc
     locate/locate.cc locate/pose_refine.cc
-  DEPS features building
+  DEPS features building place
   LIBS opencv_calib3d opencv_video Ceres::ceres)

@@ -8,10 +8,12 @@ camnav_executable(camnav_unit_tests
     unit/sim_render_test.cc
     unit/two_view_test.cc
     unit/locate_test.cc
+    unit/vocabulary_test.cc
     config/building_loader_test.cc
     config/bad_buildings_test.cc
     server/http_router_test.cc
-  LIBS camnav_config camnav_server camnav_core_sim camnav_core_locate GTest::gtest_main
+  LIBS camnav_config camnav_server camnav_core_sim camnav_core_locate camnav_core_place
+    GTest::gtest_main
     GTest::gmock)
 target_compile_definitions(camnav_unit_tests PRIVATE
   CAMNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

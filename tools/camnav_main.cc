@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   AddRelposeCommand(app, context);
   AddLocateCommand(app, context);
   AddEvalCommand(app, context);
+  AddVocabularyCommand(app, context);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

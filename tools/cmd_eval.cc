@@ -35,6 +35,8 @@ constexpr int kMinPoiPixels = 400;
 struct EvalArgs {
   std::string scenario, work, features = "brisk";
   std::vector<std::string> suites;
+  std::string vocabulary;
+  int max_cameras = LocateOptions().max_cameras;
   std::vector<std::string> methods{"auto"};
   std::optional<uint64_t> seed;
   bool json = false;
@@ -53,6 +55,8 @@ struct Attempt {
   double heading_error_deg = 0.0;
   // Signed: the fix's distance to the POI it used over the true distance, minus one.
   std::optional<double> scale_error;
+  // Camera selection put first a camera that sees a POI in the phone's view.
+  std::optional<bool> selection_right;
   std::string failure;
   double appearance_ncc = 0.0;
   double phone_ms = 0.0, pose_ms = 0.0;
@@ -69,9 +73,13 @@ double Percentile(std::vector<double> v, double p) {
 
 json Summarize(const std::vector<const Attempt*>& attempts) {
   std::vector<double> errors, headings, scales, phone_ms, pose_ms;
-  int eligible = 0, fixed_eligible = 0, false_fixes = 0, fixes = 0;
+  int eligible = 0, fixed_eligible = 0, false_fixes = 0, fixes = 0, ranked = 0, ranked_right = 0;
   for (const Attempt* a : attempts) {
     eligible += a->eligible;
+    if (a->selection_right) {
+      ++ranked;
+      ranked_right += *a->selection_right;
+    }
     phone_ms.push_back(a->phone_ms);
     pose_ms.push_back(a->pose_ms);
     if (!a->fixed) continue;
@@ -93,6 +101,7 @@ json Summarize(const std::vector<const Attempt*>& attempts) {
       {"fixes", fixes},
       {"fix_rate", eligible ? json(static_cast<double>(fixed_eligible) / eligible) : json(nullptr)},
       {"false_fixes", false_fixes},
+      {"selection_top1", ranked ? json(static_cast<double>(ranked_right) / ranked) : json(nullptr)},
       {"false_fix_rate", attempts.empty() ? json(nullptr)
                                           : json(static_cast<double>(false_fixes) /
                                                  static_cast<double>(attempts.size()))},
@@ -169,6 +178,13 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
   LocateOptions options;
   options.phone_features.type = *ParseFeatureType(args.features);
   options.align_poi = args.align;
+  options.max_cameras = args.max_cameras;
+  std::string vocabulary_error;
+  options.vocabulary = LoadVocabulary(args.vocabulary, vocabulary_error);
+  if (!vocabulary_error.empty()) {
+    std::cerr << "camnav eval: --vocabulary: " << vocabulary_error << "\n";
+    return kBadInput;
+  }
   // POIs some camera can see: a phone frame showing one of them is eligible for a fix.
   std::set<std::string> anchored;
   for (const Poi& p : b.pois()) {
@@ -213,8 +229,14 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
       }
     }
     bool eligible = false;
+    std::set<size_t> seeing;  // cameras with a view of a POI the phone sees
     for (const json& v : truth["visible_pois"]) {
-      if (anchored.count(v["id"]) && v["pixels"].get<int>() >= kMinPoiPixels) eligible = true;
+      if (anchored.count(v["id"]) && v["pixels"].get<int>() >= kMinPoiPixels) {
+        eligible = true;
+        for (const PoiView& view : b.pois()[*b.FindPoi(v["id"].get<std::string>())].views) {
+          seeing.insert(view.camera);
+        }
+      }
     }
     for (const std::string& method : args.methods) {
       Attempt a;
@@ -224,10 +246,13 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
       a.eligible = eligible;
       if (seq.contains("distance_m")) a.distance_m = seq["distance_m"].get<double>();
       if (seq.contains("angle_deg")) a.angle_deg = std::abs(seq["angle_deg"].get<double>());
-      LocateTimings t;
+      LocateReport t;
       const Fix fix =
           LocateImage(b, image, *phone, frames, gravity, *ParseLocateMethod(method), options, &t);
       a.phone_ms = t.phone_features_ms;
+      if (eligible && options.vocabulary && !t.camera_ranking.empty()) {
+        a.selection_right = seeing.count(frames[t.camera_ranking[0]].camera) > 0;
+      }
       a.pose_ms = t.pose_ms;
       a.fixed = fix.ok;
       a.failure = fix.failure;
@@ -369,6 +394,11 @@ void AddEvalCommand(CLI::App& app, CommandContext& context) {
   cmd->add_option("--seed", a->seed, "Render with this seed instead of the scenario's");
   cmd->add_option("--jobs", a->jobs, "Threads to render with")->check(CLI::Range(1, 64));
   cmd->add_flag("--json", a->json, "Print one JSON document");
+  cmd->add_option("--vocabulary", a->vocabulary,
+                  "Vocabulary file for camera selection (default: the shipped one; none: off)");
+  cmd->add_option("--max-cameras", a->max_cameras, "Cameras camera selection keeps per frame")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
   cmd->add_flag("!--no-align", a->align, "Skip the POI region alignment after the feature pose");
   cmd->add_flag("!--no-gravity", a->gravity,
                 "Withhold the phones' gravity readings (iSAT's upright-phone assumption)");

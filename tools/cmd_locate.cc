@@ -22,6 +22,7 @@ struct LocateArgs {
   std::string building, phone_image, phone_intrinsics, method = "auto", features = "brisk";
   std::vector<std::string> camera_images;
   std::vector<double> gravity;
+  std::string vocabulary;
   bool json = false;
 };
 
@@ -63,6 +64,12 @@ int RunLocate(const LocateArgs& a) {
     if (const auto bad = CheckGravity(gravity)) {
       return Fail(a.json, kBadInput, "BAD_OPTION", "--gravity: " + *bad);
     }
+  }
+  LocateOptions options;
+  std::string vocabulary_error;
+  options.vocabulary = LoadVocabulary(a.vocabulary, vocabulary_error);
+  if (!vocabulary_error.empty()) {
+    return Fail(a.json, kBadInput, "BAD_OPTION", "--vocabulary: " + vocabulary_error);
   }
   const auto loaded = config::LoadBuildingFile(a.building);
   if (!loaded.ok()) {
@@ -118,11 +125,10 @@ int RunLocate(const LocateArgs& a) {
         SizeMismatch(img, b.cameras()[c].intrinsics, "camera " + b.cameras()[c].id + "'s frame");
     if (bad) return Fail(a.json, kBadInput, "SIZE_MISMATCH", *bad);
   }
-  LocateOptions options;
   const auto type = ParseFeatureType(a.features);
   if (!type) return Fail(a.json, kBadInput, "BAD_OPTION", "--features must be brisk, orb or sift");
   options.phone_features.type = *type;
-  LocateTimings timings;
+  LocateReport timings;
   const Fix fix = LocateImage(b, phone, *k, PrepareFrames(b, frames, options, {*method}), gravity,
                               *method, options, &timings);
   const double ms =
@@ -177,6 +183,8 @@ void AddLocateCommand(CLI::App& app, CommandContext& context) {
       ->delimiter(',')
       ->expected(3);
   cmd->add_option("--method", a->method, "anchor, isat or auto")->capture_default_str();
+  cmd->add_option("--vocabulary", a->vocabulary,
+                  "Vocabulary file for camera selection (default: the shipped one; none: off)");
   cmd->add_option("--features", a->features, "brisk, orb or sift")->capture_default_str();
   cmd->add_flag("--json", a->json, "Print one JSON document");
   cmd->callback([&context, a] { context.exit_code = RunLocate(*a); });

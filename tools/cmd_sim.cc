@@ -31,14 +31,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// Photos from Debian's opencv-doc used when a scenario names none.
-constexpr const char* kDefaultLogos[] = {"graf1.png",    "starry_night.jpg", "fruits.jpg",
-                                         "building.jpg", "butterfly.jpg",    "HappyFish.jpg",
-                                         "home.jpg",     "aero3.jpg",        "squirrel_cls.jpg",
-                                         "messi5.jpg",   "baboon.jpg",       "leuvenA.jpg"};
-constexpr const char* kDefaultClothes[] = {"baboon.jpg", "fruits.jpg", "starry_night.jpg",
-                                           "orange.jpg", "apple.jpg",  "pic1.png"};
-
 // A uniformly chosen index below n.
 size_t Pick(std::mt19937_64& rng, size_t n) {
   return std::uniform_int_distribution<size_t>(0, n - 1)(rng);
@@ -181,11 +173,12 @@ void Simulation::PlacePosters(sim::SceneStyle& style, const std::vector<std::str
 void Simulation::BuildStyle() {
   sim::SceneStyle style;
   style.wall = std::make_shared<sim::Texture>(WallTexture(
-      ReadImage(spec_.wall_texture.empty() ? DefaultPhoto("stuff.jpg") : spec_.wall_texture),
+      ReadImage(spec_.wall_texture.empty() ? DefaultPhoto(kDefaultWallPhoto) : spec_.wall_texture),
       Mix(seed_, "wall")));
-  style.floor = std::make_shared<sim::Texture>(FloorTexture(
-      ReadImage(spec_.floor_texture.empty() ? DefaultPhoto("blox.jpg") : spec_.floor_texture),
-      Mix(seed_, "floor")));
+  style.floor = std::make_shared<sim::Texture>(
+      FloorTexture(ReadImage(spec_.floor_texture.empty() ? DefaultPhoto(kDefaultFloorPhoto)
+                                                         : spec_.floor_texture),
+                   Mix(seed_, "floor")));
   style.ceiling = std::make_shared<sim::Texture>(
       spec_.ceiling_texture.empty() ? CeilingTexture() : ReadImage(spec_.ceiling_texture));
   for (size_t i = 0; i < b_->pois().size(); ++i) {

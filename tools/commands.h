@@ -38,5 +38,6 @@ void AddViewsCommand(CLI::App& app, CommandContext& context);
 void AddRelposeCommand(CLI::App& app, CommandContext& context);
 void AddLocateCommand(CLI::App& app, CommandContext& context);
 void AddEvalCommand(CLI::App& app, CommandContext& context);
+void AddVocabularyCommand(CLI::App& app, CommandContext& context);
 
 }  // namespace camnav::tools

@@ -4,6 +4,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "config/vocabulary_file.h"
+
 namespace camnav::tools {
 namespace {
 
@@ -12,6 +14,13 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 }
 
 }  // namespace
+
+std::shared_ptr<const Vocabulary> LoadVocabulary(const std::string& path, std::string& error) {
+  if (path == "none") return nullptr;
+  if (!path.empty()) return config::LoadVocabularyFile(path, error);
+  std::string ignored;
+  return config::LoadVocabularyFile(config::DefaultVocabularyPath(), ignored);
+}
 
 std::vector<CameraFrameFeatures> PrepareFrames(const Building& building,
                                                const std::map<size_t, cv::Mat>& camera_frames,
@@ -27,14 +36,15 @@ std::vector<CameraFrameFeatures> PrepareFrames(const Building& building,
 Fix LocateImage(const Building& building, const cv::Mat& phone_image, const Intrinsics& phone,
                 const std::vector<CameraFrameFeatures>& frames,
                 const std::optional<Eigen::Vector3d>& gravity, LocateMethod method,
-                const LocateOptions& options, LocateTimings* timings) {
-  LocateTimings local;
-  LocateTimings& t = timings ? *timings : local;
+                const LocateOptions& options, LocateReport* report) {
+  LocateReport local;
+  LocateReport& t = report ? *report : local;
   auto t0 = std::chrono::steady_clock::now();
   cv::Mat grey = phone_image;
   if (phone_image.channels() == 3) cv::cvtColor(phone_image, grey, cv::COLOR_BGR2GRAY);
   const Features phone_features = ExtractFeatures(grey, options.phone_features);
   t.phone_features_ms = MsSince(t0);
+  t.camera_ranking = RankFrames(options.vocabulary.get(), phone_features, frames);
   t0 = std::chrono::steady_clock::now();
   Fix fix = Locate(building, grey, phone_features, phone, frames, gravity, method, options);
   t.pose_ms = MsSince(t0);

@@ -10,13 +10,22 @@
 
 #include "core/building/building.h"
 #include "core/locate/locate.h"
+#include "core/place/vocabulary.h"
 
 namespace camnav::tools {
 
-struct LocateTimings {
+// What LocateImage measured on the way.
+struct LocateReport {
   double phone_features_ms = 0.0;
   double pose_ms = 0.0;  // matching, pose, checks
+  // Indices into the frames in camera selection's order (best first).
+  std::vector<size_t> camera_ranking;
 };
+
+// The vocabulary for camera selection: `path`, or the one shipped with camnav when empty, or none
+// for "none". Empty with `error` set when a given file cannot be read; a missing default only
+// turns selection off.
+std::shared_ptr<const Vocabulary> LoadVocabulary(const std::string& path, std::string& error);
 
 // What the cameras' current frames offer `methods` (what the daemon caches once per frame).
 std::vector<CameraFrameFeatures> PrepareFrames(const Building& building,
@@ -27,6 +36,6 @@ std::vector<CameraFrameFeatures> PrepareFrames(const Building& building,
 Fix LocateImage(const Building& building, const cv::Mat& phone_image, const Intrinsics& phone,
                 const std::vector<CameraFrameFeatures>& frames,
                 const std::optional<Eigen::Vector3d>& gravity_in_phone, LocateMethod method,
-                const LocateOptions& options, LocateTimings* timings = nullptr);
+                const LocateOptions& options, LocateReport* report = nullptr);
 
 }  // namespace camnav::tools

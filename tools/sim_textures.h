@@ -9,6 +9,17 @@
 
 namespace camnav::tools {
 
+// Photos from Debian's opencv-doc that camnav sim uses when a scenario names none (the visual
+// vocabulary is trained on other photos: see `camnav vocabulary`).
+inline constexpr const char* kDefaultLogos[] = {
+    "graf1.png",        "starry_night.jpg", "fruits.jpg", "building.jpg",
+    "butterfly.jpg",    "HappyFish.jpg",    "home.jpg",   "aero3.jpg",
+    "squirrel_cls.jpg", "messi5.jpg",       "baboon.jpg", "leuvenA.jpg"};
+inline constexpr const char* kDefaultClothes[] = {"baboon.jpg", "fruits.jpg", "starry_night.jpg",
+                                                  "orange.jpg", "apple.jpg",  "pic1.png"};
+inline constexpr const char* kDefaultWallPhoto = "stuff.jpg";
+inline constexpr const char* kDefaultFloorPhoto = "blox.jpg";
+
 // Pale paint with a faint texture taken from `photo` (or drawn noise when empty).
 cv::Mat WallTexture(const cv::Mat& photo, uint64_t seed);
 // Square tiles with grout lines; 4 x 4 tiles per texture.

@@ -1,5 +1,7 @@
 #include "core/locate/camera_frame.h"
 
+#include <algorithm>
+
 #include <opencv2/imgproc.hpp>
 
 namespace camnav {
@@ -55,7 +57,42 @@ CameraFrameFeatures PrepareCameraFrame(const Building& b, size_t camera, const c
     out.features = ExtractFeatures(out.grey, whole);
   }
   if (anchors) out.anchors = BuildPoiAnchors(b, camera, out.grey, options.phone_features);
+  if (options.vocabulary) {
+    for (const PoiAnchors& a : out.anchors) {
+      out.poi_words.push_back(options.vocabulary->Transform(a.features.descriptors));
+    }
+    if (out.anchors.empty() && out.features.size() > 0) {
+      for (const Poi& poi : b.pois()) {
+        for (const PoiView& view : poi.views) {
+          if (view.camera != camera) continue;
+          std::vector<cv::Point2f> region;
+          for (const auto& q : view.region_px) {
+            region.emplace_back(static_cast<float>(q.x()), static_cast<float>(q.y()));
+          }
+          out.poi_words.push_back(
+              options.vocabulary->Transform(SelectInPolygon(out.features, region).descriptors));
+        }
+      }
+    }
+  }
   return out;
+}
+
+std::vector<size_t> RankFrames(const Vocabulary* vocabulary, const Features& phone,
+                               const std::vector<CameraFrameFeatures>& frames) {
+  std::vector<size_t> order(frames.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  if (!vocabulary) return order;
+  const BowVector words = vocabulary->Transform(phone.descriptors);
+  std::vector<double> score(frames.size(), 0.0);
+  for (size_t i = 0; i < frames.size(); ++i) {
+    for (const BowVector& w : frames[i].poi_words) {
+      score[i] = std::max(score[i], Vocabulary::Score(words, w));
+    }
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t c) { return score[a] > score[c]; });
+  return order;
 }
 
 }  // namespace camnav

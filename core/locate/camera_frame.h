@@ -11,6 +11,7 @@
 #include "core/features/features.h"
 #include "core/locate/anchor.h"
 #include "core/locate/fix.h"
+#include "core/place/vocabulary.h"
 
 namespace camnav {
 
@@ -22,9 +23,15 @@ const char* LocateMethodName(LocateMethod method);
 struct CameraFrameFeatures {
   size_t camera = 0;
   cv::Mat grey;
-  Features features;                // the whole frame; empty when no method run needs it
-  std::vector<PoiAnchors> anchors;  // POIs with a plane, when the camera's pose is known
+  Features features;                 // the whole frame; empty when no method run needs it
+  std::vector<PoiAnchors> anchors;   // POIs with a plane, when the camera's pose is known
+  std::vector<BowVector> poi_words;  // each POI view's bag of words, with a vocabulary
 };
+
+// The frames in the order camera selection tries them: by the best score of any of their POIs'
+// bags of words against the phone's; the frames' own order without a vocabulary.
+std::vector<size_t> RankFrames(const Vocabulary* vocabulary, const Features& phone,
+                               const std::vector<CameraFrameFeatures>& frames);
 
 // True when `method` would use the iSAT chain for camera `camera`: asked for, or `auto` and the
 // camera sees a POI the anchor method cannot use (no plane, or the camera's orientation unknown).

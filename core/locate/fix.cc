@@ -28,6 +28,7 @@ std::optional<std::string> LocateOptions::Check() const {
   if (auto bad = isat.Check()) return "isat: " + *bad;
   if (auto bad = refine.Check()) return "refine: " + *bad;
   if (!(align_max_shift_px > 0)) return "align_max_shift_px must be > 0";
+  if (max_cameras < 1) return "max_cameras must be >= 1";
   if (align_iterations < 1) return "align_iterations must be >= 1";
   if (min_inliers < 6) return "min_inliers must be >= 6";
   if (!(ransac_reprojection_px > 0)) return "ransac_reprojection_px must be > 0";

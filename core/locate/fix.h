@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -13,6 +14,8 @@
 #include "core/locate/pose_refine.h"
 
 namespace camnav {
+
+class Vocabulary;
 
 // The iSAT chain (essential matrix, triangulation, scale, 3-D to 2-D projection).
 struct IsatOptions {
@@ -49,6 +52,10 @@ struct LocateOptions {
   MatchOptions matching;
   IsatOptions isat;
   PoseRefineOptions refine;
+  // Camera selection: with a vocabulary and more camera frames than max_cameras, only the
+  // max_cameras whose POIs' bags of words score best against the phone frame are tried.
+  std::shared_ptr<const Vocabulary> vocabulary;
+  int max_cameras = 4;
   // After the feature-based pose, align each matched POI's whole region with the phone frame
   // (sub-pixel, every pixel) and solve again on it; the alignment may move the POI's corners
   // by at most align_max_shift_px.

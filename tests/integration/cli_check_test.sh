@@ -52,5 +52,14 @@ check locate-gravity 2 'gravity must be about 9.8' locate --json --gravity 0,0.1
   --building "$src/floorplans/demo/building.json" --phone-image "$plan" --phone-intrinsics "$tmp/k.json"
 check locate-gravity-count 2 'gravity' locate --json --gravity 0,9.8 \
   --building "$src/floorplans/demo/building.json" --phone-image "$plan" --phone-intrinsics "$tmp/k.json"
+check locate-vocabulary 2 'cannot read' locate --json --vocabulary /nonexistent.voc \
+  --building "$src/floorplans/demo/building.json" --phone-image "$plan" --phone-intrinsics "$tmp/k.json"
+mkdir -p "$tmp/photos" && cp "$plan" "$tmp/photos/plan.png"
+check vocabulary-train 0 'words' vocabulary --images "$tmp/photos" --out "$tmp/v.voc" \
+  --branching 4 --levels 2
+check vocabulary-use 2 'SIZE_MISMATCH' locate --json --vocabulary "$tmp/v.voc" \
+  --building "$src/floorplans/demo/building.json" --phone-image "$plan" --phone-intrinsics "$tmp/k.json"
+check vocabulary-empty 2 'too few descriptors' vocabulary --images "$tmp" --exclude k.json \
+  --out "$tmp/w.voc"
 echo "$pass passed, $fail failed"
 [[ $fail -eq 0 ]]

@@ -4,6 +4,7 @@
   isat-distance/   phone 5, 10, 15, 20 m from the POI at 15 deg (iSAT Fig. 15)
   isat-angle/      15, 30, 45, 60 deg at the POI at 5 m (iSAT Fig. 16)
   isat-resolution/ the same poses with a 720p and a 1080p phone (iSAT Table 2)
+  selection/       the mall's signs seen by 4 cameras, for camera selection (bag of words)
   walks/           walks through the four buildings, for tracking and navigation
 Every sweep also has negative frames: the phone looks at a POI no camera sees, or at a bare wall;
 a fix there is a false fix. Feature types (BRISK, ORB, SIFT) are an option of camnav eval, not
@@ -48,6 +49,21 @@ def sweep_poses(poi, distances, angles):
     return poses
 
 HALL = "../../../floorplans/exhibition-hall/building.json"
+MALL = "../../../floorplans/mall-atrium/building.json"
+MALL_SIGNS = ["bookshop-sign", "shoe-store-sign", "pharmacy-sign", "bakery-sign", "florist-sign",
+              "phone-shop-sign", "electronics-sign", "food-court-banner"]
+
+def selection_poses():
+    """One to two frames per sign of the mall (4 cameras), and the two signs no camera sees."""
+    poses = []
+    for i, poi in enumerate(MALL_SIGNS):
+        for d, a in ((5, 15), (8, -20)):
+            poses.append({"id": "%s-d%g-a%+g" % (poi, d, a), "poi": poi, "distance_m": d,
+                          "angle_deg": a, "height_m": HEIGHTS[i % 3]})
+    for poi in ("toy-shop-sign", "opticians-sign"):
+        poses.append({"id": "neg-%s" % poi, "poi": poi, "distance_m": 6, "angle_deg": 10,
+                      "height_m": 1.5})
+    return poses
 SUITES = {
     "isat-distance/exhibition-hall.scenario.json":
         scenario("isat-distance", HALL, sweep_poses("stand-a-sign", [5, 10, 15, 20], [15]) + negatives()),
@@ -58,6 +74,7 @@ SUITES = {
     "isat-resolution/exhibition-hall-1080p.scenario.json":
         scenario("isat-resolution-1080p", HALL, sweep_poses("stand-a-sign", [5, 10], [15]) + negatives(),
                  phone=PHONE_1080),
+    "selection/mall-atrium.scenario.json": scenario("selection-mall", MALL, selection_poses()),
     "walks/demo-office.scenario.json": scenario(
         "walks-demo-office", "../../../floorplans/demo/building.json", people=3,
         days=[{"ambient": 0.35}, {"ambient": 0.28, "light_scale": 1.3, "tint": [0.92, 1.0, 1.08]}],

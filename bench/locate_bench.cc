@@ -1,6 +1,7 @@
 // Localization speed: every single-pose phone frame of a rendered scenario (camnav sim output),
-// located by `auto` with each feature type, one thread; per-stage medians and the distribution
-// of the whole, as ratios against SIFT measured in the same run.
+// located by `auto` with each feature type and by `isat`, one thread; per-stage medians and the
+// distribution of the whole, as ratios against a plain baseline measured in the same run (SIFT,
+// brute-force matching over the whole frames, the essential matrix: `isat` with SIFT).
 // Run: scripts/bench-locate (renders the 720p sweep first), or
 //      build/bin/camnav_bench_locate DIR [REPEATS]
 #include <algorithm>
@@ -78,20 +79,27 @@ int Run(const fs::path& dir, int repeats) {
     frames.push_back(std::move(f));
   }
   cv::setNumThreads(1);
-  std::printf("%zu phone frames %dx%d, %d repeats, one thread, method auto\n", frames.size(),
-              k->width, k->height, repeats);
-  std::printf("%-6s %9s %9s %9s %8s %9s %9s %9s %9s %9s %10s\n", "type", "median", "p90", "max",
-              ">100ms", "features", "match", "pose", "align", "check", "vs SIFT");
+  std::printf("%zu phone frames %dx%d, %d repeats, one thread\n", frames.size(), k->width,
+              k->height, repeats);
+  std::printf("%-11s %9s %9s %9s %8s %9s %9s %9s %9s %9s %10s\n", "run", "median", "p90", "max",
+              ">100ms", "features", "match", "pose", "align", "check", "vs base");
   double sift_median = 0.0;
   std::string slowest;
-  for (const FeatureType type : {FeatureType::kSift, FeatureType::kBrisk, FeatureType::kOrb}) {
+  // The baseline first: SIFT, brute-force matching over the whole frames, the essential matrix
+  // (the iSAT chain); then what camnav runs.
+  const std::pair<FeatureType, LocateMethod> runs[] = {{FeatureType::kSift, LocateMethod::kIsat},
+                                                       {FeatureType::kBrisk, LocateMethod::kAuto},
+                                                       {FeatureType::kOrb, LocateMethod::kAuto},
+                                                       {FeatureType::kSift, LocateMethod::kAuto},
+                                                       {FeatureType::kBrisk, LocateMethod::kIsat}};
+  for (const auto& [type, method] : runs) {
     LocateOptions options;
     options.phone_features.type = type;
     std::vector<std::vector<CameraFrameFeatures>> prepared;
     for (const Frame& f : frames) {
       std::vector<CameraFrameFeatures> cams;
       for (const auto& [c, img] : f.cameras) {
-        cams.push_back(PrepareCameraFrame(b, c, img, options, {LocateMethod::kAuto}));
+        cams.push_back(PrepareCameraFrame(b, c, img, options, {method}));
       }
       prepared.push_back(std::move(cams));
     }
@@ -101,8 +109,8 @@ int Run(const fs::path& dir, int repeats) {
         Lap lap;
         const Features phone = ExtractFeatures(frames[i].phone, options.phone_features);
         const double feature_ms = lap();
-        const Fix fix = Locate(b, frames[i].phone, phone, *k, prepared[i], frames[i].gravity,
-                               LocateMethod::kAuto, options);
+        const Fix fix =
+            Locate(b, frames[i].phone, phone, *k, prepared[i], frames[i].gravity, method, options);
         total.push_back(feature_ms + lap());
         features.push_back(feature_ms);
         match.push_back(fix.stages.match_ms);
@@ -112,24 +120,25 @@ int Run(const fs::path& dir, int repeats) {
       }
     }
     const double median = Percentile(total, 0.5);
-    slowest += std::string(FeatureTypeName(type)) + " p90 by stage: features " +
-               std::to_string(Percentile(features, 0.9)) + ", match " +
-               std::to_string(Percentile(match, 0.9)) + ", pose " +
+    const std::string name = std::string(FeatureTypeName(type)) + " " + LocateMethodName(method);
+    slowest += name + " p90 by stage: features " + std::to_string(Percentile(features, 0.9)) +
+               ", match " + std::to_string(Percentile(match, 0.9)) + ", pose " +
                std::to_string(Percentile(pose, 0.9)) + ", align " +
                std::to_string(Percentile(align, 0.9)) + "\n";
-    if (type == FeatureType::kSift) sift_median = median;
+    if (sift_median == 0.0) sift_median = median;
     const double over = static_cast<double>(
         std::count_if(total.begin(), total.end(), [](double t) { return t > 100; }));
-    std::printf("%-6s %9.1f %9.1f %9.1f %7.0f%% %9.1f %9.1f %9.1f %9.1f %9.1f %9.2fx\n",
-                FeatureTypeName(type), median, Percentile(total, 0.9), Percentile(total, 1.0),
+    std::printf("%-11s %9.1f %9.1f %9.1f %7.0f%% %9.1f %9.1f %9.1f %9.1f %9.1f %9.2fx\n",
+                name.c_str(), median, Percentile(total, 0.9), Percentile(total, 1.0),
                 100.0 * over / static_cast<double>(total.size()), Percentile(features, 0.5),
                 Percentile(match, 0.5), Percentile(pose, 0.5), Percentile(align, 0.5),
                 Percentile(check, 0.5), median / sift_median);
   }
   std::printf("%s\n", slowest.c_str());
   std::printf(
-      "milliseconds per phone frame (stage columns are medians); vs SIFT = median / "
-      "SIFT's median in this run\n");
+      "milliseconds per phone frame (stage columns are medians; isat's pose includes its "
+      "checks); vs base = median / the baseline's median in this run (sift isat: SIFT, brute "
+      "force over whole frames, essential matrix)\n");
   return 0;
 }
 

@@ -12,24 +12,12 @@
 #include "core/locate/appearance.h"
 
 namespace camnav {
-namespace {
 
-// Where the phone stands given the relative pose and the POI's pixel in the phone frame.
-struct IsatSolution {
-  bool ok = false;
-  std::string failure, message;
-  Eigen::Vector3d position_in_floor = Eigen::Vector3d::Zero();
-  double heading_rad = 0.0;
-  double parallax_deg = 0.0;
-  double scale = 0.0;  // r, metres per unit of the relative pose
-};
-
-// `level_from_phone` turns the phone's frame so that its y axis is vertical (identity for the
-// paper's upright phone).
-IsatSolution Solve(const Eigen::Matrix3d& cam_from_phone_r, const Eigen::Vector3d& cam_from_phone_t,
-                   const Eigen::Vector3d& x1, const Eigen::Vector3d& x2,
-                   const Eigen::Vector3d& camera_in_floor, const Eigen::Vector3d& poi_in_floor,
-                   const Eigen::Matrix3d& level_from_phone) {
+IsatSolution IsatPlace(const Eigen::Matrix3d& cam_from_phone_r,
+                       const Eigen::Vector3d& cam_from_phone_t, const Eigen::Vector3d& x1,
+                       const Eigen::Vector3d& x2, const Eigen::Vector3d& camera_in_floor,
+                       const Eigen::Vector3d& poi_in_floor,
+                       const Eigen::Matrix3d& level_from_phone) {
   IsatSolution out;
   const Eigen::Vector3d rx1 = cam_from_phone_r * x1;
   const Eigen::Vector3d& t = cam_from_phone_t;
@@ -75,6 +63,8 @@ IsatSolution Solve(const Eigen::Matrix3d& cam_from_phone_r, const Eigen::Vector3
   out.ok = true;
   return out;
 }
+
+namespace {
 
 // The pixel of the POI's centre in the camera frame: where the diagonals of a four-corner
 // region cross (the centre of a projected rectangle), else the region's centroid.
@@ -260,8 +250,9 @@ Fix EvaluatePoi(const Building& b, const CameraFrameFeatures& frame, size_t poi_
   std::vector<Scored> plausible;
   std::string why_not;
   for (const Hypothesis& hyp : hypotheses) {
-    const IsatSolution s = Solve(hyp.rotation, hyp.translation, RayThroughPixel(k, p1), ray2,
-                                 cam.position_in_floor, poi.position_in_floor, level_from_phone);
+    const IsatSolution s =
+        IsatPlace(hyp.rotation, hyp.translation, RayThroughPixel(k, p1), ray2,
+                  cam.position_in_floor, poi.position_in_floor, level_from_phone);
     if (!s.ok) {
       if (why_not.empty()) why_not = s.message;
       continue;
@@ -298,8 +289,8 @@ Fix EvaluatePoi(const Building& b, const CameraFrameFeatures& frame, size_t poi_
     Eigen::Matrix3d r;
     Eigen::Vector3d t;
     PerturbRelativePose(chosen.rotation, chosen.translation, d.head<5>(), r, t);
-    return Solve(r, t, RayThroughPixel(k, p1 + d.tail<2>()), ray2, cam.position_in_floor,
-                 poi.position_in_floor, level_from_phone);
+    return IsatPlace(r, t, RayThroughPixel(k, p1 + d.tail<2>()), ray2, cam.position_in_floor,
+                     poi.position_in_floor, level_from_phone);
   };
   Eigen::Matrix<double, 7, 7> cov_in = Eigen::Matrix<double, 7, 7>::Zero();
   cov_in.topLeftCorner<5, 5>() = chosen.covariance;
@@ -389,10 +380,14 @@ Fix LocateIsat(const Building& b, const cv::Mat& phone_image, const Features& ph
       failure = std::move(f);
     }
   };
+  StageTimes stages;
+  Lap lap;
   for (const CameraFrameFeatures& frame : frames) {
     const Camera& cam = b.cameras()[frame.camera];
     if (frame.features.size() == 0) continue;
+    lap();
     const auto matches = MatchFeatures(phone, frame.features, options.matching);
+    stages.match_ms += lap();
     std::vector<Eigen::Vector2d> phone_px, cam_px;
     for (const Match& m : matches) {
       const auto& p = phone.keypoints[static_cast<size_t>(m.query)].pt;
@@ -431,8 +426,11 @@ Fix LocateIsat(const Building& b, const cv::Mat& phone_image, const Features& ph
         if (!best || f.inliers > best->inliers) best = std::move(f);
       }
     }
+    stages.pose_ms += lap();
   }
-  return best ? *best : failure;
+  Fix out = best ? *best : failure;
+  out.stages = stages;
+  return out;
 }
 
 }  // namespace camnav

@@ -17,6 +17,7 @@
 // plausible answers far apart are refused.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include <opencv2/core/mat.hpp>
@@ -38,6 +39,24 @@ Fix LocateIsat(const Building& building, const cv::Mat& phone_image, const Featu
 // The rotation that makes the phone's y axis point along gravity (down) and keeps its z axis
 // in the vertical plane of its optical axis: the frame where M_p's "drop y" is right.
 Eigen::Matrix3d LevelFromPhone(const Eigen::Vector3d& gravity_in_phone);
+
+// Where the phone stands (iSAT eqs. 4-10) given the relative pose cam_from_phone (unit
+// translation), the POI's ray in the phone (x1) and in the camera (x2) (normalised, z = 1), the
+// camera's and the POI's positions, and `level_from_phone` (identity for the paper's upright
+// phone, LevelFromPhone with a gravity reading).
+struct IsatSolution {
+  bool ok = false;
+  std::string failure, message;
+  Eigen::Vector3d position_in_floor = Eigen::Vector3d::Zero();
+  double heading_rad = 0.0;
+  double parallax_deg = 0.0;
+  double scale = 0.0;  // r, metres per unit of the relative pose
+};
+IsatSolution IsatPlace(const Eigen::Matrix3d& cam_from_phone_rotation,
+                       const Eigen::Vector3d& cam_from_phone_translation, const Eigen::Vector3d& x1,
+                       const Eigen::Vector3d& x2, const Eigen::Vector3d& camera_in_floor,
+                       const Eigen::Vector3d& poi_in_floor,
+                       const Eigen::Matrix3d& level_from_phone);
 
 // The closed-form solution of eq. 8: the angle (radians) of the 2-D rotation R_f minimising
 // |bc - r R_f v|^2 for any r > 0.

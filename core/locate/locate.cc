@@ -9,32 +9,45 @@ namespace camnav {
 namespace {
 
 // The anchor method on each camera's POIs in turn: one camera's matches never dilute another's
-// consensus. The fix with the most inliers wins; without one, the failure that got furthest.
+// consensus. The camera whose fix has the most inliers is solved again with the POI alignment
+// (the costly step, so only once); without a fix, the failure that got furthest.
 Fix LocatePerCamera(const Building& b, const cv::Mat& phone_image, const Features& phone,
                     const Intrinsics& k, const std::vector<CameraFrameFeatures>& frames,
                     const std::optional<Eigen::Vector3d>& gravity, const LocateOptions& options) {
   static const std::vector<std::string> order = {"NO_POI_MATCH", "TOO_FEW_INLIERS", "WEAK_GEOMETRY",
                                                  "APPEARANCE_MISMATCH"};
   auto rank = [](const Fix& f) { return std::find(order.begin(), order.end(), f.failure); };
-  std::optional<Fix> best, failure;
+  LocateOptions quick = options;
+  quick.align_poi = false;
+  std::optional<Fix> failure;
+  const CameraFrameFeatures* best = nullptr;
+  int best_inliers = 0;
   StageTimes total;
+  auto add = [&total](const StageTimes& t) {
+    total.match_ms += t.match_ms;
+    total.pose_ms += t.pose_ms;
+    total.align_ms += t.align_ms;
+    total.check_ms += t.check_ms;
+  };
   for (const CameraFrameFeatures& f : frames) {
     if (f.anchors.empty()) continue;
-    Fix fix = LocateAnchor(b, phone_image, phone, k, f.anchors, gravity, options);
-    total.match_ms += fix.stages.match_ms;
-    total.pose_ms += fix.stages.pose_ms;
-    total.align_ms += fix.stages.align_ms;
-    total.check_ms += fix.stages.check_ms;
+    Fix fix = LocateAnchor(b, phone_image, phone, k, f.anchors, gravity, quick);
+    add(fix.stages);
     if (fix.ok) {
-      if (!best || fix.inliers > best->inliers) best = std::move(fix);
+      if (!best || fix.inliers > best_inliers) {
+        best = &f;
+        best_inliers = fix.inliers;
+      }
     } else if (!failure || rank(fix) > rank(*failure) ||
                (rank(fix) == rank(*failure) && fix.matches > failure->matches)) {
       failure = std::move(fix);
     }
   }
-  Fix out = best      ? *best
-            : failure ? *failure
-                      : FailedFix("anchor", "NO_POI_MATCH", "no camera frame shows a POI");
+  Fix out = failure ? *failure : FailedFix("anchor", "NO_POI_MATCH", "no camera frame shows a POI");
+  if (best) {
+    out = LocateAnchor(b, phone_image, phone, k, best->anchors, gravity, options);
+    add(out.stages);
+  }
   out.stages = total;
   return out;
 }

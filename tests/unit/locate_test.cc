@@ -1,5 +1,7 @@
 // The pieces of the localization methods that can be checked exactly: the iSAT closed forms,
 // levelling by gravity, the Ceres pose refinement and the region alignment.
+#include "core/locate/locate.h"
+
 #include <cmath>
 #include <random>
 
@@ -154,6 +156,86 @@ TEST(LocateOptions, ChecksNamesTheBadField) {
   o = LocateOptions();
   o.refine.gravity_sigma_deg = 0;
   EXPECT_NE(o.Check()->find("refine: gravity_sigma_deg"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace camnav
+
+namespace camnav {
+namespace {
+
+// An exact scene: a camera at 3.5 m pitched down, a POI at 2.4 m, a phone elsewhere; the iSAT
+// chain must put the phone back to 1e-6 from exact rays and the exact relative pose.
+struct IsatScene {
+  Eigen::Vector3d camera{12, 20, 3.5}, poi{18, 27.95, 2.4}, phone{16.7, 23.1, 1.4};
+  Eigen::Matrix3d camera_r = CamFromFloorRotation(56.3, 10, 0);
+  Eigen::Matrix3d phone_r;
+  Eigen::Matrix3d cam_from_phone_r;
+  Eigen::Vector3d cam_from_phone_t;
+  Eigen::Vector3d x1, x2;
+
+  IsatScene(double pitch, double roll) : phone_r(CamFromFloorRotation(75, pitch, roll)) {
+    cam_from_phone_r = camera_r * phone_r.transpose();
+    const Eigen::Vector3d t = camera_r * (phone - camera);  // O_c in the camera's frame
+    cam_from_phone_t = t.normalized();
+    const Eigen::Vector3d in_phone = phone_r * (poi - phone);
+    const Eigen::Vector3d in_cam = camera_r * (poi - camera);
+    x1 = in_phone / in_phone.z();
+    x2 = in_cam / in_cam.z();
+  }
+};
+
+TEST(IsatPlace, PlacesAnUprightPhoneExactly) {
+  const IsatScene s(0.0, 0.0);
+  const IsatSolution p = IsatPlace(s.cam_from_phone_r, s.cam_from_phone_t, s.x1, s.x2, s.camera,
+                                   s.poi, Eigen::Matrix3d::Identity());
+  ASSERT_TRUE(p.ok) << p.message;
+  EXPECT_NEAR((p.position_in_floor - s.phone).norm(), 0.0, 1e-6);
+  EXPECT_NEAR(std::remainder(p.heading_rad * 180 / M_PI - 75.0, 360.0), 0.0, 1e-6);
+  // r converts the unit-length relative pose to metres: |O_c O_s| = r.
+  EXPECT_NEAR(p.scale, (s.phone - s.camera).norm(), 1e-6);
+}
+
+TEST(IsatPlace, GravityRemovesTheUprightAssumption) {
+  const IsatScene s(-12.0, 3.0);
+  const IsatSolution upright = IsatPlace(s.cam_from_phone_r, s.cam_from_phone_t, s.x1, s.x2,
+                                         s.camera, s.poi, Eigen::Matrix3d::Identity());
+  const Eigen::Vector3d gravity = s.phone_r * Eigen::Vector3d(0, 0, -9.81);
+  const IsatSolution levelled = IsatPlace(s.cam_from_phone_r, s.cam_from_phone_t, s.x1, s.x2,
+                                          s.camera, s.poi, LevelFromPhone(gravity));
+  ASSERT_TRUE(upright.ok && levelled.ok);
+  EXPECT_NEAR((levelled.position_in_floor - s.phone).norm(), 0.0, 1e-6);
+  EXPECT_GT((upright.position_in_floor - s.phone).norm(), 0.1);  // the paper's assumption costs
+}
+
+TEST(IsatPlace, RefusesAPoiBehindACamera) {
+  const IsatScene s(0.0, 0.0);
+  const IsatSolution p = IsatPlace(s.cam_from_phone_r, s.cam_from_phone_t, -s.x1, s.x2, s.camera,
+                                   s.poi, Eigen::Matrix3d::Identity());
+  EXPECT_FALSE(p.ok);
+  EXPECT_EQ(p.failure, "WEAK_GEOMETRY");
+}
+
+TEST(Locate, RefusalsAreValuesWithTheirCodes) {
+  BuildingData data;
+  data.id = "empty";
+  data.floors.push_back({});
+  const Building b(data);
+  const cv::Mat phone_image(720, 1280, CV_8UC1, cv::Scalar(128));
+  const Features none;
+  const Intrinsics k = Intrinsics::FromFieldOfView(1280, 720, 65);
+  LocateOptions options;
+  for (LocateMethod m : {LocateMethod::kAnchor, LocateMethod::kIsat, LocateMethod::kAuto}) {
+    const Fix f = Locate(b, phone_image, none, k, {}, std::nullopt, m, options);
+    EXPECT_FALSE(f.ok);
+    EXPECT_EQ(f.failure, "NO_POI_MATCH") << LocateMethodName(m);
+    const Fix g = Locate(b, phone_image, none, k, {}, Eigen::Vector3d(0, 0, 0), m, options);
+    EXPECT_EQ(g.failure, "BAD_INPUT");
+  }
+  options.min_inliers = 2;
+  EXPECT_EQ(LocateAnchor(b, phone_image, none, k, {}, std::nullopt, options).failure, "BAD_INPUT");
+  EXPECT_EQ(LocateIsat(b, phone_image, none, k, {}, std::nullopt, options).failure, "BAD_INPUT");
+  EXPECT_FALSE(ParseLocateMethod("magic"));
 }
 
 }  // namespace

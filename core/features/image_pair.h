@@ -14,6 +14,11 @@ struct ImagePairOptions {
   FeatureOptions features;
   MatchOptions matching;
   RelativePoseOptions pose;
+  // Rounds of matching again along the found pose's epipolar lines (within guided_px, ratio test
+  // guided_ratio among the candidates there), each kept when it explains more matches.
+  int guided_rounds = 1;
+  double guided_px = 3.0;
+  double guided_ratio = 0.9;
 
   ImagePairOptions() {
     features.max_features = 8000;

@@ -30,3 +30,8 @@ camnav_core_layer(locate
     locate/locate.cc locate/pose_refine.cc
   DEPS features building place
   LIBS opencv_calib3d opencv_video Ceres::ceres)
+
+# Routes over the landmark graph, destinations by name, turn-by-turn instructions.
+camnav_core_layer(route
+  SOURCES route/route.cc
+  DEPS building)

@@ -9,10 +9,11 @@ camnav_executable(camnav_unit_tests
     unit/two_view_test.cc
     unit/locate_test.cc
     unit/vocabulary_test.cc
+    unit/route_test.cc
     config/building_loader_test.cc
     config/bad_buildings_test.cc
     server/http_router_test.cc
-  LIBS camnav_config camnav_server camnav_core_sim camnav_core_locate camnav_core_place
+  LIBS camnav_config camnav_server camnav_core_sim camnav_core_locate camnav_core_place camnav_core_route
     GTest::gtest_main
     GTest::gmock)
 target_compile_definitions(camnav_unit_tests PRIVATE

@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   AddLocateCommand(app, context);
   AddEvalCommand(app, context);
   AddVocabularyCommand(app, context);
+  AddRouteCommand(app, context);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -39,5 +39,6 @@ void AddRelposeCommand(CLI::App& app, CommandContext& context);
 void AddLocateCommand(CLI::App& app, CommandContext& context);
 void AddEvalCommand(CLI::App& app, CommandContext& context);
 void AddVocabularyCommand(CLI::App& app, CommandContext& context);
+void AddRouteCommand(CLI::App& app, CommandContext& context);
 
 }  // namespace camnav::tools

@@ -61,5 +61,11 @@ check vocabulary-use 2 'SIZE_MISMATCH' locate --json --vocabulary "$tmp/v.voc" \
   --building "$src/floorplans/demo/building.json" --phone-image "$plan" --phone-intrinsics "$tmp/k.json"
 check vocabulary-empty 2 'too few descriptors' vocabulary --images "$tmp" --exclude k.json \
   --out "$tmp/w.voc"
+check route-ok 0 'you arrive at Room 209' route --building "$src/floorplans/demo/building.json" \
+  --from entrance --to "room 209"
+check route-typo 0 '"action":"arrive"' route --json --building "$src/floorplans/demo/building.json" \
+  --from "main entrence" --to "Meting room"
+check route-unknown 2 'did you mean' route --building "$src/floorplans/demo/building.json" \
+  --from entrance --to "swimming pool"
 echo "$pass passed, $fail failed"
 [[ $fail -eq 0 ]]

@@ -1,0 +1,72 @@
+// Routes over a building's landmark graph (iSAT section 5.2): Dijkstra with step-free
+// (`accessible`) and one-way rules, destinations by landmark id, area id or name (tolerating case
+// and small typos, with suggestions when nothing matches), and turn-by-turn instructions.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/building/building.h"
+
+namespace camnav {
+
+// The graph of one building version, built once and shared.
+class RouteGraph {
+ public:
+  explicit RouteGraph(const Building& building);
+
+  struct Edge {
+    size_t to = 0;
+    size_t link = 0;
+    double length_m = 0.0;
+    bool accessible = true;
+  };
+  const std::vector<Edge>& EdgesFrom(size_t landmark) const { return edges_[landmark]; }
+  size_t size() const { return edges_.size(); }
+
+ private:
+  std::vector<std::vector<Edge>> edges_;
+};
+
+struct RouteOptions {
+  bool accessible = false;  // only links marked accessible (no stairs)
+};
+
+struct Instruction {
+  std::string action;  // straight, slight-left, left, ..., stairs, elevator, arrive
+  size_t at_landmark = 0;
+  double distance_m = 0.0;  // from the previous instruction's landmark to this one
+  std::string text;         // one short sentence, for speech
+};
+
+struct Route {
+  bool ok = false;
+  std::string failure;  // NO_ROUTE, UNKNOWN_LANDMARK
+  std::string message;
+  std::vector<size_t> landmarks;  // from start to destination
+  std::vector<size_t> links;
+  double length_m = 0.0;
+  std::vector<Instruction> instructions;
+};
+
+Route ShortestRoute(const Building& building, const RouteGraph& graph, size_t from, size_t to,
+                    const RouteOptions& options = {});
+
+// A destination as users name it: a landmark id, an area id or name (its named landmark, else
+// the landmark nearest its centre), or a landmark's name; case-insensitive, and within two typos
+// when nothing matches exactly.
+struct Destination {
+  std::optional<size_t> landmark;
+  std::vector<std::string> suggestions;  // when empty: the closest names, best first
+};
+Destination FindDestination(const Building& building, std::string_view query);
+
+// Edit distance with transpositions (optimal string alignment), case-insensitive.
+size_t EditDistance(std::string_view a, std::string_view b);
+
+// The action for a turn of `turn_deg` (counter-clockwise positive) at a crossing.
+std::string TurnAction(double turn_deg);
+
+}  // namespace camnav

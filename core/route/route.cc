@@ -93,6 +93,9 @@ Route ShortestRoute(const Building& b, const RouteGraph& g, size_t from, size_t 
   route.length_m = dist[to];
   route.ok = true;
   // Instructions: at every crossing where the way turns, or changes floor, and on arrival.
+  if (route.links.empty()) {
+    route.instructions.push_back({"arrive", to, 0.0, "You are at " + Describe(b, to) + "."});
+  }
   double walked = 0;
   for (size_t i = 0; i < route.links.size(); ++i) {
     const Link& link = b.links()[route.links[i]];
@@ -131,6 +134,54 @@ Route ShortestRoute(const Building& b, const RouteGraph& g, size_t from, size_t 
     walked = 0;
   }
   return route;
+}
+
+Route RouteFromPosition(const Building& b, const RouteGraph& g, size_t floor,
+                        const Eigen::Vector2d& position, size_t to, const RouteOptions& options) {
+  // The nearest link on this floor the options allow.
+  std::optional<size_t> nearest;
+  double nearest_d = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < b.links().size(); ++i) {
+    const Link& l = b.links()[i];
+    const Landmark& a = b.landmarks()[l.from];
+    const Landmark& c = b.landmarks()[l.to];
+    if (a.floor != floor || c.floor != floor || (options.accessible && !l.accessible)) continue;
+    const double d = DistanceToSegment(a.position, c.position, position);
+    if (d < nearest_d) {
+      nearest_d = d;
+      nearest = i;
+    }
+  }
+  // The ends reachable from the projection, with the walk to each.
+  std::vector<std::pair<size_t, double>> starts;
+  if (nearest) {
+    const Link& l = b.links()[*nearest];
+    const Eigen::Vector2d a = b.landmarks()[l.from].position, c = b.landmarks()[l.to].position;
+    const double along =
+        std::clamp((position - a).dot(c - a) / std::max(1e-12, (c - a).squaredNorm()), 0.0, 1.0);
+    starts.emplace_back(l.to, nearest_d + (1 - along) * l.length_m);
+    if (!l.oneway) starts.emplace_back(l.from, nearest_d + along * l.length_m);
+  } else {
+    for (size_t i = 0; i < b.landmarks().size(); ++i) {
+      if (b.landmarks()[i].floor != floor) continue;
+      const double d = (b.landmarks()[i].position - position).norm();
+      if (starts.empty() || d < starts[0].second) starts = {{i, d}};
+    }
+  }
+  Route best;
+  best.failure = "NO_ROUTE";
+  best.message = "no landmark on this floor to start from";
+  for (const auto& [start, walk] : starts) {
+    Route r = ShortestRoute(b, g, start, to, options);
+    if (!r.ok) {
+      if (!best.ok) best = r;
+      continue;
+    }
+    r.length_m += walk;
+    if (!r.instructions.empty()) r.instructions.front().distance_m += walk;
+    if (!best.ok || r.length_m < best.length_m) best = std::move(r);
+  }
+  return best;
 }
 
 size_t EditDistance(std::string_view a_in, std::string_view b_in) {

@@ -54,6 +54,14 @@ struct Route {
 Route ShortestRoute(const Building& building, const RouteGraph& graph, size_t from, size_t to,
                     const RouteOptions& options = {});
 
+// From where the user stands: the projection of `position` onto the nearest link of `floor`
+// (walked to either end the link allows), or the nearest landmark when the floor has no links.
+// The route's length includes the walk from `position`; its first landmark is where it joins
+// the graph.
+Route RouteFromPosition(const Building& building, const RouteGraph& graph, size_t floor,
+                        const Eigen::Vector2d& position, size_t to,
+                        const RouteOptions& options = {});
+
 // A destination as users name it: a landmark id, an area id or name (its named landmark, else
 // the landmark nearest its centre), or a landmark's name; case-insensitive, and within two typos
 // when nothing matches exactly.

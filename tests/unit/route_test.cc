@@ -169,3 +169,29 @@ TEST(FindDestination, ByIdNameAreaCaseAndTypos) {
 
 }  // namespace
 }  // namespace camnav
+
+namespace camnav {
+namespace {
+
+TEST(RouteFromPosition, JoinsTheNearestLinkAndKeepsItsRules) {
+  const Building b = Corridor();
+  const RouteGraph g(b);
+  // Standing beside the corridor between a (0,0) and b (10,0), 1 m off, at x = 4.
+  const Route r = RouteFromPosition(b, g, 0, {4, 1}, 3);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_EQ(r.landmarks.front(), 1u);  // joins at b, the way to the cafe
+  EXPECT_NEAR(r.length_m, 1 + 6 + 10 + 10, 1e-9);
+  const Route back = RouteFromPosition(b, g, 0, {4, 1}, 0);
+  ASSERT_TRUE(back.ok);
+  EXPECT_NEAR(back.length_m, 1 + 4 + 0, 1e-9);  // straight to a
+  ASSERT_EQ(back.instructions.size(), 1u);
+  EXPECT_EQ(back.instructions[0].action, "arrive");
+  EXPECT_NEAR(back.instructions[0].distance_m, 5.0, 1e-9);
+  // On the one-way link b -> f, only forwards.
+  const Route oneway = RouteFromPosition(b, g, 0, {10.5, -5}, 1);
+  EXPECT_FALSE(oneway.ok);
+  EXPECT_TRUE(RouteFromPosition(b, g, 0, {10.5, -5}, 5).ok);
+}
+
+}  // namespace
+}  // namespace camnav

@@ -33,5 +33,5 @@ camnav_core_layer(locate
 
 # Routes over the landmark graph, destinations by name, turn-by-turn instructions.
 camnav_core_layer(route
-  SOURCES route/route.cc
+  SOURCES route/route.cc route/guide.cc
   DEPS building)

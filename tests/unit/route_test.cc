@@ -195,3 +195,46 @@ TEST(RouteFromPosition, JoinsTheNearestLinkAndKeepsItsRules) {
 
 }  // namespace
 }  // namespace camnav
+
+#include "core/route/guide.h"
+
+namespace camnav {
+namespace {
+
+TEST(Guide, WalksTheCorridorTurnsAndArrives) {
+  const Building b = Corridor();
+  const RouteGraph g(b);
+  Guide guide(b, g, 3);  // to the cafe: along x to (20, 0), then left up to (20, 10)
+  Guidance first = guide.Update(0, {0.5, 0.2});
+  ASSERT_EQ(first.state, "guiding");
+  EXPECT_TRUE(first.replanned);
+  EXPECT_EQ(first.next->action, "left");
+  EXPECT_NEAR(first.to_next_m, 19.5, 0.3);
+  EXPECT_NEAR(first.remaining_m, 29.5, 0.3);
+  const Guidance middle = guide.Update(0, {12, 0.5});
+  EXPECT_FALSE(middle.replanned);
+  EXPECT_EQ(middle.next->action, "left");
+  EXPECT_NEAR(middle.to_next_m, 8.0, 0.1);
+  const Guidance turned = guide.Update(0, {20.3, 4});
+  EXPECT_EQ(turned.next->action, "arrive");
+  EXPECT_NEAR(turned.to_next_m, 6.0, 0.1);
+  EXPECT_EQ(guide.Update(0, {20, 8.5}).state, "arrived");
+  EXPECT_EQ(guide.Update(0, {0, 0}).state, "arrived");  // arrival is final
+}
+
+TEST(Guide, ReplansWhenTheUserLeavesTheRoute) {
+  const Building b = Corridor();
+  const RouteGraph g(b);
+  Guide guide(b, g, 3);
+  guide.Update(0, {2, 0});
+  const Guidance off = guide.Update(0, {10, -8});  // wandered down the one-way link b -> f
+  EXPECT_TRUE(off.replanned);
+  EXPECT_EQ(off.state, "no-route");  // f is a dead end one way: no way back
+  Guide upstairs(b, g, 4, RouteOptions{true});
+  const Guidance none = upstairs.Update(0, {1, 0});
+  EXPECT_EQ(none.state, "no-route");
+  EXPECT_NE(none.message.find("step-free"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace camnav

@@ -37,6 +37,7 @@ struct EvalArgs {
   std::vector<std::string> suites;
   std::string vocabulary;
   int max_cameras = LocateOptions().max_cameras;
+  std::vector<double> poi_tilts;
   std::vector<std::string> methods{"auto"};
   std::optional<uint64_t> seed;
   bool json = false;
@@ -179,6 +180,7 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
   options.phone_features.type = *ParseFeatureType(args.features);
   options.align_poi = args.align;
   options.max_cameras = args.max_cameras;
+  options.poi_tilts_deg = args.poi_tilts;
   std::string vocabulary_error;
   options.vocabulary = LoadVocabulary(args.vocabulary, vocabulary_error);
   if (!vocabulary_error.empty()) {
@@ -399,6 +401,9 @@ void AddEvalCommand(CLI::App& app, CommandContext& context) {
   cmd->add_option("--max-cameras", a->max_cameras, "Cameras camera selection keeps per frame")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
+  cmd->add_option("--poi-tilt", a->poi_tilts,
+                  "Also anchor a view of each POI this many degrees from its normal (may repeat)")
+      ->check(CLI::Range(-80.0, 80.0));
   cmd->add_flag("!--no-align", a->align, "Skip the POI region alignment after the feature pose");
   cmd->add_flag("!--no-gravity", a->gravity,
                 "Withhold the phones' gravity readings (iSAT's upright-phone assumption)");

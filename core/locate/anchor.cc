@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/geometry/camera.h"
+#include "core/geometry/rigid3.h"
 #include "core/locate/appearance.h"
 #include "core/locate/pose_refine.h"
 
@@ -128,10 +129,63 @@ void AlignToPois(const Building& b, const cv::Mat& phone_image, const Intrinsics
   fix.position_in_floor = aligned.position_in_floor;
 }
 
+// Features of the POI seen by a virtual camera `yaw_deg` to the side of its normal (the camera
+// frame warped through the POI's plane), appended to `anchors` with their 3-D points.
+void AddTiltedView(const Camera& cam, const Poi& poi, const cv::Mat& grey,
+                   const FeatureOptions& options, double yaw_deg, PoiAnchors& anchors) {
+  const PoiPlane& plane = *poi.plane;
+  // A virtual camera 1.5 POI widths away, looking at the POI's centre.
+  const Eigen::Vector3d right = plane.up_in_floor.cross(plane.normal_in_floor);
+  const double yaw = yaw_deg * M_PI / 180.0;
+  const Eigen::Vector3d dir = std::cos(yaw) * plane.normal_in_floor + std::sin(yaw) * right;
+  const double distance = 1.5 * std::max(plane.width_m, plane.height_m);
+  Camera virtual_cam;
+  virtual_cam.intrinsics = Intrinsics::FromFieldOfView(640, 480, 60);
+  virtual_cam.position_in_floor = poi.position_in_floor + distance * dir;
+  const Eigen::Vector3d forward = -dir;
+  const Eigen::Vector3d x = forward.cross(plane.up_in_floor).normalized();
+  const Eigen::Vector3d y = forward.cross(x);
+  Eigen::Matrix3d r;
+  r.row(0) = x.transpose();
+  r.row(1) = y.transpose();
+  r.row(2) = forward.transpose();
+  virtual_cam.cam_from_floor = CamFromFloor(r, virtual_cam.position_in_floor);
+  std::vector<cv::Point2f> in_camera, in_virtual;
+  for (const auto& corner : plane.Corners(poi.position_in_floor)) {
+    const auto a = ProjectToPixel(cam.intrinsics, *cam.cam_from_floor * corner);
+    const auto v = ProjectToPixel(virtual_cam.intrinsics, *virtual_cam.cam_from_floor * corner);
+    if (!a || !v) return;
+    in_camera.emplace_back(static_cast<float>(a->x()), static_cast<float>(a->y()));
+    in_virtual.emplace_back(static_cast<float>(v->x()), static_cast<float>(v->y()));
+  }
+  cv::Mat view;
+  cv::warpPerspective(grey, view, cv::getPerspectiveTransform(in_camera, in_virtual),
+                      cv::Size(virtual_cam.intrinsics.width, virtual_cam.intrinsics.height));
+  cv::Mat mask = cv::Mat::zeros(view.size(), CV_8UC1);
+  std::vector<cv::Point> quad;
+  for (const auto& q : in_virtual) quad.emplace_back(cvRound(q.x), cvRound(q.y));
+  cv::fillConvexPoly(mask, quad, cv::Scalar(255));
+  const Features f = ExtractFeatures(view, options, mask);
+  std::vector<size_t> keep;
+  for (size_t i = 0; i < f.size(); ++i) {
+    const cv::Point2f& pt = f.keypoints[i].pt;
+    if (auto p3 = PointOnPoi(virtual_cam, poi, Eigen::Vector2d(pt.x, pt.y))) {
+      anchors.points_in_floor.push_back(*p3);
+      keep.push_back(i);
+    }
+  }
+  if (keep.empty()) return;
+  const Features kept = SelectRows(f, keep);
+  anchors.features.keypoints.insert(anchors.features.keypoints.end(), kept.keypoints.begin(),
+                                    kept.keypoints.end());
+  cv::vconcat(anchors.features.descriptors, kept.descriptors, anchors.features.descriptors);
+}
+
 }  // namespace
 
 std::vector<PoiAnchors> BuildPoiAnchors(const Building& b, size_t camera, const cv::Mat& frame,
-                                        const FeatureOptions& options) {
+                                        const FeatureOptions& options,
+                                        const std::vector<double>& tilts_deg) {
   std::vector<PoiAnchors> out;
   const Camera& cam = b.cameras()[camera];
   if (!cam.cam_from_floor || frame.empty()) return out;
@@ -170,6 +224,10 @@ std::vector<PoiAnchors> BuildPoiAnchors(const Building& b, size_t camera, const 
       anchors.features = SelectRows(f, keep);
       anchors.points_in_floor = std::move(points);
       anchors.frame = grey;
+      // Views of the POI from steep angles, synthesised from the camera's through the POI's
+      // plane: a phone far to one side sees the POI foreshortened in a way no feature
+      // descriptor of the camera's view survives.
+      for (double yaw : tilts_deg) AddTiltedView(cam, poi, grey, region, yaw, anchors);
       out.push_back(std::move(anchors));
     }
   }

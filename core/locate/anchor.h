@@ -26,10 +26,12 @@ struct PoiAnchors {
   cv::Mat frame;  // the camera frame (grey) they come from, for the appearance check
 };
 
-// The anchors of every POI that camera `camera` sees with a plane, from its current frame.
-// Computed once per camera frame and shared by all sessions.
+// The anchors of every POI that camera `camera` sees with a plane, from its current frame, and
+// from views of it synthesised `tilts_deg` to either side of the POI's normal. Computed once per
+// camera frame and shared by all sessions.
 std::vector<PoiAnchors> BuildPoiAnchors(const Building& building, size_t camera,
-                                        const cv::Mat& frame, const FeatureOptions& options);
+                                        const cv::Mat& frame, const FeatureOptions& options,
+                                        const std::vector<double>& tilts_deg = {});
 
 // `phone_image` (grey) is the image `phone` was extracted from. The phone's gravity reading,
 // when given, is a prior on its tilt in the refinement.

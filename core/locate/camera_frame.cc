@@ -56,7 +56,10 @@ CameraFrameFeatures PrepareCameraFrame(const Building& b, size_t camera, const c
     whole.type = options.phone_features.type;
     out.features = ExtractFeatures(out.grey, whole);
   }
-  if (anchors) out.anchors = BuildPoiAnchors(b, camera, out.grey, options.phone_features);
+  if (anchors) {
+    out.anchors =
+        BuildPoiAnchors(b, camera, out.grey, options.phone_features, options.poi_tilts_deg);
+  }
   if (options.vocabulary) {
     for (const PoiAnchors& a : out.anchors) {
       out.poi_words.push_back(options.vocabulary->Transform(a.features.descriptors));

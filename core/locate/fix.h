@@ -5,6 +5,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -56,6 +57,11 @@ struct LocateOptions {
   // max_cameras whose POIs' bags of words score best against the phone frame are tried.
   std::shared_ptr<const Vocabulary> vocabulary;
   int max_cameras = 4;
+  // Steep views of each POI synthesised from the camera's (degrees from its normal) and added
+  // to its anchors, so that phones far to the side still match. Off by default: {-60, 60} fixes
+  // more steep and far frames, more precisely, but triples the matching time and let one false
+  // fix through in the mall suite (README, Localization).
+  std::vector<double> poi_tilts_deg;
   // After the feature-based pose, align each matched POI's whole region with the phone frame
   // (sub-pixel, every pixel) and solve again on it; the alignment may move the POI's corners
   // by at most align_max_shift_px.

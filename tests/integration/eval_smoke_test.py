@@ -45,6 +45,18 @@ try:
                        capture_output=True, text=True, timeout=300)
     check(r.returncode == 0 and "TOTAL auto" in r.stdout, "table output")
     check("rendering" not in r.stderr, "second run reuses the rendering")
+    # Synthesised steep views of the POIs: still every POI frame fixed, the look-alike refused.
+    r = subprocess.run([CAMNAV, "eval", "--json", "--work", work, "--poi-tilt", "-60",
+                        "--poi-tilt", "60", "--scenario",
+                        os.path.join(SRC, "tests", "sim", "smoke-eval.scenario.json")],
+                       capture_output=True, text=True, timeout=300)
+    check(r.returncode == 0, "eval --poi-tilt exits 0: " + r.stderr[-300:])
+    tilted = json.loads(r.stdout)
+    for case in tilted["cases"]:
+        if case["eligible"]:
+            check(case["fixed"] and case["error_m"] < 0.3, "tilted " + case["sequence"] + ": fixed")
+        else:
+            check(not case["fixed"], "tilted " + case["sequence"] + ": refused")
     r = subprocess.run([CAMNAV, "eval", "--work", work, "--method", "nonsense", "--scenario",
                         os.path.join(SRC, "tests", "sim", "smoke-eval.scenario.json")],
                        capture_output=True, text=True)

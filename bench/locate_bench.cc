@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -92,9 +93,12 @@ int Run(const fs::path& dir, int repeats) {
                                                        {FeatureType::kOrb, LocateMethod::kAuto},
                                                        {FeatureType::kSift, LocateMethod::kAuto},
                                                        {FeatureType::kBrisk, LocateMethod::kIsat}};
+  // CAMNAV_BENCH_TILTS=1: also the anchors of synthesised steep POI views (eval --poi-tilt).
+  const bool tilts = std::getenv("CAMNAV_BENCH_TILTS") != nullptr;
   for (const auto& [type, method] : runs) {
     LocateOptions options;
     options.phone_features.type = type;
+    if (tilts) options.poi_tilts_deg = {-60.0, 60.0};
     std::vector<std::vector<CameraFrameFeatures>> prepared;
     for (const Frame& f : frames) {
       std::vector<CameraFrameFeatures> cams;

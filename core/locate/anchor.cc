@@ -227,7 +227,9 @@ std::vector<PoiAnchors> BuildPoiAnchors(const Building& b, size_t camera, const 
       // Views of the POI from steep angles, synthesised from the camera's through the POI's
       // plane: a phone far to one side sees the POI foreshortened in a way no feature
       // descriptor of the camera's view survives.
-      for (double yaw : tilts_deg) AddTiltedView(cam, poi, grey, region, yaw, anchors);
+      FeatureOptions tilted = region;
+      tilted.max_features = std::min(region.max_features, 600);
+      for (double yaw : tilts_deg) AddTiltedView(cam, poi, grey, tilted, yaw, anchors);
       out.push_back(std::move(anchors));
     }
   }

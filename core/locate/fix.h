@@ -59,8 +59,8 @@ struct LocateOptions {
   int max_cameras = 4;
   // Steep views of each POI synthesised from the camera's (degrees from its normal) and added
   // to its anchors, so that phones far to the side still match. Off by default: {-60, 60} fixes
-  // more steep and far frames, more precisely, but triples the matching time and let one false
-  // fix through in the mall suite (README, Localization).
+  // more steep and far frames, more precisely, but adds about 13 ms of matching at 720p
+  // (README, Localization).
   std::vector<double> poi_tilts_deg;
   // After the feature-based pose, align each matched POI's whole region with the phone frame
   // (sub-pixel, every pixel) and solve again on it; the alignment may move the POI's corners
@@ -76,8 +76,9 @@ struct LocateOptions {
   double max_position_sigma_m = 0.75;
   // Appearance check: the camera's view of the POI, warped into the phone frame through the
   // fix's pose and the POI's plane, must correlate (NCC) with what the phone sees at least this
-  // well. It tells apart look-alike signs that share most features.
-  double min_appearance_ncc = 0.75;
+  // well. It tells apart look-alike signs that share most features: over the suites true fixes
+  // score >= 0.90, look-alikes <= 0.75.
+  double min_appearance_ncc = 0.80;
 
   LocateOptions() {
     phone_features.max_features = 3000;

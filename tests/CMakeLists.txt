@@ -12,6 +12,7 @@ camnav_executable(camnav_unit_tests
     unit/route_test.cc
     config/building_loader_test.cc
     config/bad_buildings_test.cc
+    config/vocabulary_file_test.cc
     server/http_router_test.cc
   LIBS camnav_config camnav_server camnav_core_sim camnav_core_locate camnav_core_place camnav_core_route
     GTest::gtest_main

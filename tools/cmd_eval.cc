@@ -249,6 +249,7 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
       if (seq.contains("distance_m")) a.distance_m = seq["distance_m"].get<double>();
       if (seq.contains("angle_deg")) a.angle_deg = std::abs(seq["angle_deg"].get<double>());
       LocateReport t;
+      t.want_camera_ranking = options.vocabulary != nullptr;
       const Fix fix =
           LocateImage(b, image, *phone, frames, gravity, *ParseLocateMethod(method), options, &t);
       a.phone_ms = t.phone_features_ms;

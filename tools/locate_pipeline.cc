@@ -44,7 +44,9 @@ Fix LocateImage(const Building& building, const cv::Mat& phone_image, const Intr
   if (phone_image.channels() == 3) cv::cvtColor(phone_image, grey, cv::COLOR_BGR2GRAY);
   const Features phone_features = ExtractFeatures(grey, options.phone_features);
   t.phone_features_ms = MsSince(t0);
-  t.camera_ranking = RankFrames(options.vocabulary.get(), phone_features, frames);
+  if (t.want_camera_ranking) {
+    t.camera_ranking = RankFrames(options.vocabulary.get(), phone_features, frames);
+  }
   t0 = std::chrono::steady_clock::now();
   Fix fix = Locate(building, grey, phone_features, phone, frames, gravity, method, options);
   t.pose_ms = MsSince(t0);

@@ -18,7 +18,9 @@ namespace camnav::tools {
 struct LocateReport {
   double phone_features_ms = 0.0;
   double pose_ms = 0.0;  // matching, pose, checks
-  // Indices into the frames in camera selection's order (best first).
+  // Set before the call to get camera_ranking: the frames' indices in camera selection's order
+  // (best first). Off by default, since it costs a bag of words of the phone frame.
+  bool want_camera_ranking = false;
   std::vector<size_t> camera_ranking;
 };
 

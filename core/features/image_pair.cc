@@ -22,10 +22,9 @@ std::vector<std::pair<size_t, size_t>> GuidedMatches(const Features& f1, const I
   }
   const double focal2 = 0.5 * (k2.fx + k2.fy);
   const int norm = f1.binary() ? cv::NORM_HAMMING : cv::NORM_L2;
-  std::vector<std::pair<size_t, size_t>> out;
+  // Mutual: of the features of image 1 choosing the same feature of image 2, the nearest wins.
   std::vector<double> best_for_j(f2.size(), std::numeric_limits<double>::max());
   std::vector<long> owner(f2.size(), -1);
-  std::vector<std::pair<size_t, double>> chosen(f1.size(), {0, -1.0});
   for (size_t i = 0; i < f1.size(); ++i) {
     const Eigen::Vector3d x1 =
         RayThroughPixel(k1, Eigen::Vector2d(f1.keypoints[i].pt.x, f1.keypoints[i].pt.y));
@@ -51,12 +50,12 @@ std::vector<std::pair<size_t, size_t>> GuidedMatches(const Features& f1, const I
     if (second != std::numeric_limits<double>::max() && best >= options.guided_ratio * second) {
       continue;
     }
-    chosen[i] = {best_j, best};
     if (best < best_for_j[best_j]) {
       best_for_j[best_j] = best;
       owner[best_j] = static_cast<long>(i);
     }
   }
+  std::vector<std::pair<size_t, size_t>> out;
   for (size_t j = 0; j < f2.size(); ++j) {
     if (owner[j] >= 0) out.emplace_back(static_cast<size_t>(owner[j]), j);
   }

@@ -28,6 +28,9 @@ struct CameraFrameFeatures {
   std::vector<BowVector> poi_words;  // each POI view's bag of words, with a vocabulary
 };
 
+// Frames by reference, for the methods that try a subset of them.
+using FrameRefs = std::vector<const CameraFrameFeatures*>;
+
 // The frames in the order camera selection tries them: by the best score of any of their POIs'
 // bags of words against the phone's; the frames' own order without a vocabulary.
 std::vector<size_t> RankFrames(const Vocabulary* vocabulary, const Features& phone,

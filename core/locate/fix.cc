@@ -1,5 +1,6 @@
 #include "core/locate/fix.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -71,6 +72,22 @@ double Lap::operator()() {
   const double ms = static_cast<double>(now - last_ns_) / 1e6;
   last_ns_ = now;
   return ms;
+}
+
+StageTimes& StageTimes::operator+=(const StageTimes& other) {
+  match_ms += other.match_ms;
+  pose_ms += other.pose_ms;
+  align_ms += other.align_ms;
+  check_ms += other.check_ms;
+  return *this;
+}
+
+bool ExplainsBetter(const Fix& candidate, const Fix& current) {
+  static const std::vector<std::string> order = {"NO_POI_MATCH", "TOO_FEW_INLIERS", "WEAK_GEOMETRY",
+                                                 "APPEARANCE_MISMATCH"};
+  const auto a = std::find(order.begin(), order.end(), candidate.failure);
+  const auto b = std::find(order.begin(), order.end(), current.failure);
+  return a > b || (a == b && candidate.matches > current.matches);
 }
 
 Fix FailedFix(const std::string& method, const std::string& failure, const std::string& message) {

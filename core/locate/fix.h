@@ -93,6 +93,8 @@ struct StageTimes {
   double pose_ms = 0.0;   // RANSAC and refinement (the whole iSAT chain for isat)
   double align_ms = 0.0;  // POI region alignment and the pose on it
   double check_ms = 0.0;  // appearance check
+
+  StageTimes& operator+=(const StageTimes& other);
 };
 
 struct Fix {
@@ -132,6 +134,11 @@ double HeadingDeg(const Rigid3d& cam_from_floor);
 // Empty when a phone's gravity reading (m/s^2, the phone camera's axes) is usable: finite and
 // of plausible length (0.5 g to 1.5 g); otherwise what is wrong.
 std::optional<std::string> CheckGravity(const std::optional<Eigen::Vector3d>& gravity_in_phone);
+
+// Of two failed fixes, whether `candidate` explains better why there is no fix than `current`:
+// it got further along the chain (NO_POI_MATCH, TOO_FEW_INLIERS, WEAK_GEOMETRY,
+// APPEARANCE_MISMATCH), or as far with more matches.
+bool ExplainsBetter(const Fix& candidate, const Fix& current);
 
 // A failed fix of `method` with its reason.
 Fix FailedFix(const std::string& method, const std::string& failure, const std::string& message);

@@ -361,7 +361,7 @@ double IsatFloorRotation(const Eigen::Vector2d& v, const Eigen::Vector2d& bc) {
 }
 
 Fix LocateIsat(const Building& b, const cv::Mat& phone_image, const Features& phone,
-               const Intrinsics& k, const std::vector<CameraFrameFeatures>& frames,
+               const Intrinsics& k, const FrameRefs& frames,
                const std::optional<Eigen::Vector3d>& gravity_in_phone,
                const LocateOptions& options) {
   if (const auto bad = options.Check()) return FailedFix("isat", "BAD_INPUT", *bad);
@@ -371,18 +371,12 @@ Fix LocateIsat(const Building& b, const cv::Mat& phone_image, const Features& ph
   std::optional<Fix> best;
   Fix failure = FailedFix("isat", "NO_POI_MATCH", "no camera frame shows a POI");
   auto keep_failure = [&failure](Fix f) {
-    // The failure that got furthest along the chain explains best why there is no fix.
-    static const std::vector<std::string> order = {"NO_POI_MATCH", "TOO_FEW_INLIERS",
-                                                   "WEAK_GEOMETRY", "APPEARANCE_MISMATCH"};
-    auto rank = [&](const std::string& s) { return std::find(order.begin(), order.end(), s); };
-    if (rank(f.failure) > rank(failure.failure) ||
-        (f.failure == failure.failure && f.matches > failure.matches)) {
-      failure = std::move(f);
-    }
+    if (ExplainsBetter(f, failure)) failure = std::move(f);
   };
   StageTimes stages;
   Lap lap;
-  for (const CameraFrameFeatures& frame : frames) {
+  for (const CameraFrameFeatures* frame_ref : frames) {
+    const CameraFrameFeatures& frame = *frame_ref;
     const Camera& cam = b.cameras()[frame.camera];
     if (frame.features.size() == 0) continue;
     lap();

@@ -32,7 +32,7 @@ namespace camnav {
 // `phone_image` (grey) is the image `phone` was extracted from; `frames` need `features`. With
 // the phone's gravity reading, its frame is levelled before M_p instead of assumed upright.
 Fix LocateIsat(const Building& building, const cv::Mat& phone_image, const Features& phone,
-               const Intrinsics& phone_intrinsics, const std::vector<CameraFrameFeatures>& frames,
+               const Intrinsics& phone_intrinsics, const FrameRefs& frames,
                const std::optional<Eigen::Vector3d>& gravity_in_phone,
                const LocateOptions& options);
 

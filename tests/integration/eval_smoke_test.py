@@ -9,12 +9,17 @@ from checks import Checks  # noqa: E402
 CAMNAV, SRC = sys.argv[1], sys.argv[2]
 work = tempfile.mkdtemp()
 check = Checks()
+SCENARIO = os.path.join(SRC, "tests", "sim", "smoke-eval.scenario.json")
+
+
+def run_eval(*options, timeout=300):
+    """camnav eval on the smoke scenario, rendered once into `work`."""
+    return subprocess.run([CAMNAV, "eval", "--work", work, *options, "--scenario", SCENARIO],
+                          capture_output=True, text=True, timeout=timeout)
+
 
 try:
-    r = subprocess.run([CAMNAV, "eval", "--json", "--work", work, "--method", "auto",
-                        "--method", "isat", "--scenario",
-                        os.path.join(SRC, "tests", "sim", "smoke-eval.scenario.json")],
-                       capture_output=True, text=True, timeout=900)
+    r = run_eval("--json", "--method", "auto", "--method", "isat", timeout=900)
     check(r.returncode == 0, "eval exits 0: " + r.stderr[-400:])
     report = json.loads(r.stdout)
     isat_fixes = 0
@@ -40,16 +45,11 @@ try:
     check(report["total"]["isat"]["false_fixes"] == 0, "no false isat fixes")
     check(len(report["cases"]) == 8, "four cases scored by two methods")
     # The table form works too and reuses the cached rendering.
-    r = subprocess.run([CAMNAV, "eval", "--work", work, "--scenario",
-                        os.path.join(SRC, "tests", "sim", "smoke-eval.scenario.json")],
-                       capture_output=True, text=True, timeout=300)
+    r = run_eval()
     check(r.returncode == 0 and "TOTAL auto" in r.stdout, "table output")
     check("rendering" not in r.stderr, "second run reuses the rendering")
     # Synthesised steep views of the POIs: still every POI frame fixed, the look-alike refused.
-    r = subprocess.run([CAMNAV, "eval", "--json", "--work", work, "--poi-tilt", "-60",
-                        "--poi-tilt", "60", "--scenario",
-                        os.path.join(SRC, "tests", "sim", "smoke-eval.scenario.json")],
-                       capture_output=True, text=True, timeout=300)
+    r = run_eval("--json", "--poi-tilt", "-60", "--poi-tilt", "60")
     check(r.returncode == 0, "eval --poi-tilt exits 0: " + r.stderr[-300:])
     tilted = json.loads(r.stdout)
     for case in tilted["cases"]:
@@ -57,9 +57,7 @@ try:
             check(case["fixed"] and case["error_m"] < 0.3, "tilted " + case["sequence"] + ": fixed")
         else:
             check(not case["fixed"], "tilted " + case["sequence"] + ": refused")
-    r = subprocess.run([CAMNAV, "eval", "--work", work, "--method", "nonsense", "--scenario",
-                        os.path.join(SRC, "tests", "sim", "smoke-eval.scenario.json")],
-                       capture_output=True, text=True)
+    r = run_eval("--method", "nonsense")
     check(r.returncode == 2 and "--method" in r.stderr, "unknown method: exit 2")
 finally:
     shutil.rmtree(work)

@@ -240,3 +240,22 @@ TEST(Locate, RefusalsAreValuesWithTheirCodes) {
 
 }  // namespace
 }  // namespace camnav
+
+namespace camnav {
+namespace {
+
+TEST(MatchFeatures, FeaturesOfDifferentKindsNeverMatch) {
+  cv::Mat image(480, 640, CV_8UC1);
+  cv::RNG(9).fill(image, cv::RNG::UNIFORM, 0, 255);
+  cv::GaussianBlur(image, image, cv::Size(0, 0), 1.5);
+  FeatureOptions brisk, orb;
+  orb.type = FeatureType::kOrb;
+  const Features a = ExtractFeatures(image, brisk), b = ExtractFeatures(image, orb);
+  ASSERT_GT(a.size(), 10u);
+  ASSERT_GT(b.size(), 10u);
+  EXPECT_FALSE(MatchFeatures(a, a, MatchOptions()).empty());  // the same kind does
+  EXPECT_TRUE(MatchFeatures(a, b, MatchOptions()).empty());   // 64- against 32-byte descriptors
+}
+
+}  // namespace
+}  // namespace camnav

@@ -39,6 +39,7 @@ find_package(CLI11 REQUIRED)
 # ---- the layers -------------------------------------------------------------------------------
 add_subdirectory(core)
 add_subdirectory(config)
+add_subdirectory(media)
 add_subdirectory(server)
 add_subdirectory(tools)
 add_subdirectory(bench)

@@ -35,3 +35,9 @@ camnav_core_layer(locate
 camnav_core_layer(route
   SOURCES route/route.cc route/guide.cc
   DEPS building)
+
+# One navigation session: frames in, updates out (the daemon's sessions and camnav replay).
+camnav_core_layer(nav
+  SOURCES nav/session.cc
+  DEPS locate route
+  LIBS opencv_imgproc)

@@ -10,11 +10,12 @@ camnav_executable(camnav_unit_tests
     unit/locate_test.cc
     unit/vocabulary_test.cc
     unit/route_test.cc
+    unit/nav_session_test.cc
     config/building_loader_test.cc
     config/bad_buildings_test.cc
     config/vocabulary_file_test.cc
     server/http_router_test.cc
-  LIBS camnav_config camnav_server camnav_core_sim camnav_core_locate camnav_core_place camnav_core_route
+  LIBS camnav_config camnav_server camnav_core_sim camnav_core_locate camnav_core_place camnav_core_route camnav_core_nav
     GTest::gtest_main
     GTest::gmock)
 target_compile_definitions(camnav_unit_tests PRIVATE
@@ -92,3 +93,8 @@ add_test(NAME camnav_eval_smoke
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/eval_smoke_test.py
                  $<TARGET_FILE:camnav> ${PROJECT_SOURCE_DIR})
 set_tests_properties(camnav_eval_smoke PROPERTIES LABELS integration TIMEOUT 900)
+
+add_test(NAME camnav_replay
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/replay_test.py
+                 $<TARGET_FILE:camnav> ${PROJECT_SOURCE_DIR})
+set_tests_properties(camnav_replay PROPERTIES LABELS integration TIMEOUT 900)

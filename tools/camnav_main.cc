@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/core/utils/logger.hpp>
 
 #include "tools/commands.h"
 
@@ -25,6 +26,8 @@ int ReportFailure(const char* command, bool as_json, int exit_code, const std::s
 
 int main(int argc, char** argv) {
   using namespace camnav::tools;
+  // OpenCV's own warnings (e.g. the end of an image sequence) are not the command's messages.
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
   CLI::App app{"camnav: indoor visual navigation, offline tools"};
   app.require_subcommand(1);
   CommandContext context;
@@ -37,6 +40,7 @@ int main(int argc, char** argv) {
   AddEvalCommand(app, context);
   AddVocabularyCommand(app, context);
   AddRouteCommand(app, context);
+  AddReplayCommand(app, context);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -6,9 +6,10 @@
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
-#include <opencv2/videoio.hpp>
 
 #include "config/building_loader.h"
+#include "config/nav_json.h"
+#include "media/camera_source.h"
 #include "tools/commands.h"
 #include "tools/image_checks.h"
 #include "tools/locate_pipeline.h"
@@ -28,24 +29,6 @@ struct LocateArgs {
 
 int Fail(bool as_json, int code, const std::string& error, const std::string& message) {
   return ReportFailure("locate", as_json, code, error, message);
-}
-
-// The first frame of a camera's source (file:, rtsp://, v4l2:), as the daemon would read it.
-cv::Mat ReadSource(const Camera& cam) {
-  std::string source = cam.source;
-  cv::VideoCapture capture;
-  if (source.rfind("file:", 0) == 0) {
-    const std::string path = source.substr(5);
-    if (path.find('%') == std::string::npos) return cv::imread(path, cv::IMREAD_COLOR);
-    capture.open(path, cv::CAP_IMAGES);
-  } else if (source.rfind("v4l2:", 0) == 0) {
-    capture.open(source.substr(5), cv::CAP_V4L2);
-  } else {
-    capture.open(source, cv::CAP_FFMPEG);
-  }
-  cv::Mat frame;
-  if (capture.isOpened()) capture.read(frame);
-  return frame;
 }
 
 int RunLocate(const LocateArgs& a) {
@@ -111,7 +94,7 @@ int RunLocate(const LocateArgs& a) {
   }
   if (a.camera_images.empty()) {
     for (size_t c = 0; c < b.cameras().size(); ++c) {
-      cv::Mat frame = ReadSource(b.cameras()[c]);
+      cv::Mat frame = media::FirstFrame(b.cameras()[c].source);
       if (frame.empty()) {
         std::cerr << "camnav locate: camera " << b.cameras()[c].id << ": no frame from "
                   << b.cameras()[c].source_redacted << "\n";
@@ -134,28 +117,9 @@ int RunLocate(const LocateArgs& a) {
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   if (!fix.ok) return Fail(a.json, kCannotDo, fix.failure, fix.message);
-  const json out = {
-      {"ok", true},
-      {"floor", b.floors()[fix.floor].id},
-      {"position",
-       {fix.position_in_floor.x(), fix.position_in_floor.y(), fix.position_in_floor.z()}},
-      {"heading_deg", fix.heading_deg},
-      {"camera", b.cameras()[*fix.camera].id},
-      {"poi", b.pois()[*fix.poi].id},
-      {"method", fix.method},
-      {"inliers", fix.inliers},
-      {"matches", fix.matches},
-      {"median_reprojection_px", fix.median_reprojection_px},
-      {"position_sigma_m", std::sqrt(fix.position_covariance.trace())},
-      {"appearance_ncc", fix.appearance_ncc},
-      {"area", fix.area ? json(b.areas()[*fix.area].id) : json(nullptr)},
-      {"stages_ms",
-       {{"features", timings.phone_features_ms},
-        {"match", fix.stages.match_ms},
-        {"pose", fix.stages.pose_ms},
-        {"align", fix.stages.align_ms},
-        {"check", fix.stages.check_ms}}},
-      {"elapsed_ms", ms}};
+  json out = config::FixJson(b, fix);
+  out["stages_ms"]["features"] = timings.phone_features_ms;
+  out["elapsed_ms"] = ms;
   if (a.json) {
     std::cout << out.dump() << "\n";
   } else {

@@ -451,6 +451,7 @@ void Simulation::RenderPhone(json& manifest) {
                   {"frames", "phone/" + id + "/%05d.jpg"},
                   {"count", s.frames},
                   {"fps", s.fps},
+                  {"start_t", frames_[s.first_frame].t},
                   {"day", s.spec->day},
                   {"intrinsics", "phone/intrinsics.json"},
                   {"sensors", "phone/" + id + "/sensors.jsonl"},
@@ -471,8 +472,10 @@ void Simulation::WriteBuilding() {
   json doc = json::parse(in);
   for (auto& cam : doc["cameras"]) {
     const std::string id = cam["id"];
-    if (fs::exists(fs::path(out_) / "cameras" / id))
+    if (fs::exists(fs::path(out_) / "cameras" / id)) {
       cam["source"] = "file:cameras/" + id + "/%05d.png";
+      if (spec_.camera_fps > 0) cam["fps"] = spec_.camera_fps;  // the rate it was rendered at
+    }
   }
   for (size_t i = 0; i < doc["floors"].size() && i < b_->floors().size(); ++i) {
     if (b_->floors()[i].image) {

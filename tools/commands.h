@@ -19,7 +19,7 @@ struct CommandContext {
 
 // Bumped whenever camnav sim's output changes, so that camnav eval renders cached scenarios
 // again (it is written to each rendering's manifest).
-constexpr int kRendererVersion = 2;
+constexpr int kRendererVersion = 3;
 
 // Renders a scenario into `out` (camnav sim); also what camnav eval renders with. The summary
 // line goes to `report`.
@@ -40,5 +40,6 @@ void AddLocateCommand(CLI::App& app, CommandContext& context);
 void AddEvalCommand(CLI::App& app, CommandContext& context);
 void AddVocabularyCommand(CLI::App& app, CommandContext& context);
 void AddRouteCommand(CLI::App& app, CommandContext& context);
+void AddReplayCommand(CLI::App& app, CommandContext& context);
 
 }  // namespace camnav::tools

@@ -83,13 +83,20 @@ CameraFrameFeatures PrepareCameraFrame(const Building& b, size_t camera, const c
 
 std::vector<size_t> RankFrames(const Vocabulary* vocabulary, const Features& phone,
                                const std::vector<CameraFrameFeatures>& frames) {
+  FrameRefs refs;
+  for (const CameraFrameFeatures& f : frames) refs.push_back(&f);
+  return RankFrames(vocabulary, phone, refs);
+}
+
+std::vector<size_t> RankFrames(const Vocabulary* vocabulary, const Features& phone,
+                               const FrameRefs& frames) {
   std::vector<size_t> order(frames.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   if (!vocabulary) return order;
   const BowVector words = vocabulary->Transform(phone.descriptors);
   std::vector<double> score(frames.size(), 0.0);
   for (size_t i = 0; i < frames.size(); ++i) {
-    for (const BowVector& w : frames[i].poi_words) {
+    for (const BowVector& w : frames[i]->poi_words) {
       score[i] = std::max(score[i], Vocabulary::Score(words, w));
     }
   }

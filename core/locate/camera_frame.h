@@ -35,6 +35,8 @@ using FrameRefs = std::vector<const CameraFrameFeatures*>;
 // bags of words against the phone's; the frames' own order without a vocabulary.
 std::vector<size_t> RankFrames(const Vocabulary* vocabulary, const Features& phone,
                                const std::vector<CameraFrameFeatures>& frames);
+std::vector<size_t> RankFrames(const Vocabulary* vocabulary, const Features& phone,
+                               const FrameRefs& frames);
 
 // True when `method` would use the iSAT chain for camera `camera`: asked for, or `auto` and the
 // camera sees a POI the anchor method cannot use (no plane, or the camera's orientation unknown).

@@ -90,6 +90,33 @@ bool ExplainsBetter(const Fix& candidate, const Fix& current) {
   return a > b || (a == b && candidate.matches > current.matches);
 }
 
+std::optional<std::string> Implausible(const Building& b, const Fix& fix) {
+  const Eigen::Vector2d at = fix.position_in_floor.head<2>();
+  const std::string where =
+      "the phone would stand at (" + std::to_string(at.x()) + ", " + std::to_string(at.y()) + ")";
+  if (const auto bounds = b.FloorBounds(fix.floor)) {
+    constexpr double kMarginM = 0.5;
+    if ((at.array() < bounds->first.array() - kMarginM).any() ||
+        (at.array() > bounds->second.array() + kMarginM).any()) {
+      return where + ", outside floor " + b.floors()[fix.floor].id;
+    }
+  }
+  if (fix.poi && b.pois()[*fix.poi].floor == fix.floor) {
+    const Poi& poi = b.pois()[*fix.poi];
+    // Signs hang on walls: look at a point a little in front of the POI (along its plane's
+    // normal), or a little short of it without a plane.
+    constexpr double kOffWallM = 0.2;
+    Eigen::Vector2d target = poi.position_in_floor.head<2>();
+    if (poi.plane && poi.plane->normal_in_floor.head<2>().norm() > 0.5) {
+      target += kOffWallM * poi.plane->normal_in_floor.head<2>().normalized();
+    } else if ((target - at).norm() > kOffWallM) {
+      target -= kOffWallM * (target - at).normalized();
+    }
+    if (b.WallBetween(fix.floor, at, target)) return where + ", behind a wall from " + poi.id;
+  }
+  return std::nullopt;
+}
+
 Fix FailedFix(const std::string& method, const std::string& failure, const std::string& message) {
   Fix fix;
   fix.method = method;

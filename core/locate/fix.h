@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 
+#include "core/building/building.h"
 #include "core/features/features.h"
 #include "core/geometry/rigid3.h"
 #include "core/geometry/two_view.h"
@@ -139,6 +140,12 @@ std::optional<std::string> CheckGravity(const std::optional<Eigen::Vector3d>& gr
 // it got further along the chain (NO_POI_MATCH, TOO_FEW_INLIERS, WEAK_GEOMETRY,
 // APPEARANCE_MISMATCH), or as far with more matches.
 bool ExplainsBetter(const Fix& candidate, const Fix& current);
+
+// Empty when a fix is physically possible in `building`: on its floor (inside the bounds of its
+// walls and areas), with no wall between the phone and the POI it saw. Otherwise why not: the
+// mirror image of the true pose through a small, distant POI's plane fits the features almost
+// as well and often lands behind a wall or outside the building.
+std::optional<std::string> Implausible(const Building& building, const Fix& fix);
 
 // A failed fix of `method` with its reason.
 Fix FailedFix(const std::string& method, const std::string& failure, const std::string& message);

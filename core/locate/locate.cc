@@ -6,6 +6,15 @@
 namespace camnav {
 namespace {
 
+void RefuseImplausible(const Building& b, Fix& fix) {
+  if (!fix.ok) return;
+  if (const auto why = Implausible(b, fix)) {
+    fix.ok = false;
+    fix.failure = "WEAK_GEOMETRY";
+    fix.message = *why;
+  }
+}
+
 // The anchor method on each camera's POIs in turn: one camera's matches never dilute another's
 // consensus. The camera whose fix has the most inliers is solved again with the POI alignment
 // (the costly step, so only once); without a fix, the failure that got furthest.
@@ -22,6 +31,7 @@ Fix LocatePerCamera(const Building& b, const cv::Mat& phone_image, const Feature
     if (f->anchors.empty()) continue;
     Fix fix = LocateAnchor(b, phone_image, phone, k, f->anchors, gravity, quick);
     total += fix.stages;
+    RefuseImplausible(b, fix);
     if (fix.ok) {
       if (!best || fix.inliers > best_inliers) {
         best = f;
@@ -35,6 +45,7 @@ Fix LocatePerCamera(const Building& b, const cv::Mat& phone_image, const Feature
   if (best) {
     out = LocateAnchor(b, phone_image, phone, k, best->anchors, gravity, options);
     total += out.stages;
+    RefuseImplausible(b, out);
   }
   out.stages = total;
   return out;
@@ -46,6 +57,15 @@ Fix Locate(const Building& b, const cv::Mat& phone_image, const Features& phone,
            const Intrinsics& k, const std::vector<CameraFrameFeatures>& frames,
            const std::optional<Eigen::Vector3d>& gravity, LocateMethod method,
            const LocateOptions& options) {
+  FrameRefs refs;
+  for (const CameraFrameFeatures& f : frames) refs.push_back(&f);
+  return Locate(b, phone_image, phone, k, refs, gravity, method, options);
+}
+
+Fix Locate(const Building& b, const cv::Mat& phone_image, const Features& phone,
+           const Intrinsics& k, const FrameRefs& frames,
+           const std::optional<Eigen::Vector3d>& gravity, LocateMethod method,
+           const LocateOptions& options) {
   if (const auto bad = CheckGravity(gravity)) {
     return FailedFix(LocateMethodName(method), "BAD_INPUT", *bad);
   }
@@ -54,16 +74,18 @@ Fix Locate(const Building& b, const cv::Mat& phone_image, const Features& phone,
   if (options.vocabulary && frames.size() > static_cast<size_t>(options.max_cameras)) {
     const std::vector<size_t> order = RankFrames(options.vocabulary.get(), phone, frames);
     for (size_t i = 0; i < static_cast<size_t>(options.max_cameras); ++i) {
-      tried.push_back(&frames[order[i]]);
+      tried.push_back(frames[order[i]]);
     }
   } else {
-    for (const CameraFrameFeatures& f : frames) tried.push_back(&f);
+    tried = frames;
   }
   if (method == LocateMethod::kAnchor) {
     return LocatePerCamera(b, phone_image, phone, k, tried, gravity, options);
   }
   if (method == LocateMethod::kIsat) {
-    return LocateIsat(b, phone_image, phone, k, tried, gravity, options);
+    Fix fix = LocateIsat(b, phone_image, phone, k, tried, gravity, options);
+    RefuseImplausible(b, fix);
+    return fix;
   }
   // auto: the iSAT chain only on the cameras whose POIs the anchor method cannot use.
   bool has_anchors = false;
@@ -78,6 +100,7 @@ Fix Locate(const Building& b, const cv::Mat& phone_image, const Features& phone,
   if (has_anchors) fix = LocatePerCamera(b, phone_image, phone, k, tried, gravity, options);
   if (!fix.ok && !isat_frames.empty()) {
     Fix isat = LocateIsat(b, phone_image, phone, k, isat_frames, gravity, options);
+    RefuseImplausible(b, isat);
     if (isat.ok || !has_anchors) fix = std::move(isat);
   }
   if (fix.method.empty()) fix = FailedFix("anchor", "NO_POI_MATCH", "no camera frame shows a POI");

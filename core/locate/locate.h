@@ -21,5 +21,10 @@ Fix Locate(const Building& building, const cv::Mat& phone_image, const Features&
            const Intrinsics& phone_intrinsics, const std::vector<CameraFrameFeatures>& frames,
            const std::optional<Eigen::Vector3d>& gravity_in_phone, LocateMethod method,
            const LocateOptions& options);
+// The same over frames held elsewhere (the daemon's per-camera caches), without copying them.
+Fix Locate(const Building& building, const cv::Mat& phone_image, const Features& phone,
+           const Intrinsics& phone_intrinsics, const FrameRefs& frames,
+           const std::optional<Eigen::Vector3d>& gravity_in_phone, LocateMethod method,
+           const LocateOptions& options);
 
 }  // namespace camnav

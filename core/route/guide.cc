@@ -52,7 +52,8 @@ Guidance Guide::Update(size_t floor, const Eigen::Vector2d& position) {
   if (arrived_ || (goal.floor == floor && (goal.position - position).norm() <= options_.arrive_m)) {
     arrived_ = true;
     g.state = "arrived";
-    g.next = Instruction{"arrive", destination_, 0.0, "You have arrived."};
+    g.next = Instruction{"arrive", destination_, 0.0, "You have arrived.", ""};
+    g.text = g.next->text;
     return g;
   }
   auto plan = [&] {
@@ -82,12 +83,19 @@ Guidance Guide::Update(size_t floor, const Eigen::Vector2d& position) {
   (void)off;
   g.state = "guiding";
   g.remaining_m = std::max(0.0, along_.back() - along);
+  g.ahead.push_back({floor, position});
+  for (size_t i = 0; i < route_.landmarks.size(); ++i) {
+    if (along_[i] <= along + 1e-9) continue;
+    const Landmark& l = building_.landmarks()[route_.landmarks[i]];
+    g.ahead.push_back({l.floor, l.position});
+  }
   for (const Instruction& i : route_.instructions) {
     const auto it = std::find(route_.landmarks.begin(), route_.landmarks.end(), i.at_landmark);
     const double at = along_[static_cast<size_t>(it - route_.landmarks.begin())];
     if (at > along + 0.5 || &i == &route_.instructions.back()) {
       g.next = i;
       g.to_next_m = std::max(0.0, at - along);
+      g.text = SpokenText(i, g.to_next_m);
       break;
     }
   }

@@ -4,6 +4,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -18,13 +19,22 @@ struct GuidanceOptions {
   std::optional<std::string> Check() const;
 };
 
+// A point of a route on a floor.
+struct RoutePoint {
+  size_t floor = 0;
+  Eigen::Vector2d position = Eigen::Vector2d::Zero();
+};
+
 struct Guidance {
   std::string state;       // guiding, arrived, no-route
   bool replanned = false;  // the route changed with this update
   std::optional<Instruction> next;
+  std::string text;          // the next instruction for where the user is now (SpokenText)
   double to_next_m = 0.0;    // along the route to the next instruction's landmark
   double remaining_m = 0.0;  // along the route to the destination
   std::string message;       // why there is no route
+  // What is left of the route: the user's position, then the landmarks still ahead.
+  std::vector<RoutePoint> ahead;
 };
 
 class Guide {

@@ -31,6 +31,12 @@ std::string Metres(double m) {
 
 }  // namespace
 
+std::string SpokenText(const Instruction& i, double distance_m) {
+  if (i.phrase.empty()) return i.text;
+  if (distance_m < 2.0) return "Now " + i.phrase;
+  return "In " + Metres(distance_m) + ", " + i.phrase;
+}
+
 RouteGraph::RouteGraph(const Building& b) : edges_(b.landmarks().size()) {
   for (size_t i = 0; i < b.links().size(); ++i) {
     const Link& l = b.links()[i];
@@ -94,7 +100,8 @@ Route ShortestRoute(const Building& b, const RouteGraph& g, size_t from, size_t 
   route.ok = true;
   // Instructions: at every crossing where the way turns, or changes floor, and on arrival.
   if (route.links.empty()) {
-    route.instructions.push_back({"arrive", to, 0.0, "You are at " + Describe(b, to) + "."});
+    route.instructions.push_back({"arrive", to, 0.0, "You are at " + Describe(b, to) + ".",
+                                  "you arrive at " + Describe(b, to) + "."});
   }
   double walked = 0;
   for (size_t i = 0; i < route.links.size(); ++i) {
@@ -104,7 +111,8 @@ Route ShortestRoute(const Building& b, const RouteGraph& g, size_t from, size_t 
     if (i + 1 == route.links.size()) {
       route.instructions.push_back(
           {"arrive", here, walked,
-           "In " + Metres(walked) + ", you arrive at " + Describe(b, here) + "."});
+           "In " + Metres(walked) + ", you arrive at " + Describe(b, here) + ".",
+           "you arrive at " + Describe(b, here) + "."});
       break;
     }
     const Link& next = b.links()[route.links[i + 1]];
@@ -113,9 +121,9 @@ Route ShortestRoute(const Building& b, const RouteGraph& g, size_t from, size_t 
     const Landmark& d = b.landmarks()[route.landmarks[i + 2]];
     if (d.floor != c.floor) {
       const std::string kind = next.kind == "elevator" ? "elevator" : "stairs";
-      route.instructions.push_back({kind, here, walked,
-                                    "In " + Metres(walked) + ", take the " + kind + " to " +
-                                        b.floors()[d.floor].name + "."});
+      const std::string phrase = "take the " + kind + " to " + b.floors()[d.floor].name + ".";
+      route.instructions.push_back(
+          {kind, here, walked, "In " + Metres(walked) + ", " + phrase, phrase});
       walked = 0;
       continue;
     }
@@ -128,9 +136,9 @@ Route ShortestRoute(const Building& b, const RouteGraph& g, size_t from, size_t 
     const std::string text = action == "back"                  ? "turn around"
                              : action.rfind("slight-", 0) == 0 ? "bear " + action.substr(7)
                                                                : "turn " + action;
+    const std::string phrase = text + " at " + Describe(b, here) + ".";
     route.instructions.push_back(
-        {action, here, walked,
-         "In " + Metres(walked) + ", " + text + " at " + Describe(b, here) + "."});
+        {action, here, walked, "In " + Metres(walked) + ", " + phrase, phrase});
     walked = 0;
   }
   return route;

@@ -39,7 +39,12 @@ struct Instruction {
   size_t at_landmark = 0;
   double distance_m = 0.0;  // from the previous instruction's landmark to this one
   std::string text;         // one short sentence, for speech
+  std::string phrase;       // what to do there ("turn left at Corridor."), without the distance
 };
+
+// The instruction's sentence for a user `distance_m` away from where it applies: "In 12 m,
+// turn left at Corridor.", or "Now turn left at Corridor." within 2 m.
+std::string SpokenText(const Instruction& instruction, double distance_m);
 
 struct Route {
   bool ok = false;

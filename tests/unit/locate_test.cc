@@ -226,10 +226,11 @@ TEST(Locate, RefusalsAreValuesWithTheirCodes) {
   const Intrinsics k = Intrinsics::FromFieldOfView(1280, 720, 65);
   LocateOptions options;
   for (LocateMethod m : {LocateMethod::kAnchor, LocateMethod::kIsat, LocateMethod::kAuto}) {
-    const Fix f = Locate(b, phone_image, none, k, {}, std::nullopt, m, options);
+    const Fix f = Locate(b, phone_image, none, k, FrameRefs{}, std::nullopt, m, options);
     EXPECT_FALSE(f.ok);
     EXPECT_EQ(f.failure, "NO_POI_MATCH") << LocateMethodName(m);
-    const Fix g = Locate(b, phone_image, none, k, {}, Eigen::Vector3d(0, 0, 0), m, options);
+    const Fix g =
+        Locate(b, phone_image, none, k, FrameRefs{}, Eigen::Vector3d(0, 0, 0), m, options);
     EXPECT_EQ(g.failure, "BAD_INPUT");
   }
   options.min_inliers = 2;

@@ -1,0 +1,86 @@
+#include "config/nav_json.h"
+
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+namespace camnav::config {
+
+using nlohmann::json;
+
+json FixJson(const Building& b, const Fix& fix) {
+  const Eigen::Vector3d& p = fix.position_in_floor;
+  return {{"ok", true},
+          {"floor", b.floors()[fix.floor].id},
+          {"position", {p.x(), p.y(), p.z()}},
+          {"heading_deg", fix.heading_deg},
+          {"camera", fix.camera ? json(b.cameras()[*fix.camera].id) : json(nullptr)},
+          {"poi", fix.poi ? json(b.pois()[*fix.poi].id) : json(nullptr)},
+          {"method", fix.method},
+          {"inliers", fix.inliers},
+          {"matches", fix.matches},
+          {"median_reprojection_px", fix.median_reprojection_px},
+          {"position_sigma_m", std::sqrt(std::max(0.0, fix.position_covariance.trace()))},
+          {"appearance_ncc", fix.appearance_ncc},
+          {"area", fix.area ? json(b.areas()[*fix.area].id) : json(nullptr)},
+          {"stages_ms",
+           {{"match", fix.stages.match_ms},
+            {"pose", fix.stages.pose_ms},
+            {"align", fix.stages.align_ms},
+            {"check", fix.stages.check_ms}}}};
+}
+
+json FixErrorJson(const Fix& fix) { return {{"code", fix.failure}, {"message", fix.message}}; }
+
+namespace {
+
+json Round(double value, double step) { return std::round(value / step) * step; }
+
+json FixOutcome(const Building& b, const Fix& fix) {
+  if (!fix.ok) return {{"ok", false}, {"error", FixErrorJson(fix)}};
+  return {{"ok", true},
+          {"method", fix.method},
+          {"camera", fix.camera ? json(b.cameras()[*fix.camera].id) : json(nullptr)},
+          {"poi", fix.poi ? json(b.pois()[*fix.poi].id) : json(nullptr)},
+          {"inliers", fix.inliers}};
+}
+
+}  // namespace
+
+json NavUpdateJson(const Building& b, const NavUpdate& u) {
+  json out = {{"frame", u.frame},
+              {"t", u.t_s},
+              {"state", NavStateName(u.state)},
+              {"floor", u.floor ? json(b.floors()[*u.floor].id) : json(nullptr)},
+              {"position", nullptr},
+              {"heading_deg", u.heading_deg ? json(*u.heading_deg) : json(nullptr)},
+              {"area", u.area ? json(b.areas()[*u.area].id) : json(nullptr)},
+              {"area_name", u.area ? json(b.areas()[*u.area].name) : json(nullptr)},
+              {"remaining_m", nullptr},
+              {"instruction", nullptr},
+              {"route", json::array()},
+              {"position_sigma_m", u.position ? json(u.position_sigma_m) : json(nullptr)},
+              {"since_fix_s", u.position ? json(u.since_fix_s) : json(nullptr)},
+              {"fix", u.fix ? FixOutcome(b, *u.fix) : json(nullptr)},
+              {"stages_ms", {{"features", u.features_ms}, {"locate", u.locate_ms}}}};
+  if (u.position) out["position"] = {u.position->x(), u.position->y()};
+  if (u.guidance) {
+    const Guidance& g = *u.guidance;
+    if (g.state == "no-route") {
+      out["guidance_error"] = g.message;
+    } else {
+      out["remaining_m"] = Round(g.remaining_m, 0.01);
+      if (g.next) {
+        out["instruction"] = {{"action", g.next->action},
+                              {"text", g.text},
+                              {"distance_m", Round(g.to_next_m, 0.1)},
+                              {"landmark", b.landmarks()[g.next->at_landmark].id}};
+      }
+    }
+    if (g.replanned) out["replanned"] = true;
+  }
+  for (const Eigen::Vector2d& p : u.route) out["route"].push_back({p.x(), p.y()});
+  return out;
+}
+
+}  // namespace camnav::config

@@ -1,0 +1,26 @@
+// JSON views of localization and navigation results: the `camnav locate --json` answer (also
+// `POST /api/v1/locate`) and the per-frame line of `camnav replay` (also the WebSocket `update`),
+// in the fields of docs/interfaces.md.
+#pragma once
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "core/building/building.h"
+#include "core/locate/fix.h"
+#include "core/nav/session.h"
+
+namespace camnav::config {
+
+// A successful fix: ok, floor, position, heading_deg, camera, poi, method, inliers, ... and
+// stages_ms (without the phone features' time, which the caller adds).
+nlohmann::json FixJson(const Building& building, const Fix& fix);
+
+// {"code", "message"} of a failed fix.
+nlohmann::json FixErrorJson(const Fix& fix);
+
+// frame, t, state, floor, position, heading_deg, area, remaining_m, instruction, route, and
+// what camnav adds: position_sigma_m, since_fix_s, fix (the frame's localization outcome),
+// stages_ms. Unknown values are null.
+nlohmann::json NavUpdateJson(const Building& building, const NavUpdate& update);
+
+}  // namespace camnav::config

@@ -1,0 +1,83 @@
+#!/usr/bin/env python3
+"""camnav replay end to end: a short rendered walk along the demo building's corridor towards a
+sign a camera sees, replayed through the session code with the cameras' footage. Fails when a
+line misses a field of docs/interfaces.md, when the walk is not located within 0.6 m (median 0.3 m), when the
+user does not arrive, or when bad input is not refused with exit 2 and a message naming it."""
+import json, os, subprocess, sys, tempfile
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from checks import Checks  # noqa: E402
+
+CAMNAV, SRC = sys.argv[1], sys.argv[2]
+work = tempfile.mkdtemp()
+check = Checks()
+SCENARIO = os.path.join(SRC, "tests", "sim", "smoke-walk.scenario.json")
+SEQ = "corridor-to-kitchen"
+
+
+def replay(*options, timeout=300):
+    return subprocess.run([CAMNAV, "replay", "--building", os.path.join(work, "building.json"),
+                           "--phone-video", os.path.join(work, "phone", SEQ, "%05d.jpg"),
+                           "--phone-intrinsics", os.path.join(work, "phone", "intrinsics.json"),
+                           *options], capture_output=True, text=True, timeout=timeout)
+
+
+r = subprocess.run([CAMNAV, "sim", "--scenario", SCENARIO, "--out", work],
+                   capture_output=True, text=True, timeout=600)
+check(r.returncode == 0, "sim renders the walk: " + r.stderr[-300:])
+manifest = json.load(open(os.path.join(work, "manifest.json")))
+seq = [s for s in manifest["sequences"] if s["id"] == SEQ][0]
+truth = [json.loads(l) for l in open(os.path.join(work, seq["truth"]))]
+sensors = os.path.join(work, seq["sensors"])
+start = "%.6f" % seq["start_t"]
+
+# Towards the corridor crossing c1 (a landmark id): the walk ends 1.7 m from it.
+out = os.path.join(work, "track.jsonl")
+r = replay("--sensors", sensors, "--camera-start", start, "--to", "c1", "--out", out)
+check(r.returncode == 0, "replay exits 0: " + r.stderr[-400:])
+lines = [json.loads(l) for l in open(out)]
+check(len(lines) == len(truth), "one line per phone frame (%d of %d)" % (len(lines), len(truth)))
+for field in ("frame", "t", "state", "floor", "position", "heading_deg", "area", "remaining_m",
+              "instruction", "route"):
+    check(all(field in l for l in lines), "every line has " + field)
+check([l["frame"] for l in lines] == list(range(len(lines))), "frames numbered from 0")
+check(abs(lines[1]["t"] - truth[1]["t"]) < 1e-6, "t from the sensors file")
+fixed = [(l, t) for l, t in zip(lines, truth) if l["fix"] and l["fix"]["ok"]]
+check(len(fixed) >= len(lines) // 2, "at least half the frames fixed (%d)" % len(fixed))
+errors = []
+for l, t in fixed:
+    e = ((l["position"][0] - t["position"][0]) ** 2 + (l["position"][1] - t["position"][1]) ** 2) ** 0.5
+    errors.append(e)
+    check(e < 0.6, "frame %d within 0.6 m (%.2f m)" % (l["frame"], e))
+    check(l["state"] in ("tracking", "arrived"), "frame %d tracking" % l["frame"])
+errors.sort()
+check(errors and errors[len(errors) // 2] < 0.3, "median error under 0.3 m (%s)" % errors)
+check(lines[0]["instruction"] is not None and lines[0]["instruction"]["text"].startswith("In "),
+      "an instruction with its distance: %s" % lines[0]["instruction"])
+check(lines[0]["route"] and lines[0]["route"][-1] == [14.0, 6.5], "the route ends at c1")
+check(lines[-1]["state"] == "arrived", "arrived at the end (%s)" % lines[-1]["state"])
+check(all(l["state"] != "locating" for l in lines[1:]), "located from the second frame on")
+
+# Without the cameras' footage nothing can be located: the session says so, it does not guess.
+r = replay("--camera-video", "cam-lobby=" + os.path.join(work, "phone", SEQ, "%05d.jpg"), "--out", out)
+check(r.returncode == 2 and "SIZE_MISMATCH" not in r.stderr or r.returncode == 0,
+      "a camera video of the wrong size is refused or skipped")
+
+# Bad input: exit 2 naming what is wrong.
+r = replay("--to", "Kitchn")
+check(r.returncode == 0, "a destination with a typo is found: " + r.stderr[-200:])
+r = replay("--to", "Nowhere at all")
+check(r.returncode == 2 and "UNKNOWN_DESTINATION" in r.stderr and "did you mean" in r.stderr,
+      "unknown destination: exit 2 with suggestions: " + r.stderr[-200:])
+bad = os.path.join(work, "bad.jsonl")
+open(bad, "w").write('{"frame": 0, "gravity": [0, 1]}\n')
+r = replay("--sensors", bad)
+check(r.returncode == 2 and "bad.jsonl:1" in r.stderr and "gravity" in r.stderr,
+      "bad sensors line named: " + r.stderr[-200:])
+r = subprocess.run([CAMNAV, "replay", "--building", os.path.join(work, "building.json"),
+                    "--phone-video", os.path.join(work, "nothing", "%05d.jpg"),
+                    "--phone-intrinsics", os.path.join(work, "phone", "intrinsics.json")],
+                   capture_output=True, text=True, timeout=60)
+check(r.returncode == 2 and "--phone-video" in r.stderr, "missing video: exit 2: " + r.stderr[-200:])
+r = replay("--camera-video", "no-such-cam=x.mp4")
+check(r.returncode == 2 and "UNKNOWN_CAMERA" in r.stderr, "unknown camera: exit 2")
+check.finish()

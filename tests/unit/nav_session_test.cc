@@ -1,0 +1,95 @@
+// The navigation session's states, destinations and refusals, and the plausibility check of
+// fixes, on the demo building.
+#include <gtest/gtest.h>
+
+#include "config/building_loader.h"
+#include "core/nav/session.h"
+#include "tests/config/test_support.h"
+
+namespace camnav {
+namespace {
+
+std::shared_ptr<const Building> Demo() {
+  const auto loaded =
+      config::LoadBuildingFile(testing::SourcePath("floorplans/demo/building.json"));
+  EXPECT_TRUE(loaded.ok());
+  return loaded.building;
+}
+
+Session DemoSession(const std::shared_ptr<const Building>& b) {
+  return Session(b, std::make_shared<const RouteGraph>(*b),
+                 Intrinsics::FromFieldOfView(640, 480, 65), SessionOptions{});
+}
+
+TEST(NavSession, LocatingWithoutCamerasAndNeverAGuess) {
+  const auto b = Demo();
+  Session s = DemoSession(b);
+  ASSERT_FALSE(s.SetDestination("Room 209"));
+  const PhoneFrame frame{0.0, cv::Mat(480, 640, CV_8UC3, cv::Scalar(90, 90, 90)), std::nullopt};
+  for (int i = 0; i < 3; ++i) {
+    const NavUpdate u = s.Process(frame, {});
+    EXPECT_EQ(u.frame, i);
+    EXPECT_EQ(u.state, NavState::kLocating);
+    EXPECT_FALSE(u.position);
+    EXPECT_FALSE(u.fix);       // nothing to locate against
+    EXPECT_FALSE(u.guidance);  // no position, no instruction
+  }
+}
+
+TEST(NavSession, RefusesAFrameOfTheWrongSizeAndGoesOn) {
+  const auto b = Demo();
+  Session s = DemoSession(b);
+  CameraFrameFeatures camera;
+  const PhoneFrame wrong{0.0, cv::Mat(240, 320, CV_8UC1, cv::Scalar(0)), std::nullopt};
+  const NavUpdate u = s.Process(wrong, {&camera});
+  ASSERT_TRUE(u.fix);
+  EXPECT_EQ(u.fix->failure, "BAD_INPUT");
+  EXPECT_NE(u.fix->message.find("320x240"), std::string::npos) << u.fix->message;
+  const PhoneFrame right{0.1, cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)), std::nullopt};
+  const NavUpdate v = s.Process(right, {&camera});
+  ASSERT_TRUE(v.fix);
+  EXPECT_EQ(v.fix->failure, "NO_POI_MATCH");
+  EXPECT_EQ(v.frame, 1);
+}
+
+TEST(NavSession, DestinationsByNameWithSuggestions) {
+  const auto b = Demo();
+  Session s = DemoSession(b);
+  EXPECT_FALSE(s.SetDestination("kitchen"));
+  const auto kitchen = s.destination();
+  ASSERT_TRUE(kitchen);
+  const auto error = s.SetDestination("Kitchenette on the moon");
+  ASSERT_TRUE(error);
+  EXPECT_NE(error->find("did you mean"), std::string::npos) << *error;
+  EXPECT_EQ(s.destination(), kitchen);  // the previous one is kept
+}
+
+TEST(NavSession, OptionsAreChecked) {
+  SessionOptions o;
+  EXPECT_FALSE(o.Check());
+  o.hold_s = -1;
+  EXPECT_TRUE(o.Check());
+  o = SessionOptions{};
+  o.guidance.arrive_m = 0;
+  EXPECT_TRUE(o.Check());
+}
+
+TEST(Implausible, OutsideTheFloorOrBehindAWall) {
+  const auto b = Demo();
+  Fix fix;
+  fix.ok = true;
+  fix.floor = 0;
+  fix.poi = b->FindPoi("lobby-poster");
+  ASSERT_TRUE(fix.poi);
+  fix.position_in_floor = {3.0, 8.0, 1.5};  // in the lobby, in sight of the poster
+  EXPECT_FALSE(Implausible(*b, fix));
+  fix.position_in_floor = {1.2, 18.0, 1.5};  // the poster's mirror image, outside the building
+  ASSERT_TRUE(Implausible(*b, fix));
+  EXPECT_NE(Implausible(*b, fix)->find("outside floor"), std::string::npos);
+  fix.position_in_floor = {12.0, 11.0, 1.5};  // in room 201, behind the lobby's wall
+  ASSERT_TRUE(Implausible(*b, fix));
+  EXPECT_NE(Implausible(*b, fix)->find("behind a wall from lobby-poster"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace camnav

@@ -1,0 +1,286 @@
+// camnav replay --building B --phone-video V --phone-intrinsics K.json [--camera-video CAM_ID=V
+// ...]
+//   [--to DESTINATION] [--out track.jsonl] [--sensors sensors.jsonl] [--camera-start S]
+// One whole navigation session offline through the session code of the daemon (core/nav), one
+// JSON line per phone frame (docs/interfaces.md).
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "config/building_loader.h"
+#include "config/nav_json.h"
+#include "core/nav/session.h"
+#include "media/camera_source.h"
+#include "tools/commands.h"
+#include "tools/image_checks.h"
+#include "tools/locate_pipeline.h"
+
+namespace camnav::tools {
+namespace {
+
+using nlohmann::json;
+
+struct ReplayArgs {
+  std::string building;
+  std::string phone_video;
+  std::string phone_intrinsics;
+  std::vector<std::string> camera_videos;
+  std::string sensors;
+  std::string to;
+  std::string out;
+  std::string method = "auto";
+  std::string vocabulary;
+  double fps = 10.0;
+  double camera_start_s = 0.0;
+  bool accessible = false;
+};
+
+int Fail(int code, const std::string& error, const std::string& message) {
+  return ReportFailure("replay", false, code, error, message);
+}
+
+// What the phone's sensors said with each frame (sensors.jsonl of camnav sim, or a recording
+// of what a phone sent): by frame number.
+struct SensorLine {
+  std::optional<double> t;
+  std::optional<Eigen::Vector3d> gravity;
+};
+
+std::optional<std::string> ReadSensors(const std::string& path,
+                                       std::map<int64_t, SensorLine>& out) {
+  std::ifstream in(path);
+  if (!in) return "cannot read " + path;
+  std::string text;
+  for (int line = 1; std::getline(in, text); ++line) {
+    if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const std::string where = path + ":" + std::to_string(line);
+    const json j = json::parse(text, nullptr, false);
+    if (j.is_discarded() || !j.is_object()) return where + ": not a JSON object";
+    if (!j.contains("frame") || !j["frame"].is_number_integer()) {
+      return where + ": \"frame\" must be an integer";
+    }
+    SensorLine s;
+    if (j.contains("t")) {
+      if (!j["t"].is_number()) return where + ": \"t\" must be a number (seconds)";
+      s.t = j["t"].get<double>();
+    }
+    if (j.contains("gravity") && !j["gravity"].is_null()) {
+      const json& g = j["gravity"];
+      if (!g.is_array() || g.size() != 3 || !g[0].is_number() || !g[1].is_number() ||
+          !g[2].is_number()) {
+        return where + ": \"gravity\" must be three numbers";
+      }
+      s.gravity = Eigen::Vector3d(g[0].get<double>(), g[1].get<double>(), g[2].get<double>());
+      if (const auto bad = CheckGravity(s.gravity)) return where + ": gravity: " + *bad;
+    }
+    out[j["frame"].get<int64_t>()] = s;
+  }
+  return std::nullopt;
+}
+
+// One camera's footage, read forward in step with the phone's clock; its features prepared
+// once per camera frame, as the daemon caches them.
+struct CameraFeed {
+  size_t camera = 0;
+  std::string what;
+  std::unique_ptr<cv::VideoCapture> capture;  // none for a still image
+  double fps = 2.0;
+  int64_t index = -1;  // of the frame `current` holds
+  std::shared_ptr<const CameraFrameFeatures> current;
+};
+
+int RunReplay(const ReplayArgs& a) {
+  const auto method = ParseLocateMethod(a.method);
+  if (!method) {
+    return Fail(kBadInput, "BAD_OPTION", "--method " + a.method + " is not available");
+  }
+  if (!(a.fps > 0 && a.fps <= 1000)) return Fail(kBadInput, "BAD_OPTION", "--fps must be > 0");
+  if (!(a.camera_start_s >= 0)) {
+    return Fail(kBadInput, "BAD_OPTION", "--camera-start must be >= 0 seconds");
+  }
+  SessionOptions options;
+  options.method = *method;
+  options.route.accessible = a.accessible;
+  std::string vocabulary_error;
+  options.locate.vocabulary = LoadVocabulary(a.vocabulary, vocabulary_error);
+  if (!vocabulary_error.empty()) {
+    return Fail(kBadInput, "BAD_OPTION", "--vocabulary: " + vocabulary_error);
+  }
+  const auto loaded = config::LoadBuildingFile(a.building);
+  if (!loaded.ok()) {
+    std::string message;
+    for (const auto& e : loaded.errors) message += (message.empty() ? "" : "; ") + e.ToString();
+    return Fail(kBadInput, "BAD_BUILDING", a.building + ": " + message);
+  }
+  const std::shared_ptr<const Building> b = loaded.building;
+  std::vector<config::Problem> problems;
+  const auto k = config::LoadIntrinsicsFile(a.phone_intrinsics, problems);
+  if (!k) {
+    return Fail(kBadInput, "BAD_INTRINSICS",
+                "--phone-intrinsics: " + (problems.empty() ? "" : problems[0].ToString()));
+  }
+  std::map<int64_t, SensorLine> sensors;
+  if (!a.sensors.empty()) {
+    if (const auto bad = ReadSensors(a.sensors, sensors)) {
+      return Fail(kBadInput, "BAD_SENSORS", "--sensors: " + *bad);
+    }
+  }
+  cv::VideoCapture phone;
+  if (const auto bad = media::OpenVideo(a.phone_video, phone)) {
+    return Fail(kBadInput, "BAD_VIDEO", "--phone-video: " + *bad);
+  }
+
+  // The cameras: the given videos, or each camera's own source.
+  std::vector<CameraFeed> feeds;
+  auto add_feed = [&](size_t cam, const std::string& source) -> std::optional<std::string> {
+    CameraFeed f;
+    f.camera = cam;
+    f.what = "camera " + b->cameras()[cam].id;
+    f.fps = b->cameras()[cam].fps;
+    if (media::IsStillImage(source)) {
+      const cv::Mat still = media::ReadStill(source);
+      if (still.empty()) return "cannot read its image";
+      if (auto bad = SizeMismatch(still, b->cameras()[cam].intrinsics, f.what + "'s frame")) {
+        return bad;
+      }
+      f.current = std::make_shared<const CameraFrameFeatures>(
+          PrepareCameraFrame(*b, cam, still, options.locate, {*method}));
+      f.index = 0;
+    } else {
+      f.capture = std::make_unique<cv::VideoCapture>();
+      if (auto bad = media::OpenSource(source, *f.capture)) return bad;
+      f.fps = media::VideoFps(*f.capture, f.fps);
+    }
+    feeds.push_back(std::move(f));
+    return std::nullopt;
+  };
+  for (const std::string& spec : a.camera_videos) {
+    const size_t eq = spec.find('=');
+    if (eq == std::string::npos) {
+      return Fail(kBadInput, "BAD_OPTION", "--camera-video must be CAM_ID=VIDEO: " + spec);
+    }
+    const auto cam = b->FindCamera(spec.substr(0, eq));
+    if (!cam) {
+      return Fail(kBadInput, "UNKNOWN_CAMERA",
+                  "--camera-video: no camera \"" + spec.substr(0, eq) + "\" in the building");
+    }
+    const std::string path = spec.substr(eq + 1);
+    if (auto bad = add_feed(*cam, "file:" + path)) {
+      return Fail(kBadInput, "BAD_VIDEO", "--camera-video " + spec + ": " + *bad);
+    }
+  }
+  if (a.camera_videos.empty()) {
+    for (size_t c = 0; c < b->cameras().size(); ++c) {
+      if (auto bad = add_feed(c, b->cameras()[c].source)) {
+        std::cerr << "camnav replay: camera " << b->cameras()[c].id << " ("
+                  << b->cameras()[c].source_redacted << "): " << *bad << "; going on without it\n";
+      }
+    }
+  }
+
+  Session session(b, std::make_shared<const RouteGraph>(*b), *k, options);
+  if (!a.to.empty()) {
+    if (const auto bad = session.SetDestination(a.to)) {
+      return Fail(kBadInput, "UNKNOWN_DESTINATION", "--to: " + *bad);
+    }
+  }
+  std::ofstream file;
+  if (!a.out.empty()) {
+    file.open(a.out);
+    if (!file) return Fail(kBadInput, "BAD_OPTION", "--out: cannot write " + a.out);
+  }
+  std::ostream& out = a.out.empty() ? std::cout : file;
+
+  std::map<std::string, int> states;
+  int fixes = 0;
+  std::optional<int64_t> arrived_at;
+  cv::Mat image;
+  for (int64_t i = 0; phone.read(image); ++i) {
+    if (i == 0) {
+      if (const auto bad = SizeMismatch(image, *k, "--phone-video's frames")) {
+        return Fail(kBadInput, "SIZE_MISMATCH", *bad);
+      }
+    }
+    PhoneFrame frame;
+    frame.image = image;
+    frame.t_s = static_cast<double>(i) / a.fps;
+    if (const auto it = sensors.find(i); it != sensors.end()) {
+      if (it->second.t) frame.t_s = *it->second.t;
+      frame.gravity_in_phone = it->second.gravity;
+    }
+    // Each camera's frame at the same moment.
+    FrameRefs cameras;
+    for (CameraFeed& f : feeds) {
+      if (f.capture) {
+        const auto want =
+            static_cast<int64_t>(std::floor((a.camera_start_s + frame.t_s) * f.fps + 1e-9));
+        cv::Mat cam_image;
+        bool read = false;
+        while (f.index < want && f.capture->read(cam_image)) {
+          ++f.index;
+          read = true;
+        }
+        if (read && f.index == want) {
+          if (!SizeMismatch(cam_image, b->cameras()[f.camera].intrinsics, f.what)) {
+            f.current = std::make_shared<const CameraFrameFeatures>(
+                PrepareCameraFrame(*b, f.camera, cam_image, options.locate, {*method}));
+          } else {
+            f.current.reset();
+          }
+        }
+      }
+      if (f.current) cameras.push_back(f.current.get());
+    }
+    const NavUpdate u = session.Process(frame, cameras);
+    out << config::NavUpdateJson(*b, u).dump() << "\n";
+    ++states[NavStateName(u.state)];
+    if (u.fix && u.fix->ok) ++fixes;
+    if (u.state == NavState::kArrived && !arrived_at) arrived_at = i;
+    if ((i + 1) % 50 == 0) std::cerr << "replay: " << i + 1 << " frames\n";
+  }
+  if (session.frames() == 0) {
+    return Fail(kBadInput, "BAD_VIDEO", "--phone-video: no frame could be read");
+  }
+  std::cerr << "replay: " << session.frames() << " frames, " << fixes << " fixes;";
+  for (const auto& [state, n] : states) std::cerr << " " << state << " " << n;
+  if (!a.to.empty()) {
+    std::cerr << (arrived_at ? "; arrived at frame " + std::to_string(*arrived_at)
+                             : std::string("; not arrived"));
+  }
+  std::cerr << "\n";
+  return out.good() ? kOk : Fail(kInternalError, "WRITE_FAILED", "cannot write the track");
+}
+
+}  // namespace
+
+void AddReplayCommand(CLI::App& app, CommandContext& context) {
+  auto a = std::make_shared<ReplayArgs>();
+  auto* cmd = app.add_subcommand("replay", "Run one navigation session offline, frame by frame");
+  cmd->add_option("--building", a->building, "Building file")->required();
+  cmd->add_option("--phone-video", a->phone_video,
+                  "The phone's video, or an image sequence such as walk/%05d.jpg")
+      ->required();
+  cmd->add_option("--phone-intrinsics", a->phone_intrinsics, "Its intrinsics (JSON)")->required();
+  cmd->add_option("--camera-video", a->camera_videos,
+                  "CAM_ID=VIDEO, a camera's footage over the same time (default: its source)");
+  cmd->add_option("--sensors", a->sensors,
+                  "JSON lines {frame, t, gravity} with each phone frame (camnav sim writes them)");
+  cmd->add_option("--to", a->to, "Destination: landmark id, area id or name");
+  cmd->add_flag("--accessible", a->accessible, "Step-free routes only");
+  cmd->add_option("--out", a->out, "Write the JSON lines here (default: stdout)");
+  cmd->add_option("--fps", a->fps, "The phone video's rate when --sensors gives no times")
+      ->capture_default_str();
+  cmd->add_option("--camera-start", a->camera_start_s,
+                  "Seconds into the camera videos at which the phone video starts")
+      ->capture_default_str();
+  cmd->add_option("--method", a->method, "anchor, isat or auto")->capture_default_str();
+  cmd->add_option("--vocabulary", a->vocabulary,
+                  "Vocabulary file for camera selection (default: the shipped one; none: off)");
+  cmd->callback([&context, a] { context.exit_code = RunReplay(*a); });
+}
+
+}  // namespace camnav::tools

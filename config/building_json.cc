@@ -2,6 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "config/json_reader.h"
+
 namespace camnav::config {
 namespace {
 
@@ -141,6 +143,14 @@ json SummaryJson(const BuildingSummary& s) {
           {"areas", s.areas},   {"landmarks", s.landmarks},
           {"links", s.links},   {"cameras", s.cameras},
           {"pois", s.pois},     {"destinations", s.destinations}};
+}
+
+std::optional<Intrinsics> IntrinsicsFromJson(const nlohmann::json& j, const std::string& path,
+                                             std::vector<Problem>& errors) {
+  JsonReader r;
+  auto k = ReadIntrinsics(r, j, path);
+  for (auto& e : r.errors()) errors.push_back(std::move(e));
+  return r.errors().empty() && errors.empty() ? k : std::nullopt;
 }
 
 }  // namespace camnav::config

@@ -14,6 +14,10 @@ nlohmann::json PublicBuildingJson(const Building& building);
 
 // The intrinsics object of building-format.md.
 nlohmann::json IntrinsicsJson(const Intrinsics& intrinsics);
+// The same object read back (e.g. from a WebSocket hello); problems appended to `errors`, at
+// JSON pointers below `path`.
+std::optional<Intrinsics> IntrinsicsFromJson(const nlohmann::json& j, const std::string& path,
+                                             std::vector<Problem>& errors);
 // {"rotation": [9 numbers, row-major], "translation": [3 numbers]}
 nlohmann::json RigidJson(const Rigid3d& transform);
 

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "config/building_json.h"
 #include "config/json_reader.h"
 #include "core/building/graph.h"
 #include "core/geometry/polygon.h"
@@ -598,10 +599,7 @@ std::optional<Intrinsics> LoadIntrinsicsFile(const std::string& path,
   if (!ReadTextFile(path, size_t{1} << 20, text, errors)) return std::nullopt;
   const auto parsed = ParseJson(text, size_t{1} << 20, 8, errors);
   if (!parsed) return std::nullopt;
-  JsonReader r;
-  auto k = ReadIntrinsics(r, *parsed, "");
-  for (auto& e : r.errors()) errors.push_back(std::move(e));
-  return errors.empty() ? k : std::nullopt;
+  return IntrinsicsFromJson(*parsed, "", errors);
 }
 
 LoadResult LoadBuildingFile(const std::string& path, LoadOptions options) {

@@ -30,6 +30,26 @@ json FixJson(const Building& b, const Fix& fix) {
             {"check", fix.stages.check_ms}}}};
 }
 
+json RouteJson(const Building& b, const Route& r) {
+  json out = {{"ok", true},
+              {"length_m", r.length_m},
+              {"landmarks", json::array()},
+              {"instructions", json::array()}};
+  for (size_t l : r.landmarks) {
+    const Landmark& m = b.landmarks()[l];
+    out["landmarks"].push_back({{"id", m.id},
+                                {"floor", b.floors()[m.floor].id},
+                                {"position", {m.position.x(), m.position.y()}}});
+  }
+  for (const Instruction& i : r.instructions) {
+    out["instructions"].push_back({{"action", i.action},
+                                   {"at", b.landmarks()[i.at_landmark].id},
+                                   {"distance_m", i.distance_m},
+                                   {"text", i.text}});
+  }
+  return out;
+}
+
 json FixErrorJson(const Fix& fix) { return {{"code", fix.failure}, {"message", fix.message}}; }
 
 namespace {

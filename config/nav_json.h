@@ -18,6 +18,10 @@ nlohmann::json FixJson(const Building& building, const Fix& fix);
 // {"code", "message"} of a failed fix.
 nlohmann::json FixErrorJson(const Fix& fix);
 
+// A route: ok, length_m, landmarks [{id, floor, position}], instructions [{action, at,
+// distance_m, text}] (camnav route --json, GET /api/v1/route).
+nlohmann::json RouteJson(const Building& building, const Route& route);
+
 // frame, t, state, floor, position, heading_deg, area, remaining_m, instruction, route, and
 // what camnav adds: position_sigma_m, since_fix_s, fix (the frame's localization outcome),
 // stages_ms. Unknown values are null.

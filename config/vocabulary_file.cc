@@ -63,4 +63,12 @@ bool SaveVocabularyFile(const Vocabulary& vocabulary, const std::string& path, s
   return true;
 }
 
+std::shared_ptr<const Vocabulary> LoadVocabularyOption(const std::string& path,
+                                                       std::string& error) {
+  if (path == "none") return nullptr;
+  if (!path.empty()) return LoadVocabularyFile(path, error);
+  std::string ignored;
+  return LoadVocabularyFile(DefaultVocabularyPath(), ignored);
+}
+
 }  // namespace camnav::config

@@ -9,16 +9,23 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <boost/asio/steady_timer.hpp>
+#include <boost/asio/thread_pool.hpp>
 #include <boost/beast/core/flat_buffer.hpp>
 #include <boost/beast/core/tcp_stream.hpp>
 #include <boost/beast/http.hpp>
 #include <nlohmann/json.hpp>
 
 #include "config/building_loader.h"
+#include "config/vocabulary_file.h"
+#include "core/route/route.h"
+#include "server/camera_ingest.h"
 #include "server/daemon_options.h"
 #include "server/http_router.h"
 #include "server/http_server.h"
 #include "server/log.h"
+#include "server/metrics.h"
+#include "server/session_registry.h"
+#include "server/ws_session.h"
 
 namespace {
 
@@ -72,6 +79,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--io-threads", options.io_threads, "threads for network I/O")
       ->capture_default_str();
+  app.add_option("--vision-threads", options.vision_threads,
+                 "threads for localization (phone frames and camera features)")
+      ->capture_default_str();
+  app.add_option("--vocabulary", options.vocabulary_path,
+                 "vocabulary file for camera selection (default: the shipped one; none: off)");
   app.add_flag("--healthcheck", healthcheck,
                "probe a running camnavd's /readyz at --listen and exit 0 when ready");
   try {
@@ -102,13 +114,29 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   }
 
+  camnav::server::WsOptions ws_options;
+  std::string vocabulary_error;
+  ws_options.session.locate.vocabulary =
+      camnav::config::LoadVocabularyOption(options.vocabulary_path, vocabulary_error);
+  if (!vocabulary_error.empty()) {
+    std::cerr << "camnavd: --vocabulary: " << vocabulary_error << "\n";
+    return kExitBadInput;
+  }
   auto state = std::make_shared<camnav::server::AppState>();
   state->building = loaded.building;
+  state->graph = std::make_shared<const camnav::RouteGraph>(*loaded.building);
   state->web_root = options.web_root;
+  state->metrics = std::make_shared<camnav::server::Metrics>();
+  state->sessions = std::make_shared<camnav::server::SessionRegistry>();
+  state->cameras = std::make_shared<camnav::server::CameraSet>(
+      loaded.building, camnav::server::IngestOptions{}, ws_options.session.locate,
+      std::vector<camnav::LocateMethod>{ws_options.session.method});
   const std::shared_ptr<const camnav::server::AppState> snapshot = state;
 
   asio::io_context io(options.io_threads);
-  camnav::server::HttpServer server(io, options, [snapshot] { return snapshot; });
+  asio::thread_pool vision(static_cast<size_t>(options.vision_threads));
+  camnav::server::HttpServer server(
+      io, options, [snapshot] { return snapshot; }, vision, ws_options);
   if (const auto error = server.Start()) {
     Log(LogLevel::kError, "cannot start", {{"error", *error}});
     std::cerr << "camnavd: " << *error << "\n";
@@ -142,9 +170,12 @@ int main(int argc, char** argv) {
     wait_for_drain();
   });
 
+  state->cameras->Start();
   std::vector<std::thread> threads;
   for (int i = 1; i < options.io_threads; ++i) threads.emplace_back([&io] { io.run(); });
   io.run();
   for (auto& t : threads) t.join();
+  state->cameras->Stop();
+  vision.join();
   return 0;
 }

@@ -34,6 +34,7 @@ std::optional<std::string> DaemonOptions::Check() const {
   if (building_path.empty()) return "--building is required";
   if (!ParseListen(listen)) return "--listen must be host:port, e.g. 127.0.0.1:8080";
   if (io_threads < 1 || io_threads > 64) return "io_threads must be in [1, 64]";
+  if (vision_threads < 1 || vision_threads > 64) return "vision_threads must be in [1, 64]";
   if (max_request_body_bytes < 1024) return "max_request_body_bytes must be >= 1024";
   if (request_timeout.count() < 1) return "request_timeout must be >= 1 s";
   return std::nullopt;

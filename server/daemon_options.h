@@ -13,6 +13,8 @@ struct DaemonOptions {
   std::string listen = "127.0.0.1:8080";  // host:port; port 0 picks a free one
   std::string web_root;                   // static files of the web client
   int io_threads = 2;
+  int vision_threads = 2;
+  std::string vocabulary_path;  // empty: the shipped vocabulary; "none": no camera selection
   size_t max_request_body_bytes = size_t{8} << 20;
   std::chrono::seconds request_timeout{30};
   std::chrono::seconds shutdown_grace{4};

@@ -9,6 +9,11 @@
 #include <nlohmann/json.hpp>
 
 #include "config/building_json.h"
+#include "config/nav_json.h"
+#include "core/route/route.h"
+#include "server/camera_ingest.h"
+#include "server/metrics.h"
+#include "server/session_registry.h"
 
 namespace camnav::server {
 namespace {
@@ -96,7 +101,156 @@ Response FloorImage(const Request& request, const AppState& state, std::string_v
   return FileResponse(request, image->path);
 }
 
+std::string Lower(std::string_view s) {
+  std::string out(s);
+  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
+
+json CamerasJson(const AppState& state) {
+  json out = json::array();
+  if (!state.cameras) return out;
+  const auto statuses = state.cameras->Status();
+  for (size_t c = 0; c < statuses.size(); ++c) {
+    const CameraStatus& st = statuses[c];
+    const Camera& cam = state.building->cameras()[c];
+    out.push_back({{"id", st.id},
+                   {"name", cam.name},
+                   {"floor", state.building->floors()[cam.floor].id},
+                   {"health", CameraHealthName(st.health)},
+                   {"fps", st.fps},
+                   {"configured_fps", cam.fps},
+                   {"last_frame_age_s", st.last_frame_age_s ? json(*st.last_frame_age_s) : json()},
+                   {"frames", st.frames},
+                   {"reconnects", st.reconnects},
+                   {"read_errors", st.read_errors},
+                   {"last_error", st.last_error}});
+  }
+  return out;
+}
+
+// Named landmarks whose id, name or area name contains `q` (case-insensitive), or that the
+// typo-tolerant search finds; all of them for an empty query.
+json DestinationsJson(const Building& b, const std::string& q) {
+  const std::string needle = Lower(q);
+  std::optional<size_t> found;
+  if (!q.empty()) found = FindDestination(b, q).landmark;
+  json out = json::array();
+  for (size_t i = 0; i < b.landmarks().size(); ++i) {
+    const Landmark& l = b.landmarks()[i];
+    if (l.name.empty()) continue;
+    const std::string area = l.area ? b.areas()[*l.area].name : "";
+    const bool match = needle.empty() || Lower(l.name).find(needle) != std::string::npos ||
+                       Lower(l.id).find(needle) != std::string::npos ||
+                       Lower(area).find(needle) != std::string::npos || found == i;
+    if (!match) continue;
+    out.push_back({{"id", l.id},
+                   {"name", l.name},
+                   {"kind", l.kind},
+                   {"floor", b.floors()[l.floor].id},
+                   {"position", {l.position.x(), l.position.y()}},
+                   {"area", l.area ? json(b.areas()[*l.area].id) : json()},
+                   {"area_name", l.area ? json(area) : json()}});
+  }
+  return out;
+}
+
+Response RouteResponse(const Request& request, const AppState& state) {
+  const Building& b = *state.building;
+  const auto from = QueryParam(request.target(), "from");
+  const auto to = QueryParam(request.target(), "to");
+  if (!from || !to || from->empty() || to->empty()) {
+    return ErrorResponse(request, http::status::bad_request, "BAD_QUERY",
+                         "route needs ?from=PLACE&to=PLACE");
+  }
+  size_t ends[2] = {0, 0};
+  const std::string* names[2] = {&*from, &*to};
+  for (int i = 0; i < 2; ++i) {
+    const Destination d = FindDestination(b, *names[i]);
+    if (!d.landmark) {
+      json body = {{"error",
+                    {{"code", "UNKNOWN_PLACE"},
+                     {"message", UnknownPlaceMessage(*names[i], d)},
+                     {"suggestions", d.suggestions}}}};
+      return JsonResponse(request, http::status::not_found, body);
+    }
+    ends[i] = *d.landmark;
+  }
+  RouteOptions options;
+  const auto accessible = QueryParam(request.target(), "accessible");
+  options.accessible = accessible && (*accessible == "1" || *accessible == "true");
+  const RouteGraph local(b);
+  const RouteGraph& graph = state.graph ? *state.graph : local;
+  const Route r = ShortestRoute(b, graph, ends[0], ends[1], options);
+  if (!r.ok) {
+    return ErrorResponse(request, http::status::unprocessable_entity, r.failure, r.message);
+  }
+  return JsonResponse(request, http::status::ok, config::RouteJson(b, r));
+}
+
+json SessionsJson(const AppState& state) {
+  json out = json::array();
+  if (!state.sessions) return out;
+  for (const SessionSummary& s : state.sessions->List()) {
+    const auto age = std::chrono::duration<double>(std::chrono::system_clock::now() - s.started);
+    out.push_back({{"id", s.id},
+                   {"state", s.state},
+                   {"area", s.area.empty() ? json() : json(s.area)},
+                   {"destination", s.destination.empty() ? json() : json(s.destination)},
+                   {"frames", s.frames},
+                   {"dropped", s.dropped},
+                   {"age_s", age.count()}});
+  }
+  return out;
+}
+
+int HexValue(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
+}
+
+std::optional<std::string> PercentDecode(std::string_view s) {
+  std::string out;
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (s[i] == '+') {
+      out += ' ';
+    } else if (s[i] == '%') {
+      if (i + 2 >= s.size()) return std::nullopt;
+      const int hi = HexValue(s[i + 1]), lo = HexValue(s[i + 2]);
+      if (hi < 0 || lo < 0) return std::nullopt;
+      const char c = static_cast<char>(hi * 16 + lo);
+      if (c == '\0') return std::nullopt;
+      out += c;
+      i += 2;
+    } else {
+      out += s[i];
+    }
+  }
+  return out;
+}
+
 }  // namespace
+
+std::optional<std::string> QueryParam(std::string_view target, std::string_view name) {
+  const size_t q = target.find('?');
+  if (q == std::string_view::npos) return std::nullopt;
+  std::string_view rest = target.substr(q + 1);
+  rest = rest.substr(0, rest.find('#'));
+  while (!rest.empty()) {
+    const size_t amp = rest.find('&');
+    const std::string_view pair = rest.substr(0, amp);
+    const size_t eq = pair.find('=');
+    const std::string_view key = pair.substr(0, eq);
+    if (key == name) {
+      return PercentDecode(eq == std::string_view::npos ? std::string_view() : pair.substr(eq + 1));
+    }
+    if (amp == std::string_view::npos) break;
+    rest = rest.substr(amp + 1);
+  }
+  return std::nullopt;
+}
 
 Response ErrorResponse(const Request& request, http::status status, const std::string& code,
                        const std::string& message) {
@@ -112,11 +266,28 @@ Response HandleRequest(const Request& request, const AppState& state) {
   if (path == "/livez") {
     return JsonResponse(request, http::status::ok, {{"status", "ok"}});
   }
+  if (state.metrics) state.metrics->http_requests.fetch_add(1, std::memory_order_relaxed);
   if (path == "/readyz") {
     const bool ready = state.building != nullptr;
-    return JsonResponse(
-        request, ready ? http::status::ok : http::status::service_unavailable,
-        {{"ready", ready}, {"building", ready ? state.building->id() : std::string()}});
+    json body = {{"ready", ready}, {"building", ready ? state.building->id() : std::string()}};
+    if (ready && state.cameras) {
+      int online = 0;
+      const auto statuses = state.cameras->Status();
+      for (const CameraStatus& c : statuses) online += c.health == CameraHealth::kOnline;
+      body["cameras"] = {{"total", statuses.size()}, {"online", online}};
+    }
+    return JsonResponse(request, ready ? http::status::ok : http::status::service_unavailable,
+                        body);
+  }
+  if (path == "/metrics" && read_only) {
+    Response res{http::status::ok, request.version()};
+    res.set(http::field::content_type, "text/plain; version=0.0.4; charset=utf-8");
+    res.keep_alive(request.keep_alive());
+    const Metrics none;
+    res.body() = (state.metrics ? *state.metrics : none)
+                     .Render(state.cameras ? state.cameras->Status() : std::vector<CameraStatus>{});
+    res.prepare_payload();
+    return res;
   }
   if (path.rfind("/api/", 0) == 0) {
     if (!read_only) {
@@ -130,6 +301,22 @@ Response HandleRequest(const Request& request, const AppState& state) {
     }
     if (path == "/api/v1/building") {
       return JsonResponse(request, http::status::ok, config::PublicBuildingJson(*state.building));
+    }
+    if (path == "/api/v1/cameras") {
+      return JsonResponse(request, http::status::ok, {{"cameras", CamerasJson(state)}});
+    }
+    if (path == "/api/v1/destinations") {
+      const auto q = QueryParam(target, "q");
+      if (target.find("q=") != std::string_view::npos && !q) {
+        return ErrorResponse(request, http::status::bad_request, "BAD_QUERY",
+                             "q is not validly percent-encoded");
+      }
+      return JsonResponse(request, http::status::ok,
+                          {{"destinations", DestinationsJson(*state.building, q.value_or(""))}});
+    }
+    if (path == "/api/v1/route") return RouteResponse(request, state);
+    if (path == "/api/v1/sessions") {
+      return JsonResponse(request, http::status::ok, {{"sessions", SessionsJson(state)}});
     }
     constexpr std::string_view kFloors = "/api/v1/floors/";
     constexpr std::string_view kImage = "/image";

@@ -4,24 +4,43 @@
 
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include <boost/beast/http/message.hpp>
 #include <boost/beast/http/string_body.hpp>
 
 #include "core/building/building.h"
 
+namespace camnav {
+class RouteGraph;
+}
+
 namespace camnav::server {
 
 using Request = boost::beast::http::request<boost::beast::http::string_body>;
 using Response = boost::beast::http::response<boost::beast::http::string_body>;
 
-// What a request may read; replaced as a whole (never mutated) when the building changes.
+class CameraSet;
+class SessionRegistry;
+struct Metrics;
+
+// What a request may read; replaced as a whole (never mutated) when the building changes. The
+// camera set, registry and metrics are themselves thread-safe; any of them may be null (tests).
 struct AppState {
   std::shared_ptr<const Building> building;
+  std::shared_ptr<const camnav::RouteGraph> graph;  // the building's
+  std::shared_ptr<CameraSet> cameras;
+  std::shared_ptr<SessionRegistry> sessions;
+  std::shared_ptr<Metrics> metrics;
   std::string web_root;
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
 };
+
+// The value of query parameter `name` in a request target, percent-decoded; empty optional
+// when absent or badly encoded.
+std::optional<std::string> QueryParam(std::string_view target, std::string_view name);
 
 Response HandleRequest(const Request& request, const AppState& state);
 

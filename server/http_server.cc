@@ -8,10 +8,12 @@
 #include <boost/asio/strand.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/websocket/rfc6455.hpp>
 #include <nlohmann/json.hpp>
 
 #include "server/http_router.h"
 #include "server/log.h"
+#include "server/ws_session.h"
 
 namespace camnav::server {
 namespace {
@@ -26,10 +28,13 @@ using tcp = asio::ip::tcp;
 class Connection;
 
 struct HttpServer::Impl : std::enable_shared_from_this<HttpServer::Impl> {
-  Impl(asio::io_context& io_context, DaemonOptions opts, StateProvider provider)
+  Impl(asio::io_context& io_context, DaemonOptions opts, StateProvider provider,
+       asio::thread_pool& vision_pool, const WsOptions& ws)
       : io(io_context),
         options(std::move(opts)),
         state(std::move(provider)),
+        vision(vision_pool),
+        ws_options(ws),
         acceptor(asio::make_strand(io_context)) {}
 
   void Accept();
@@ -37,18 +42,20 @@ struct HttpServer::Impl : std::enable_shared_from_this<HttpServer::Impl> {
   asio::io_context& io;
   DaemonOptions options;
   StateProvider state;
+  asio::thread_pool& vision;
+  WsOptions ws_options;
   tcp::acceptor acceptor;
   std::atomic<bool> stopping{false};
   mutable std::mutex mutex;
-  // Open connections, guarded by mutex; each removes itself in its destructor.
-  std::map<Connection*, std::weak_ptr<Connection>> connections;
+  // Open connections and WebSocket sessions, guarded by mutex; each removes itself when it ends.
+  std::map<const void*, std::weak_ptr<Closable>> connections;
 };
 
-class Connection : public std::enable_shared_from_this<Connection> {
+class Connection : public Closable, public std::enable_shared_from_this<Connection> {
  public:
   Connection(tcp::socket socket, std::shared_ptr<HttpServer::Impl> server)
       : stream_(std::move(socket)), server_(std::move(server)) {}
-  ~Connection() {
+  ~Connection() override {
     const std::lock_guard lock(server_->mutex);
     server_->connections.erase(this);
   }
@@ -62,7 +69,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   }
 
   // Closes the connection once the request in progress (if any) is answered.
-  void Shutdown() {
+  void Shutdown() override {
     asio::post(stream_.get_executor(), [self = shared_from_this()] {
       self->closing_ = true;
       if (!self->busy_) self->Close();
@@ -97,6 +104,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
       response.keep_alive(false);
     } else if (ec) {
       return Close();
+    } else if (beast::websocket::is_upgrade(parser_->get())) {
+      return Upgrade();
     } else {
       request = parser_->release();
       const auto state = server_->state();
@@ -119,6 +128,38 @@ class Connection : public std::enable_shared_from_this<Connection> {
           if (wec || !res->keep_alive()) return self->Close();
           self->Read();
         });
+  }
+
+  // Hands the connection to a WebSocket session (only /api/v1/ws speaks WebSocket).
+  void Upgrade() {
+    Request request = parser_->release();
+    const std::string_view target = request.target();
+    if (target.substr(0, target.find('?')) != "/api/v1/ws") {
+      auto res = std::make_shared<Response>(ErrorResponse(
+          request, http::status::not_found, "NOT_FOUND", "WebSocket is served at /api/v1/ws"));
+      res->keep_alive(false);
+      busy_ = true;
+      return http::async_write(stream_, *res, [self = shared_from_this(), res](auto, size_t) {
+        self->busy_ = false;
+        self->Close();
+      });
+    }
+    const auto state = server_->state();
+    if (server_->stopping || state->building == nullptr) {
+      return Close();
+    }
+    std::weak_ptr<HttpServer::Impl> weak_server = server_;
+    auto key = std::make_shared<const void*>(nullptr);
+    auto session = StartWebSocketSession(std::move(stream_), std::move(request), state,
+                                         server_->vision, server_->ws_options, [weak_server, key] {
+                                           if (auto s = weak_server.lock()) {
+                                             const std::lock_guard lock(s->mutex);
+                                             s->connections.erase(*key);
+                                           }
+                                         });
+    *key = session.get();
+    const std::lock_guard lock(server_->mutex);
+    server_->connections[session.get()] = session;
   }
 
   void Close() {
@@ -148,8 +189,9 @@ void HttpServer::Impl::Accept() {
                         });
 }
 
-HttpServer::HttpServer(asio::io_context& io, DaemonOptions options, StateProvider state)
-    : impl_(std::make_shared<Impl>(io, std::move(options), std::move(state))) {}
+HttpServer::HttpServer(asio::io_context& io, DaemonOptions options, StateProvider state,
+                       asio::thread_pool& vision, const WsOptions& ws_options)
+    : impl_(std::make_shared<Impl>(io, std::move(options), std::move(state), vision, ws_options)) {}
 
 HttpServer::~HttpServer() { Stop(); }
 
@@ -187,7 +229,7 @@ void HttpServer::Stop() {
     beast::error_code ignored;
     impl->acceptor.close(ignored);
   });
-  std::vector<std::shared_ptr<Connection>> open;
+  std::vector<std::shared_ptr<Closable>> open;
   {
     const std::lock_guard lock(impl_->mutex);
     for (auto& [ptr, weak] : impl_->connections) {

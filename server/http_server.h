@@ -12,17 +12,21 @@
 
 namespace boost::asio {
 class io_context;
-}
+class thread_pool;
+}  // namespace boost::asio
 
 namespace camnav::server {
 
 struct AppState;
+struct WsOptions;
 
 class HttpServer {
  public:
   using StateProvider = std::function<std::shared_ptr<const AppState>()>;
 
-  HttpServer(boost::asio::io_context& io, DaemonOptions options, StateProvider state);
+  // WebSocket sessions run their vision work on `vision`.
+  HttpServer(boost::asio::io_context& io, DaemonOptions options, StateProvider state,
+             boost::asio::thread_pool& vision, const WsOptions& ws_options);
   ~HttpServer();
   HttpServer(const HttpServer&) = delete;
   HttpServer& operator=(const HttpServer&) = delete;

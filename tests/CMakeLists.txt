@@ -98,3 +98,8 @@ add_test(NAME camnav_replay
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/replay_test.py
                  $<TARGET_FILE:camnav> ${PROJECT_SOURCE_DIR})
 set_tests_properties(camnav_replay PROPERTIES LABELS integration TIMEOUT 900)
+
+add_test(NAME camnavd_websocket
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/ws_session_test.py
+                 $<TARGET_FILE:camnav> $<TARGET_FILE:camnavd> ${PROJECT_SOURCE_DIR})
+set_tests_properties(camnavd_websocket PROPERTIES LABELS integration TIMEOUT 900)

@@ -19,6 +19,7 @@
 
 #include "config/building_loader.h"
 #include "config/scenario.h"
+#include "config/vocabulary_file.h"
 #include "tools/commands.h"
 #include "tools/locate_pipeline.h"
 
@@ -182,7 +183,7 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
   options.max_cameras = args.max_cameras;
   options.poi_tilts_deg = args.poi_tilts;
   std::string vocabulary_error;
-  options.vocabulary = LoadVocabulary(args.vocabulary, vocabulary_error);
+  options.vocabulary = config::LoadVocabularyOption(args.vocabulary, vocabulary_error);
   if (!vocabulary_error.empty()) {
     std::cerr << "camnav eval: --vocabulary: " << vocabulary_error << "\n";
     return kBadInput;

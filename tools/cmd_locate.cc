@@ -9,6 +9,7 @@
 
 #include "config/building_loader.h"
 #include "config/nav_json.h"
+#include "config/vocabulary_file.h"
 #include "media/camera_source.h"
 #include "tools/commands.h"
 #include "tools/image_checks.h"
@@ -50,7 +51,7 @@ int RunLocate(const LocateArgs& a) {
   }
   LocateOptions options;
   std::string vocabulary_error;
-  options.vocabulary = LoadVocabulary(a.vocabulary, vocabulary_error);
+  options.vocabulary = config::LoadVocabularyOption(a.vocabulary, vocabulary_error);
   if (!vocabulary_error.empty()) {
     return Fail(a.json, kBadInput, "BAD_OPTION", "--vocabulary: " + vocabulary_error);
   }

@@ -13,6 +13,7 @@
 
 #include "config/building_loader.h"
 #include "config/nav_json.h"
+#include "config/vocabulary_file.h"
 #include "core/nav/session.h"
 #include "media/camera_source.h"
 #include "tools/commands.h"
@@ -106,7 +107,7 @@ int RunReplay(const ReplayArgs& a) {
   options.method = *method;
   options.route.accessible = a.accessible;
   std::string vocabulary_error;
-  options.locate.vocabulary = LoadVocabulary(a.vocabulary, vocabulary_error);
+  options.locate.vocabulary = config::LoadVocabularyOption(a.vocabulary, vocabulary_error);
   if (!vocabulary_error.empty()) {
     return Fail(kBadInput, "BAD_OPTION", "--vocabulary: " + vocabulary_error);
   }

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "config/building_loader.h"
+#include "config/nav_json.h"
 #include "core/route/route.h"
 #include "tools/commands.h"
 
@@ -31,12 +32,9 @@ int RunRoute(const RouteArgs& a) {
   for (int i = 0; i < 2; ++i) {
     const Destination d = FindDestination(b, *names[i]);
     if (!d.landmark) {
-      std::string list;
-      for (const auto& s : d.suggestions) list += (list.empty() ? "" : ", ") + ("\"" + s + "\"");
-      return ReportFailure("route", a.json, kBadInput, "UNKNOWN_DESTINATION",
-                           std::string(i == 0 ? "--from" : "--to") + ": nothing is called \"" +
-                               *names[i] + "\"" +
-                               (list.empty() ? "" : "; did you mean " + list + "?"));
+      return ReportFailure(
+          "route", a.json, kBadInput, "UNKNOWN_DESTINATION",
+          std::string(i == 0 ? "--from" : "--to") + ": " + UnknownPlaceMessage(*names[i], d));
     }
     ends[i] = *d.landmark;
   }
@@ -45,22 +43,7 @@ int RunRoute(const RouteArgs& a) {
   const Route r = ShortestRoute(b, RouteGraph(b), ends[0], ends[1], options);
   if (!r.ok) return ReportFailure("route", a.json, kCannotDo, r.failure, r.message);
   if (a.json) {
-    json out = {{"ok", true},
-                {"length_m", r.length_m},
-                {"landmarks", json::array()},
-                {"instructions", json::array()}};
-    for (size_t l : r.landmarks) {
-      const Landmark& m = b.landmarks()[l];
-      out["landmarks"].push_back({{"id", m.id},
-                                  {"floor", b.floors()[m.floor].id},
-                                  {"position", {m.position.x(), m.position.y()}}});
-    }
-    for (const Instruction& i : r.instructions) {
-      out["instructions"].push_back({{"action", i.action},
-                                     {"at", b.landmarks()[i.at_landmark].id},
-                                     {"distance_m", i.distance_m},
-                                     {"text", i.text}});
-    }
+    const json out = config::RouteJson(b, r);
     std::cout << out.dump() << "\n";
   } else {
     std::cout << static_cast<long>(std::lround(r.length_m)) << " m:\n";

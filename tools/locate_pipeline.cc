@@ -15,13 +15,6 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
-std::shared_ptr<const Vocabulary> LoadVocabulary(const std::string& path, std::string& error) {
-  if (path == "none") return nullptr;
-  if (!path.empty()) return config::LoadVocabularyFile(path, error);
-  std::string ignored;
-  return config::LoadVocabularyFile(config::DefaultVocabularyPath(), ignored);
-}
-
 std::vector<CameraFrameFeatures> PrepareFrames(const Building& building,
                                                const std::map<size_t, cv::Mat>& camera_frames,
                                                const LocateOptions& options,

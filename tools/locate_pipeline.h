@@ -24,11 +24,6 @@ struct LocateReport {
   std::vector<size_t> camera_ranking;
 };
 
-// The vocabulary for camera selection: `path`, or the one shipped with camnav when empty, or none
-// for "none". Empty with `error` set when a given file cannot be read; a missing default only
-// turns selection off.
-std::shared_ptr<const Vocabulary> LoadVocabulary(const std::string& path, std::string& error);
-
 // What the cameras' current frames offer `methods` (what the daemon caches once per frame).
 std::vector<CameraFrameFeatures> PrepareFrames(const Building& building,
                                                const std::map<size_t, cv::Mat>& camera_frames,

@@ -38,17 +38,7 @@ Session::Session(std::shared_ptr<const Building> building, std::shared_ptr<const
 
 std::optional<std::string> Session::SetDestination(std::string_view query) {
   const Destination d = FindDestination(*building_, query);
-  if (!d.landmark) {
-    std::string message = "no destination \"" + std::string(query) + "\"";
-    if (!d.suggestions.empty()) {
-      message += "; did you mean";
-      for (size_t i = 0; i < d.suggestions.size(); ++i) {
-        message += (i ? ", \"" : " \"") + d.suggestions[i] + "\"";
-      }
-      message += "?";
-    }
-    return message;
-  }
+  if (!d.landmark) return UnknownPlaceMessage(query, d);
   destination_ = d.landmark;
   guide_ =
       std::make_unique<Guide>(*building_, *graph_, *d.landmark, options_.route, options_.guidance);

@@ -192,6 +192,14 @@ Route RouteFromPosition(const Building& b, const RouteGraph& g, size_t floor,
   return best;
 }
 
+std::string UnknownPlaceMessage(std::string_view query, const Destination& found) {
+  std::string message = "nothing is called \"" + std::string(query) + "\"";
+  for (size_t i = 0; i < found.suggestions.size(); ++i) {
+    message += (i ? ", \"" : "; did you mean \"") + found.suggestions[i] + "\"";
+  }
+  return found.suggestions.empty() ? message : message + "?";
+}
+
 size_t EditDistance(std::string_view a_in, std::string_view b_in) {
   const std::string a = Lower(a_in), b = Lower(b_in);
   std::vector<std::vector<size_t>> d(a.size() + 1, std::vector<size_t>(b.size() + 1));

@@ -75,6 +75,8 @@ struct Destination {
   std::vector<std::string> suggestions;  // when empty: the closest names, best first
 };
 Destination FindDestination(const Building& building, std::string_view query);
+// `nothing is called "QUERY"; did you mean "A", "B"?` for a query FindDestination did not find.
+std::string UnknownPlaceMessage(std::string_view query, const Destination& found);
 
 // Edit distance with transpositions (optimal string alignment), case-insensitive.
 size_t EditDistance(std::string_view a, std::string_view b);

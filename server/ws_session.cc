@@ -1,0 +1,413 @@
+#include "server/ws_session.h"
+
+#include <deque>
+#include <optional>
+#include <string>
+
+#include <boost/asio/dispatch.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/beast/core/buffers_to_string.hpp>
+#include <boost/beast/core/flat_buffer.hpp>
+#include <boost/beast/websocket.hpp>
+#include <nlohmann/json.hpp>
+
+#include "config/building_json.h"
+#include "config/nav_json.h"
+#include "media/camera_source.h"
+#include "server/camera_ingest.h"
+#include "server/log.h"
+#include "server/metrics.h"
+#include "server/session_registry.h"
+
+namespace camnav::server {
+namespace {
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace websocket = beast::websocket;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+// At most `rate` events per second, in bursts of up to `rate` (a token bucket).
+class RateLimit {
+ public:
+  explicit RateLimit(double rate) : rate_(rate), tokens_(rate) {}
+  bool Allow() {
+    const auto now = Clock::now();
+    tokens_ = std::min(rate_, tokens_ + rate_ * std::chrono::duration<double>(now - last_).count());
+    last_ = now;
+    if (tokens_ < 1.0) return false;
+    tokens_ -= 1.0;
+    return true;
+  }
+
+ private:
+  double rate_;
+  double tokens_;
+  Clock::time_point last_ = Clock::now();
+};
+
+// One phone frame as received, before decoding.
+struct FrameMessage {
+  std::string jpeg;
+  double t_s = 0.0;
+  std::optional<Eigen::Vector3d> gravity;
+  Clock::time_point received;
+};
+
+class WsSession : public Closable, public std::enable_shared_from_this<WsSession> {
+ public:
+  WsSession(beast::tcp_stream stream, std::shared_ptr<const AppState> state,
+            asio::thread_pool& vision, const WsOptions& options, std::function<void()> on_end)
+      : ws_(std::move(stream)),
+        state_(std::move(state)),
+        vision_(vision),
+        options_(options),
+        on_end_(std::move(on_end)),
+        frame_rate_(options.max_frames_per_s),
+        text_rate_(options.max_texts_per_s) {
+    summary_.id = NewSessionId();
+  }
+
+  ~WsSession() override {
+    if (state_->sessions && started_) state_->sessions->Remove(summary_.id);
+    if (state_->metrics && started_) state_->metrics->sessions_active.fetch_sub(1);
+    if (on_end_) on_end_();
+  }
+
+  void Start(Request upgrade) {
+    ws_.set_option(
+        websocket::stream_base::timeout{options_.handshake_timeout, options_.idle_timeout, true});
+    ws_.read_message_max(options_.max_message_bytes);
+    ws_.set_option(websocket::stream_base::decorator(
+        [](websocket::response_type& res) { res.set(beast::http::field::server, "camnavd"); }));
+    auto request = std::make_shared<Request>(std::move(upgrade));
+    ws_.async_accept(*request, [self = shared_from_this(), request](beast::error_code ec) {
+      if (ec) return;  // the handshake failed: nothing to close
+      self->Read();
+    });
+  }
+
+  void Shutdown() override {
+    asio::post(ws_.get_executor(), [self = shared_from_this()] {
+      self->closing_ = true;
+      if (!self->busy_) self->Close(websocket::close_code::going_away, "the server is stopping");
+    });
+  }
+
+ private:
+  void Read() {
+    ws_.async_read(buffer_,
+                   [self = shared_from_this()](beast::error_code ec, size_t) { self->OnRead(ec); });
+  }
+
+  void OnRead(beast::error_code ec) {
+    if (ec) return;  // closed, timed out, too big (Beast answered 1009), or a protocol error
+    const std::string data = beast::buffers_to_string(buffer_.data());
+    buffer_.consume(buffer_.size());
+    if (ws_.got_text()) {
+      OnText(data);
+    } else {
+      OnBinary(data);
+    }
+    if (!closed_) Read();
+  }
+
+  void OnText(const std::string& text) {
+    if (!text_rate_.Allow()) {
+      return Error("RATE_LIMITED", "more than " + std::to_string(options_.max_texts_per_s) +
+                                       " text messages per second");
+    }
+    const json j = json::parse(text, nullptr, false);
+    if (j.is_discarded()) return Error("BAD_JSON", "the message is not JSON");
+    if (!j.is_object() || !j.contains("type") || !j["type"].is_string()) {
+      return Error("BAD_MESSAGE", "a message must be an object with a string \"type\"");
+    }
+    const std::string type = j["type"];
+    if (type == "hello") return OnHello(j);
+    if (type == "to") {
+      if (!session_) return Error("NOT_STARTED", "send hello first");
+      if (!j.contains("to") || !j["to"].is_string()) {
+        return Error("BAD_MESSAGE", "\"to\" must be a string");
+      }
+      return SetDestination(j["to"]);
+    }
+    Error("UNKNOWN_TYPE", "unknown message type \"" + type + "\" (hello, to)");
+  }
+
+  void OnHello(const json& j) {
+    if (session_) return Error("ALREADY_STARTED", "this session has already said hello");
+    const Building& b = *state_->building;
+    if (j.contains("building") && (!j["building"].is_string() || j["building"] != b.id())) {
+      return Error("WRONG_BUILDING",
+                   "this server serves building \"" + b.id() + "\", not " + j["building"].dump());
+    }
+    if (!j.contains("intrinsics")) {
+      return Error("BAD_INTRINSICS", "hello needs the phone camera's \"intrinsics\"");
+    }
+    std::vector<config::Problem> problems;
+    const auto k = config::IntrinsicsFromJson(j["intrinsics"], "/intrinsics", problems);
+    if (!k) {
+      return Error("BAD_INTRINSICS", problems.empty() ? "invalid" : problems[0].ToString());
+    }
+    if (j.contains("to") && !j["to"].is_null() && !j["to"].is_string()) {
+      return Error("BAD_MESSAGE", "\"to\" must be a string");
+    }
+    const auto graph = state_->graph ? state_->graph : std::make_shared<const RouteGraph>(b);
+    session_ = std::make_shared<Session>(state_->building, graph, *k, options_.session);
+    intrinsics_ = *k;
+    started_ = true;
+    if (state_->metrics) {
+      state_->metrics->sessions_active.fetch_add(1);
+      state_->metrics->sessions_total.fetch_add(1);
+    }
+    Send({{"type", "welcome"}, {"session", summary_.id}, {"building", b.id()}});
+    Log(LogLevel::kInfo, "session started", {{"session", summary_.id}});
+    if (j.contains("to") && j["to"].is_string()) SetDestination(j["to"]);
+    PublishSummary();
+  }
+
+  void SetDestination(const std::string& query) {
+    const Destination d = FindDestination(*state_->building, query);
+    if (!d.landmark) return Error("UNKNOWN_DESTINATION", UnknownPlaceMessage(query, d));
+    pending_to_ = query;  // applied by the next frame's job, which owns the session
+    summary_.destination = state_->building->landmarks()[*d.landmark].id;
+    consecutive_errors_ = 0;
+  }
+
+  void OnBinary(const std::string& data) {
+    if (!session_) return Error("NOT_STARTED", "send hello before frames");
+    if (state_->metrics) state_->metrics->frames_received.fetch_add(1);
+    if (data.size() < 4) return Error("BAD_FRAME", "a frame starts with a 4-byte header length");
+    const auto byte = [&](size_t i) {
+      return static_cast<uint32_t>(static_cast<uint8_t>(data[i]));
+    };
+    const uint32_t n = (byte(0) << 24) | (byte(1) << 16) | (byte(2) << 8) | byte(3);
+    if (n > data.size() - 4) {
+      return Error("BAD_FRAME", "the header length " + std::to_string(n) + " exceeds the message");
+    }
+    const json header = json::parse(data.begin() + 4, data.begin() + 4 + n, nullptr, false);
+    if (header.is_discarded() || !header.is_object()) {
+      return Error("BAD_FRAME", "the frame header is not a JSON object");
+    }
+    FrameMessage frame;
+    frame.received = Clock::now();
+    if (header.contains("t")) {
+      if (!header["t"].is_number()) return Error("BAD_FRAME", "\"t\" must be milliseconds");
+      frame.t_s = header["t"].get<double>() / 1000.0;
+      if (!std::isfinite(frame.t_s)) return Error("BAD_FRAME", "\"t\" must be finite");
+    } else {
+      frame.t_s = std::chrono::duration<double>(frame.received - started_at_).count();
+    }
+    if (header.contains("gravity") && !header["gravity"].is_null()) {
+      const json& g = header["gravity"];
+      if (!g.is_array() || g.size() != 3 || !g[0].is_number() || !g[1].is_number() ||
+          !g[2].is_number()) {
+        return Error("BAD_GRAVITY", "\"gravity\" must be three numbers (m/s^2)");
+      }
+      frame.gravity = Eigen::Vector3d(g[0].get<double>(), g[1].get<double>(), g[2].get<double>());
+      if (const auto bad = CheckGravity(frame.gravity)) return Error("BAD_GRAVITY", *bad);
+    }
+    frame.jpeg = data.substr(4 + n);
+    const auto size = media::JpegSize(frame.jpeg);
+    if (!size) return Error("BAD_JPEG", "the frame's image is not a JPEG");
+    if (size->first != intrinsics_.width || size->second != intrinsics_.height) {
+      return Error("SIZE_MISMATCH", "the JPEG is " + std::to_string(size->first) + "x" +
+                                        std::to_string(size->second) + ", the intrinsics say " +
+                                        std::to_string(intrinsics_.width) + "x" +
+                                        std::to_string(intrinsics_.height));
+    }
+    if (!frame_rate_.Allow()) {
+      ++dropped_;
+      if (state_->metrics) state_->metrics->frames_dropped.fetch_add(1);
+      if (Clock::now() - last_rate_error_ > std::chrono::seconds(1)) {
+        last_rate_error_ = Clock::now();
+        Error("RATE_LIMITED", "more than " + std::to_string(options_.max_frames_per_s) +
+                                  " frames per second: frames dropped");
+      }
+      return;
+    }
+    consecutive_errors_ = 0;
+    if (busy_) {
+      if (waiting_) {
+        ++dropped_;
+        if (state_->metrics) state_->metrics->frames_dropped.fetch_add(1);
+      }
+      waiting_ = std::move(frame);
+      return;
+    }
+    Process(std::move(frame));
+  }
+
+  // Decodes and processes one frame on the vision pool; the update comes back to the strand.
+  void Process(FrameMessage frame) {
+    busy_ = true;
+    auto to = std::move(pending_to_);
+    pending_to_.reset();
+    asio::post(vision_, [self = shared_from_this(), frame = std::move(frame), to]() mutable {
+      json out;
+      std::string code, message;
+      cv::Mat image;
+      if (const auto bad = media::DecodeJpeg(frame.jpeg, image, self->options_.max_jpeg_pixels)) {
+        code = "BAD_JPEG";
+        message = *bad;
+      } else {
+        if (to) self->session_->SetDestination(*to);  // checked on the strand already
+        std::vector<std::shared_ptr<const CameraFrameFeatures>> cameras;
+        if (self->state_->cameras) cameras = self->state_->cameras->Prepared();
+        FrameRefs refs;
+        for (const auto& c : cameras) refs.push_back(c.get());
+        const NavUpdate u =
+            self->session_->Process(PhoneFrame{frame.t_s, image, frame.gravity}, refs);
+        out = config::NavUpdateJson(*self->state_->building, u);
+        if (self->state_->metrics) {
+          self->state_->metrics->locate_latency.Observe(u.features_ms + u.locate_ms);
+        }
+      }
+      asio::post(self->ws_.get_executor(),
+                 [self, out = std::move(out), code, message, received = frame.received]() mutable {
+                   self->OnProcessed(std::move(out), code, message, received);
+                 });
+    });
+  }
+
+  void OnProcessed(json update, const std::string& code, const std::string& message,
+                   Clock::time_point received) {
+    busy_ = false;
+    if (!code.empty()) {
+      Error(code, message);
+    } else {
+      update["type"] = "update";
+      update["dropped"] = dropped_;
+      dropped_total_ += dropped_;
+      dropped_ = 0;
+      const double latency = MsSince(received);
+      update["latency_ms"] = latency;
+      if (state_->metrics) {
+        state_->metrics->frames_processed.fetch_add(1);
+        state_->metrics->update_latency.Observe(latency);
+      }
+      summary_.state = update["state"];
+      summary_.area = update["area"].is_string() ? update["area"].get<std::string>() : "";
+      ++summary_.frames;
+      Send(update);
+      PublishSummary();
+    }
+    if (closing_) return Close(websocket::close_code::going_away, "the server is stopping");
+    if (waiting_ && !closed_) {
+      FrameMessage next = std::move(*waiting_);
+      waiting_.reset();
+      Process(std::move(next));
+    }
+  }
+
+  void PublishSummary() {
+    summary_.dropped = dropped_total_ + dropped_;
+    if (state_->sessions) state_->sessions->Put(summary_);
+  }
+
+  void Error(const std::string& code, const std::string& message) {
+    if (state_->metrics) state_->metrics->client_errors.fetch_add(1);
+    Send({{"type", "error"}, {"code", code}, {"message", message}});
+    if (++consecutive_errors_ > options_.max_consecutive_errors) {
+      Close(websocket::close_code::policy_error, "too many bad messages");
+    }
+  }
+
+  void Send(const json& message) {
+    if (closed_) return;
+    outbox_.push_back(message.dump());
+    if (!writing_) WriteNext();
+  }
+
+  void WriteNext() {
+    if (outbox_.empty() || closed_) {
+      writing_ = false;
+      if (close_after_write_) DoClose();
+      return;
+    }
+    writing_ = true;
+    ws_.text(true);
+    ws_.async_write(asio::buffer(outbox_.front()),
+                    [self = shared_from_this()](beast::error_code ec, size_t) {
+                      self->outbox_.pop_front();
+                      if (ec) {
+                        self->closed_ = true;
+                        self->writing_ = false;
+                        return;
+                      }
+                      self->WriteNext();
+                    });
+  }
+
+  // Closes after the messages already queued are written.
+  void Close(websocket::close_code code, const std::string& reason) {
+    if (closed_ || close_after_write_) return;
+    close_reason_ = websocket::close_reason(code, reason);
+    close_after_write_ = true;
+    if (!writing_) DoClose();
+  }
+
+  void DoClose() {
+    if (closed_) return;
+    closed_ = true;
+    ws_.async_close(close_reason_, [self = shared_from_this()](beast::error_code) {});
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  beast::flat_buffer buffer_;
+  std::shared_ptr<const AppState> state_;
+  asio::thread_pool& vision_;
+  WsOptions options_;
+  std::function<void()> on_end_;
+  RateLimit frame_rate_;
+  RateLimit text_rate_;
+  Clock::time_point started_at_ = Clock::now();
+  Clock::time_point last_rate_error_{};
+
+  std::shared_ptr<Session> session_;  // used by one vision job at a time
+  Intrinsics intrinsics_;
+  SessionSummary summary_;
+  bool started_ = false;
+  std::optional<std::string> pending_to_;
+  std::optional<FrameMessage> waiting_;
+  bool busy_ = false;
+  int64_t dropped_ = 0;  // since the last update
+  int64_t dropped_total_ = 0;
+  int consecutive_errors_ = 0;
+
+  std::deque<std::string> outbox_;
+  bool writing_ = false;
+  bool closing_ = false;
+  bool close_after_write_ = false;
+  bool closed_ = false;
+  websocket::close_reason close_reason_;
+};
+
+}  // namespace
+
+std::optional<std::string> WsOptions::Check() const {
+  if (max_message_bytes < 1024) return "max_message_bytes must be >= 1024";
+  if (max_jpeg_pixels <= 0) return "max_jpeg_pixels must be > 0";
+  if (!(max_frames_per_s > 0) || !(max_texts_per_s > 0)) return "rates must be > 0";
+  if (max_consecutive_errors < 1) return "max_consecutive_errors must be >= 1";
+  if (idle_timeout.count() <= 0 || handshake_timeout.count() <= 0) return "timeouts must be > 0";
+  return session.Check();
+}
+
+std::shared_ptr<Closable> StartWebSocketSession(beast::tcp_stream stream, Request upgrade,
+                                                std::shared_ptr<const AppState> state,
+                                                asio::thread_pool& vision, const WsOptions& options,
+                                                std::function<void()> on_end) {
+  stream.expires_never();  // the WebSocket stream has its own timeouts
+  auto session = std::make_shared<WsSession>(std::move(stream), std::move(state), vision, options,
+                                             std::move(on_end));
+  session->Start(std::move(upgrade));
+  return session;
+}
+
+}  // namespace camnav::server

@@ -1,0 +1,251 @@
+#!/usr/bin/env python3
+"""camnavd's WebSocket sessions end to end, with real parts: the daemon ingests the rendered
+cameras (file: sources), a real WebSocket client replays a rendered walk frame by frame, and its
+updates must match `camnav replay` on the same frames (same states, positions within 5 cm) and
+arrive. Also the REST routes that serve the client (cameras, destinations, route, sessions,
+metrics), every kind of bad message (an error, the session goes on; oversize: close 1009; a
+flood of garbage: that client alone is closed), and SIGTERM closing sessions with 1001."""
+import json, os, random, signal, struct, subprocess, sys, tempfile, time, urllib.parse
+import urllib.request, urllib.error
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from checks import Checks  # noqa: E402
+from wsclient import WebSocket, Closed  # noqa: E402
+
+CAMNAV, CAMNAVD, SRC = sys.argv[1], sys.argv[2], sys.argv[3]
+work = tempfile.mkdtemp()
+check = Checks()
+SEQ = "corridor-to-kitchen"
+
+
+def get(port, path):
+    try:
+        with urllib.request.urlopen("http://127.0.0.1:%d%s" % (port, path), timeout=10) as r:
+            return r.status, r.read()
+    except urllib.error.HTTPError as e:
+        return e.code, e.read()
+
+
+r = subprocess.run([CAMNAV, "sim", "--scenario", os.path.join(SRC, "tests", "sim", "smoke-walk.scenario.json"),
+                    "--out", work], capture_output=True, text=True, timeout=600)
+check(r.returncode == 0, "sim renders the walk: " + r.stderr[-300:])
+manifest = json.load(open(os.path.join(work, "manifest.json")))
+seq = [s for s in manifest["sequences"] if s["id"] == SEQ][0]
+sensors = [json.loads(l) for l in open(os.path.join(work, seq["sensors"]))]
+intrinsics = json.load(open(os.path.join(work, "phone", "intrinsics.json")))
+
+# The cameras as still images (their frame at the walk's start), so that the daemon and replay
+# see exactly the same camera frames.
+building = json.load(open(os.path.join(work, "building.json")))
+stills = {}
+for cam in building["cameras"]:
+    info = manifest["cameras"].get(cam["id"])
+    if not info:
+        continue
+    index = int(seq["start_t"] * info["fps"] + 1e-9)
+    stills[cam["id"]] = os.path.join(work, info["frames"] % index)
+    cam["source"] = "file:" + stills[cam["id"]]
+still_building = os.path.join(work, "still-building.json")
+json.dump(building, open(still_building, "w"))
+
+track = os.path.join(work, "track.jsonl")
+r = subprocess.run([CAMNAV, "replay", "--building", still_building,
+                    "--phone-video", os.path.join(work, "phone", SEQ, "%05d.jpg"),
+                    "--phone-intrinsics", os.path.join(work, "phone", "intrinsics.json"),
+                    "--sensors", os.path.join(work, seq["sensors"]), "--to", "c1", "--out", track],
+                   capture_output=True, text=True, timeout=300)
+check(r.returncode == 0, "replay exits 0: " + r.stderr[-300:])
+replayed = [json.loads(l) for l in open(track)]
+
+proc = subprocess.Popen([CAMNAVD, "--building", still_building, "--listen", "127.0.0.1:0"],
+                        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+port = None
+deadline = time.time() + 20
+while time.time() < deadline and port is None:
+    line = proc.stdout.readline()
+    if not line:
+        break
+    entry = json.loads(line)
+    if entry.get("msg") == "listening":
+        port = entry["port"]
+if port is None:
+    proc.kill()
+    raise SystemExit("camnavd did not start: " + proc.stderr.read())
+# Keep reading the daemon's log so that it never blocks on a full pipe.
+import threading  # noqa: E402
+log_lines = []
+threading.Thread(target=lambda: log_lines.extend(iter(proc.stdout.readline, "")), daemon=True).start()
+
+try:
+    online = False
+    for _ in range(100):
+        status, body = get(port, "/api/v1/cameras")
+        cams = json.loads(body)["cameras"]
+        if status == 200 and cams and all(c["health"] == "online" for c in cams):
+            online = True
+            break
+        time.sleep(0.1)
+    check(online, "every camera online within 10 s: %s" % body[:300])
+    check(all("source" not in c for c in cams), "camera health carries no source")
+    status, body = get(port, "/readyz")
+    ready = json.loads(body)
+    check(status == 200 and ready["cameras"]["online"] == len(cams), "/readyz counts the cameras online")
+
+    # The walk through the daemon, one frame at a time.
+    ws = WebSocket("127.0.0.1", port)
+    ws.send_json({"type": "hello", "building": building["id"], "intrinsics": intrinsics, "to": "c1"})
+    welcome = ws.recv_json()
+    check(welcome["type"] == "welcome" and welcome["session"], "welcome with a session id")
+    updates = []
+    for i, s in enumerate(sensors):
+        jpeg = open(os.path.join(work, "phone", SEQ, "%05d.jpg" % i), "rb").read()
+        ws.send_frame({"t": s["t"] * 1000.0, "gravity": s["gravity"]}, jpeg)
+        u = ws.recv_json()
+        updates.append(u)
+        if i == 2:
+            status, body = get(port, "/api/v1/sessions")
+            listed = json.loads(body)["sessions"]
+            check(any(x["id"] == welcome["session"] and x["destination"] == "c1" for x in listed),
+                  "the session is listed with its destination")
+    check(len(updates) == len(replayed), "an update per frame")
+    check(all(u["type"] == "update" and u["latency_ms"] > 0 for u in updates), "updates with latency")
+    for u, l in zip(updates, replayed):
+        check(u["state"] == l["state"], "frame %d: state %s as replay's %s" % (l["frame"], u["state"], l["state"]))
+        if u["position"] and l["position"]:
+            d = ((u["position"][0] - l["position"][0]) ** 2 + (u["position"][1] - l["position"][1]) ** 2) ** 0.5
+            check(d < 0.05, "frame %d: within 5 cm of replay (%.3f m)" % (l["frame"], d))
+        else:
+            check(u["position"] == l["position"], "frame %d: both without a position" % l["frame"])
+    check(updates[-1]["state"] == "arrived", "the client arrives")
+    check(updates[0]["instruction"] and updates[0]["route"], "instruction and route in updates")
+
+    # REST for the client.
+    status, body = get(port, "/api/v1/destinations?q=kitch")
+    names = [d["name"] for d in json.loads(body)["destinations"]]
+    check(status == 200 and "Kitchen" in names, "destinations search: %s" % names)
+    status, body = get(port, "/api/v1/destinations")
+    check(status == 200 and len(json.loads(body)["destinations"]) >= 5, "all destinations")
+    status, body = get(port, "/api/v1/route?from=entrance&to=" + urllib.parse.quote("room 209"))
+    route = json.loads(body)
+    check(status == 200 and route["ok"] and route["instructions"][-1]["action"] == "arrive", "a route")
+    status, body = get(port, "/api/v1/route?from=entrance&to=Rooom%20299x")
+    err = json.loads(body)["error"]
+    check(status == 404 and err["code"] == "UNKNOWN_PLACE", "unknown place: 404 %s" % err)
+    status, body = get(port, "/api/v1/route?from=entrance")
+    check(status == 400, "route without to: 400")
+    status, body = get(port, "/metrics")
+    text = body.decode()
+    check(status == 200 and "camnav_frames_processed_total %d" % len(sensors) in text,
+          "metrics count the processed frames")
+    check('camnav_camera_up{camera="cam-lobby"} 1' in text, "metrics show the camera up")
+    check("camnav_update_latency_ms_bucket" in text, "latency histogram")
+
+    # Bad messages: an error each, the session goes on.
+    bad = WebSocket("127.0.0.1", port)
+    def expect_error(code, what):
+        m = bad.recv_json()
+        check(m["type"] == "error" and m["code"] == code, "%s -> %s (%s)" % (what, code, m))
+    jpeg0 = open(os.path.join(work, "phone", SEQ, "00000.jpg"), "rb").read()
+    bad.send_frame({"t": 0}, jpeg0)
+    expect_error("NOT_STARTED", "a frame before hello")
+    bad.send_text("{not json")
+    expect_error("BAD_JSON", "bad JSON")
+    bad.send_json({"type": "dance"})
+    expect_error("UNKNOWN_TYPE", "unknown type")
+    bad.send_json({"type": "hello", "building": "elsewhere", "intrinsics": intrinsics})
+    expect_error("WRONG_BUILDING", "another building")
+    bad.send_json({"type": "hello", "intrinsics": {"width": -3}})
+    expect_error("BAD_INTRINSICS", "bad intrinsics")
+    bad.send_json({"type": "hello", "intrinsics": intrinsics, "to": "Nowhere at all"})
+    check(bad.recv_json()["type"] == "welcome", "hello after errors is welcome")
+    m = bad.recv_json()
+    check(m["code"] == "UNKNOWN_DESTINATION" and "did you mean" in m["message"], "unknown destination with suggestions")
+    bad.send_binary(b"\x00\x00")
+    expect_error("BAD_FRAME", "a frame shorter than its header")
+    bad.send_binary(struct.pack(">I", 1000) + b"{}")
+    expect_error("BAD_FRAME", "a header length past the end")
+    bad.send_frame({"t": "soon"}, jpeg0)
+    expect_error("BAD_FRAME", "t not a number")
+    bad.send_frame({"t": 0, "gravity": [0, 0]}, jpeg0)
+    expect_error("BAD_GRAVITY", "gravity of two numbers")
+    bad.send_frame({"t": 0}, b"GIF89a not a jpeg")
+    expect_error("BAD_JPEG", "not a JPEG")
+    w, h = 100, 50
+    fake = b"\xff\xd8\xff\xc0\x00\x11\x08" + struct.pack(">HH", h, w) + b"\x03" + b"\x00" * 9
+    bad.send_frame({"t": 0}, fake)
+    expect_error("SIZE_MISMATCH", "a JPEG of another size")
+    w, h = intrinsics["width"], intrinsics["height"]
+    fake = b"\xff\xd8\xff\xc0\x00\x11\x08" + struct.pack(">HH", h, w) + b"\x03" + b"\x00" * 9 + b"\xff\xd9"
+    bad.send_frame({"t": 0}, fake)
+    expect_error("BAD_JPEG", "a JPEG that does not decode")
+    bad.send_frame({"t": 100, "gravity": sensors[0]["gravity"]}, jpeg0)
+    m = bad.recv_json()
+    check(m["type"] == "update", "a good frame after the bad ones is processed")
+
+    # Oversize: closed with 1009.
+    big = WebSocket("127.0.0.1", port)
+    big.send_json({"type": "hello", "intrinsics": intrinsics})
+    big.recv_json()
+    try:
+        # The frame header declares 5 MiB; the server refuses it from the header.
+        big.sock.sendall(b"\x82\xff" + struct.pack(">Q", 5 << 20) + os.urandom(4) + b"\x00" * 65536)
+        m = big.recv()
+        code = None
+    except Closed as e:
+        code = e.code
+    except OSError:
+        code = "reset"
+    check(code == 1009, "a 5 MiB message closes with 1009 (%s)" % code)
+
+    # A flood of garbage from one client; a second client's session goes on.
+    rng = random.Random(7)
+    flood = WebSocket("127.0.0.1", port)
+    other = WebSocket("127.0.0.1", port)
+    other.send_json({"type": "hello", "intrinsics": intrinsics, "to": "c1"})
+    other.recv_json()
+    closed_code = None
+    try:
+        for i in range(1000):
+            kind = rng.randrange(4)
+            data = bytes(rng.randrange(256) for _ in range(rng.randrange(1, 200)))
+            if kind == 0:
+                flood.send_text(data.decode("latin-1"))
+            elif kind == 1:
+                flood.send_binary(data)
+            elif kind == 2:
+                flood.send_json({"type": rng.choice(["hello", "to", "x"]), "to": rng.random()})
+            else:
+                flood.send_frame({"t": rng.random()}, data)
+    except OSError:
+        pass
+    try:
+        while True:
+            m = flood.recv_json()
+            check(m["type"] in ("error", "welcome", "update"), "flood: only errors back")
+    except Closed as e:
+        closed_code = e.code
+    except (OSError, ValueError):
+        closed_code = "reset"
+    check(closed_code in (1008, 1006, "reset"), "the flooding client is closed (%s)" % closed_code)
+    other.send_frame({"t": 0, "gravity": sensors[0]["gravity"]}, jpeg0)
+    m = other.recv_json()
+    check(m["type"] == "update" and m["position"], "the other client's session goes on: %s" % m.get("state"))
+    status, _ = get(port, "/livez")
+    check(status == 200, "the daemon is alive after the flood")
+
+    # SIGTERM: sessions are closed with 1001, the daemon ends within 5 s.
+    t0 = time.time()
+    proc.send_signal(signal.SIGTERM)
+    try:
+        other.recv()
+        code = None
+    except Closed as e:
+        code = e.code
+    check(code == 1001, "an open session is closed with 1001 on shutdown (%s)" % code)
+    proc.wait(timeout=10)
+    check(time.time() - t0 < 5.0, "stopped in %.1f s" % (time.time() - t0))
+    check(proc.returncode == 0, "exit 0 after SIGTERM")
+    check(not any('"credentials"' in l for l in log_lines), "no credentials in logs")
+finally:
+    if proc.poll() is None:
+        proc.kill()
+check.finish()

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
@@ -18,6 +19,10 @@ std::string Lower(std::string s) {
 }
 
 }  // namespace
+
+void SetStreamDefaults() {
+  ::setenv("OPENCV_FFMPEG_CAPTURE_OPTIONS", "rtsp_transport;tcp|probesize;500000", 0);
+}
 
 bool IsStillImage(const std::string& source) {
   if (!StartsWith(source, "file:") || source.find('%') != std::string::npos) return false;

@@ -22,6 +22,12 @@ struct SourceOptions {
   std::chrono::milliseconds read_timeout{5000};
 };
 
+// Sets FFmpeg's options for network streams, unless the environment already gives them
+// (OPENCV_FFMPEG_CAPTURE_OPTIONS): RTSP over TCP (large frames are not lost as UDP datagrams)
+// and a 500 KB probe, so that opening takes a fraction of a second rather than seconds. Call
+// once at start, before any thread opens a source.
+void SetStreamDefaults();
+
 // A file: source naming one still image (no printf-style % pattern, an image extension).
 bool IsStillImage(const std::string& source);
 

@@ -1,7 +1,11 @@
 #include "server/camera_ingest.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <mutex>
 #include <random>
 
 #include <nlohmann/json.hpp>
@@ -22,6 +26,7 @@ double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).coun
 
 std::optional<std::string> IngestOptions::Check() const {
   if (open_timeout.count() <= 0 || read_timeout.count() <= 0) return "timeouts must be > 0";
+  if (read_timeout < open_timeout) return "read_timeout must be >= open_timeout";
   if (backoff_initial.count() <= 0 || backoff_max < backoff_initial) {
     return "backoff_initial must be > 0 and <= backoff_max";
   }
@@ -41,45 +46,90 @@ const char* CameraHealthName(CameraHealth health) {
   return "offline";
 }
 
-CameraIngest::CameraIngest(std::shared_ptr<const Building> building, size_t camera,
-                           IngestOptions options, LocateOptions locate,
-                           std::vector<LocateMethod> methods)
-    : building_(std::move(building)),
-      camera_(camera),
-      options_(options),
-      locate_(std::move(locate)),
-      methods_(std::move(methods)) {
-  status_.id = building_->cameras()[camera_].id;
-}
-
-CameraIngest::~CameraIngest() { Stop(); }
-
-void CameraIngest::Start() {
-  if (worker_.joinable()) return;
-  stop_ = false;
-  worker_ = std::thread([this] { Run(); });
-}
-
-void CameraIngest::RequestStop() {
-  {
-    const std::lock_guard lock(stop_mutex_);
-    stop_ = true;
+struct CameraIngest::State {
+  State(std::shared_ptr<const Building> b, size_t cam, IngestOptions opts, LocateOptions loc,
+        std::vector<LocateMethod> m)
+      : building(std::move(b)),
+        camera(cam),
+        options(opts),
+        locate(std::move(loc)),
+        methods(std::move(m)) {
+    status.id = building->cameras()[camera].id;
   }
-  stop_cv_.notify_all();
+
+  void Run();
+  bool Sleep(milliseconds duration);  // false when stopping
+  // Makes `image` the latest frame (or, for a still image, refreshes its time); false when its
+  // size is not the camera's.
+  bool Keep(const cv::Mat& image, bool same_as_before);
+  void SetError(const std::string& error, bool count) {
+    const std::lock_guard lock(mutex);
+    status.last_error = error;
+    if (count) ++status.read_errors;
+  }
+  void SetConnected(bool value) {
+    const std::lock_guard lock(mutex);
+    connected = value;
+    if (value) connected_at = Clock::now();
+  }
+
+  const std::shared_ptr<const Building> building;
+  const size_t camera;
+  const IngestOptions options;
+  const LocateOptions locate;
+  const std::vector<LocateMethod> methods;
+
+  std::atomic<bool> stop{false};
+  std::mutex stop_mutex;
+  std::condition_variable stop_cv;  // wakes sleeps on stop; signals `done`
+  bool done = false;                // the worker has ended (under stop_mutex)
+
+  mutable std::mutex mutex;  // guards everything below
+  cv::Mat frame;
+  int64_t frame_seq = 0;
+  Clock::time_point frame_time;
+  Clock::time_point connected_at;
+  bool connected = false;
+  // The last opening failed only at its timeout: the peer is there but does not answer.
+  bool open_timed_out = false;
+  CameraStatus status;
+  std::deque<Clock::time_point> recent;  // kept frames' times, last 5 s
+
+  std::mutex prepare_mutex;  // one preparation at a time
+  std::shared_ptr<const CameraFrameFeatures> prepared;
+  int64_t prepared_seq = -1;
+};
+
+bool CameraIngest::State::Sleep(milliseconds duration) {
+  std::unique_lock lock(stop_mutex);
+  return !stop_cv.wait_for(lock, duration, [this] { return stop.load(); });
 }
 
-void CameraIngest::Stop() {
-  RequestStop();
-  if (worker_.joinable()) worker_.join();
+bool CameraIngest::State::Keep(const cv::Mat& image, bool same_as_before) {
+  const Intrinsics& k = building->cameras()[camera].intrinsics;
+  const std::lock_guard lock(mutex);
+  if (image.cols != k.width || image.rows != k.height) {
+    ++status.read_errors;
+    status.last_error = "frames are " + std::to_string(image.cols) + "x" +
+                        std::to_string(image.rows) + ", the camera's intrinsics say " +
+                        std::to_string(k.width) + "x" + std::to_string(k.height);
+    return false;
+  }
+  if (!same_as_before) {
+    frame = image;
+    ++frame_seq;
+  }
+  frame_time = Clock::now();
+  ++status.frames;
+  status.last_error.clear();
+  recent.push_back(frame_time);
+  const auto since = frame_time - std::chrono::seconds(5);
+  while (!recent.empty() && recent.front() < since) recent.pop_front();
+  return true;
 }
 
-bool CameraIngest::Sleep(milliseconds duration) {
-  std::unique_lock lock(stop_mutex_);
-  return !stop_cv_.wait_for(lock, duration, [this] { return stop_.load(); });
-}
-
-void CameraIngest::Run() {
-  const Camera& cam = building_->cameras()[camera_];
+void CameraIngest::State::Run() {
+  const Camera& cam = building->cameras()[camera];
   const bool is_file = cam.source.rfind("file:", 0) == 0;
   const auto period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(1.0 / std::max(0.01, cam.fps)));
@@ -87,51 +137,45 @@ void CameraIngest::Run() {
   int failures = 0;  // consecutive connections that gave no frame
   bool first = true;
   media::SourceOptions source_options;
-  source_options.open_timeout = options_.open_timeout;
-  source_options.read_timeout = options_.read_timeout;
+  source_options.open_timeout = options.open_timeout;
+  source_options.read_timeout = options.read_timeout;
 
-  while (!stop_) {
+  while (!stop) {
     if (!first) {
-      const std::lock_guard lock(mutex_);
-      ++status_.reconnects;
+      const std::lock_guard lock(mutex);
+      ++status.reconnects;
     }
     first = false;
     int64_t kept = 0;
     if (media::IsStillImage(cam.source)) {
-      // One image stands for the camera: kept fresh at the camera's rate, read once.
-      cv::Mat still = media::ReadStill(cam.source);
+      // One image stands for the camera: read once, kept fresh at the camera's rate.
+      const cv::Mat still = media::ReadStill(cam.source);
       if (!still.empty()) {
-        {
-          const std::lock_guard lock(mutex_);
-          connected_ = true;
-          connected_at_ = Clock::now();
-        }
-        for (bool same = false; !stop_; same = true) {
+        SetConnected(true);
+        for (bool same = false; !stop; same = true) {
           Keep(still, same);
           if (!Sleep(std::chrono::duration_cast<milliseconds>(period))) break;
         }
         break;
       }
-      const std::lock_guard lock(mutex_);
-      status_.last_error = "cannot read the image";
+      SetError("cannot read the image", true);
     } else {
       cv::VideoCapture capture;
+      const auto open_start = Clock::now();
       const auto error = media::OpenSource(cam.source, capture, source_options);
+      {
+        const std::lock_guard lock(mutex);
+        open_timed_out = error && Clock::now() - open_start >= options.open_timeout * 9 / 10;
+      }
       if (error) {
-        const std::lock_guard lock(mutex_);
-        status_.last_error = *error;
-        connected_ = false;
+        SetError(open_timed_out ? *error + " (no answer within the open timeout)" : *error, false);
       } else {
-        {
-          const std::lock_guard lock(mutex_);
-          connected_ = true;
-          connected_at_ = Clock::now();
-        }
+        SetConnected(true);
         Log(LogLevel::kInfo, "camera connected",
             {{"camera", cam.id}, {"source", cam.source_redacted}});
         auto next_keep = Clock::now();
         cv::Mat image;
-        while (!stop_) {
+        while (!stop) {
           // Files are read at the camera's rate; streams as they come, kept at that rate.
           if (is_file) {
             const auto wait = next_keep - Clock::now();
@@ -152,107 +196,130 @@ void CameraIngest::Run() {
               }
             }
           } catch (const cv::Exception& e) {
-            const std::lock_guard lock(mutex_);
-            status_.last_error = "OpenCV: " + std::string(e.what());
+            SetError("OpenCV: " + std::string(e.what()), false);
             ok = false;
           }
           if (!ok) {
-            if (is_file && options_.loop_files && kept > 0) break;  // the end: start again
-            const std::lock_guard lock(mutex_);
-            ++status_.read_errors;
-            if (status_.last_error.empty()) status_.last_error = "the stream ended or timed out";
+            if (is_file && options.loop_files && kept > 0) break;  // the end: start again
+            SetError("the stream ended or timed out", true);
             break;
           }
         }
-        {
-          const std::lock_guard lock(mutex_);
-          connected_ = false;
-        }
-        if (!stop_ && !(is_file && kept > 0)) {
+        SetConnected(false);
+        if (!stop && !(is_file && kept > 0)) {
           Log(LogLevel::kWarn, "camera disconnected",
               {{"camera", cam.id}, {"source", cam.source_redacted}});
         }
       }
     }
-    if (stop_) break;
-    if (is_file && kept > 0 && options_.loop_files) {
+    if (stop) break;
+    if (is_file && kept > 0 && options.loop_files) {
       failures = 0;
       continue;  // a file that played: play it again at once
     }
     failures = kept > 0 ? 0 : failures + 1;
     // Jittered exponential backoff, capped, forever.
-    const double base = std::min<double>(static_cast<double>(options_.backoff_max.count()),
-                                         static_cast<double>(options_.backoff_initial.count()) *
+    const double base = std::min<double>(static_cast<double>(options.backoff_max.count()),
+                                         static_cast<double>(options.backoff_initial.count()) *
                                              std::pow(2.0, std::min(failures, 20) - 1));
     std::uniform_real_distribution<double> jitter(0.5, 1.0);
     if (!Sleep(milliseconds(static_cast<int64_t>(base * jitter(rng))))) break;
   }
-  const std::lock_guard lock(mutex_);
-  connected_ = false;
+  SetConnected(false);
 }
 
-bool CameraIngest::Keep(const cv::Mat& image, bool same_as_before) {
-  const Intrinsics& k = building_->cameras()[camera_].intrinsics;
-  const std::lock_guard lock(mutex_);
-  if (image.cols != k.width || image.rows != k.height) {
-    ++status_.read_errors;
-    status_.last_error = "frames are " + std::to_string(image.cols) + "x" +
-                         std::to_string(image.rows) + ", the camera's intrinsics say " +
-                         std::to_string(k.width) + "x" + std::to_string(k.height);
-    return false;
+CameraIngest::CameraIngest(std::shared_ptr<const Building> building, size_t camera,
+                           IngestOptions options, LocateOptions locate,
+                           std::vector<LocateMethod> methods)
+    : state_(std::make_shared<State>(std::move(building), camera, options, std::move(locate),
+                                     std::move(methods))) {}
+
+CameraIngest::~CameraIngest() { Stop(Clock::now() + std::chrono::milliseconds(1500)); }
+
+size_t CameraIngest::camera() const { return state_->camera; }
+
+void CameraIngest::Start() {
+  if (worker_.joinable()) return;
+  state_->stop = false;
+  worker_ = std::thread([state = state_] {
+    state->Run();
+    {
+      const std::lock_guard lock(state->stop_mutex);
+      state->done = true;
+    }
+    state->stop_cv.notify_all();
+  });
+}
+
+void CameraIngest::RequestStop() {
+  {
+    const std::lock_guard lock(state_->stop_mutex);
+    state_->stop = true;
   }
-  if (!same_as_before) {
-    frame_ = image;
-    ++frame_seq_;
+  state_->stop_cv.notify_all();
+}
+
+void CameraIngest::Stop(Clock::time_point deadline) {
+  RequestStop();
+  if (!worker_.joinable()) return;
+  bool done = false;
+  {
+    std::unique_lock lock(state_->stop_mutex);
+    done = state_->stop_cv.wait_until(lock, deadline, [this] { return state_->done; });
   }
-  frame_time_ = Clock::now();
-  ++status_.frames;
-  status_.last_error.clear();
-  recent_.push_back(frame_time_);
-  const auto since = frame_time_ - std::chrono::seconds(5);
-  while (!recent_.empty() && recent_.front() < since) recent_.pop_front();
-  return true;
+  if (done) {
+    worker_.join();
+  } else {
+    Log(LogLevel::kWarn, "camera reader still blocked; left to end on its own",
+        {{"camera", state_->status.id}});
+    worker_.detach();
+  }
 }
 
 CameraStatus CameraIngest::Status() const {
-  const std::lock_guard lock(mutex_);
-  CameraStatus s = status_;
+  const State& st = *state_;
+  const std::lock_guard lock(st.mutex);
+  CameraStatus s = st.status;
   const auto now = Clock::now();
-  if (status_.frames > 0) s.last_frame_age_s = Seconds(now - frame_time_);
-  // Frames kept over the last 5 s.
+  if (st.status.frames > 0) s.last_frame_age_s = Seconds(now - st.frame_time);
+  // The rate of the frames kept over the last 5 s.
   const auto since = now - std::chrono::seconds(5);
-  const auto n = std::count_if(recent_.begin(), recent_.end(), [&](auto t) { return t >= since; });
-  s.fps = static_cast<double>(n) / 5.0;
-  if (!connected_) {
-    s.health = CameraHealth::kOffline;
+  const auto first =
+      std::find_if(st.recent.begin(), st.recent.end(), [&](auto t) { return t >= since; });
+  const auto n = std::distance(first, st.recent.end());
+  s.fps = n >= 2 ? static_cast<double>(n - 1) / Seconds(st.recent.back() - *first) : 0.0;
+  if (!st.connected) {
+    s.health = st.open_timed_out ? CameraHealth::kStalled : CameraHealth::kOffline;
   } else {
-    const auto last = status_.frames > 0 ? std::max(frame_time_, connected_at_) : connected_at_;
-    s.health = now - last > options_.stall_after ? CameraHealth::kStalled : CameraHealth::kOnline;
+    const auto last =
+        st.status.frames > 0 ? std::max(st.frame_time, st.connected_at) : st.connected_at;
+    s.health = now - last > st.options.stall_after ? CameraHealth::kStalled : CameraHealth::kOnline;
   }
   return s;
 }
 
 std::shared_ptr<const CameraFrameFeatures> CameraIngest::Prepared() {
+  State& st = *state_;
   cv::Mat frame;
   int64_t seq = 0;
   {
-    const std::lock_guard lock(mutex_);
-    if (frame_.empty() || Clock::now() - frame_time_ > options_.stall_after) return nullptr;
-    frame = frame_;
-    seq = frame_seq_;
+    const std::lock_guard lock(st.mutex);
+    if (st.frame.empty() || Clock::now() - st.frame_time > st.options.stall_after) return nullptr;
+    frame = st.frame;
+    seq = st.frame_seq;
   }
-  const std::lock_guard lock(prepare_mutex_);
-  if (prepared_seq_ != seq) {
-    prepared_ = std::make_shared<const CameraFrameFeatures>(
-        PrepareCameraFrame(*building_, camera_, frame, locate_, methods_));
-    prepared_seq_ = seq;
+  const std::lock_guard lock(st.prepare_mutex);
+  if (st.prepared_seq != seq) {
+    st.prepared = std::make_shared<const CameraFrameFeatures>(
+        PrepareCameraFrame(*st.building, st.camera, frame, st.locate, st.methods));
+    st.prepared_seq = seq;
   }
-  return prepared_;
+  return st.prepared;
 }
 
 cv::Mat CameraIngest::LatestFrame() const {
-  const std::lock_guard lock(mutex_);
-  return frame_;
+  const std::lock_guard lock(state_->mutex);
+  return state_->frame;
 }
 
 CameraSet::CameraSet(std::shared_ptr<const Building> building, const IngestOptions& options,
@@ -267,9 +334,14 @@ void CameraSet::Start() {
   for (auto& i : ingests_) i->Start();
 }
 
-void CameraSet::Stop() {
-  for (auto& i : ingests_) i->RequestStop();  // all at once: each may be in a blocking read
-  for (auto& i : ingests_) i->Stop();
+void CameraSet::RequestStop() {
+  for (auto& i : ingests_) i->RequestStop();
+}
+
+void CameraSet::Stop(milliseconds wait) {
+  RequestStop();  // all at once: each may be in a blocking read
+  const auto deadline = Clock::now() + wait;
+  for (auto& i : ingests_) i->Stop(deadline);
 }
 
 std::vector<CameraStatus> CameraSet::Status() const {

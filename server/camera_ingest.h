@@ -5,13 +5,9 @@
 // shared by every session.
 #pragma once
 
-#include <atomic>
 #include <chrono>
-#include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
@@ -26,8 +22,10 @@
 namespace camnav::server {
 
 struct IngestOptions {
-  std::chrono::milliseconds open_timeout{4000};  // network streams: opening
-  std::chrono::milliseconds read_timeout{3000};  // network streams: one read
+  // Network streams: opening, and one read. OpenCV 4.6 times the first read from the start of
+  // the opening, so the read timeout must be the longer.
+  std::chrono::milliseconds open_timeout{4000};
+  std::chrono::milliseconds read_timeout{6000};
   std::chrono::milliseconds backoff_initial{500};
   std::chrono::milliseconds backoff_max{10000};
   // No frame for this long while connected: stalled.
@@ -38,6 +36,8 @@ struct IngestOptions {
   std::optional<std::string> Check() const;
 };
 
+// online: frames arrive; stalled: the source is there but gives no frame (connected without a
+// frame for stall_after, or its opening timed out); offline: it cannot be opened.
 enum class CameraHealth { kOffline, kOnline, kStalled };
 const char* CameraHealthName(CameraHealth health);  // offline, online, stalled
 
@@ -54,7 +54,7 @@ struct CameraStatus {
 
 class CameraIngest {
  public:
-  // `building` must outlive the worker (the caller holds it); `methods` say what to prepare.
+  // `methods` say what Prepared() computes for localization.
   CameraIngest(std::shared_ptr<const Building> building, size_t camera, IngestOptions options,
                LocateOptions locate, std::vector<LocateMethod> methods);
   ~CameraIngest();
@@ -64,8 +64,9 @@ class CameraIngest {
   void Start();
   // Asks the worker to stop, without waiting.
   void RequestStop();
-  // Stops the worker; returns once it has ended (at most about one read timeout).
-  void Stop();
+  // Stops the worker and waits for it until `deadline`. A worker still blocked in a read of
+  // its source then (at most the read timeout) is left to end on its own: it owns what it uses.
+  void Stop(std::chrono::steady_clock::time_point deadline);
 
   CameraStatus Status() const;
   // The latest frame's features; computed here on the first call for each new frame (callers
@@ -75,38 +76,13 @@ class CameraIngest {
   // The latest frame itself (BGR), for thumbnails; empty before the first.
   cv::Mat LatestFrame() const;
 
-  size_t camera() const { return camera_; }
+  size_t camera() const;
+
+  struct State;  // what the worker shares with the readers
 
  private:
-  void Run();
-  bool Sleep(std::chrono::milliseconds duration);  // false when stopping
-  // Makes `image` the latest frame (or, for a still image, refreshes its time); false when its
-  // size is not the camera's.
-  bool Keep(const cv::Mat& image, bool same_as_before);
-
-  std::shared_ptr<const Building> building_;
-  size_t camera_;
-  IngestOptions options_;
-  LocateOptions locate_;
-  std::vector<LocateMethod> methods_;
-
-  std::atomic<bool> stop_{false};
+  std::shared_ptr<State> state_;
   std::thread worker_;
-  mutable std::mutex stop_mutex_;
-  std::condition_variable stop_cv_;
-
-  mutable std::mutex mutex_;  // guards everything below
-  cv::Mat frame_;
-  int64_t frame_seq_ = 0;
-  std::chrono::steady_clock::time_point frame_time_;
-  std::chrono::steady_clock::time_point connected_at_;
-  bool connected_ = false;
-  CameraStatus status_;
-  std::deque<std::chrono::steady_clock::time_point> recent_;  // kept frames' times, last 5 s
-
-  std::mutex prepare_mutex_;  // one preparation at a time
-  std::shared_ptr<const CameraFrameFeatures> prepared_;
-  int64_t prepared_seq_ = -1;
 };
 
 // Every camera of one building version.
@@ -115,7 +91,10 @@ class CameraSet {
   CameraSet(std::shared_ptr<const Building> building, const IngestOptions& options,
             const LocateOptions& locate, const std::vector<LocateMethod>& methods);
   void Start();
-  void Stop();
+  // Asks every camera's worker to stop, without waiting.
+  void RequestStop();
+  // Stops every camera; waits at most `wait` for workers blocked in a read.
+  void Stop(std::chrono::milliseconds wait = std::chrono::milliseconds(1500));
   std::vector<CameraStatus> Status() const;
   // The prepared latest frames of the cameras that have a fresh one.
   std::vector<std::shared_ptr<const CameraFrameFeatures>> Prepared();

@@ -18,6 +18,7 @@
 #include "config/building_loader.h"
 #include "config/vocabulary_file.h"
 #include "core/route/route.h"
+#include "media/camera_source.h"
 #include "server/camera_ingest.h"
 #include "server/daemon_options.h"
 #include "server/http_router.h"
@@ -122,6 +123,7 @@ int main(int argc, char** argv) {
     std::cerr << "camnavd: --vocabulary: " << vocabulary_error << "\n";
     return kExitBadInput;
   }
+  camnav::media::SetStreamDefaults();
   auto state = std::make_shared<camnav::server::AppState>();
   state->building = loaded.building;
   state->graph = std::make_shared<const camnav::RouteGraph>(*loaded.building);
@@ -166,6 +168,7 @@ int main(int argc, char** argv) {
     if (ec) return;
     Log(LogLevel::kInfo, "shutting down", {{"signal", signal_number}});
     stop_deadline = std::chrono::steady_clock::now() + options.shutdown_grace;
+    state->cameras->RequestStop();
     server.Stop();
     wait_for_drain();
   });
@@ -175,7 +178,7 @@ int main(int argc, char** argv) {
   for (int i = 1; i < options.io_threads; ++i) threads.emplace_back([&io] { io.run(); });
   io.run();
   for (auto& t : threads) t.join();
-  state->cameras->Stop();
+  state->cameras->Stop(std::chrono::milliseconds(500));
   vision.join();
   return 0;
 }

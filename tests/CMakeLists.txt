@@ -94,12 +94,28 @@ add_test(NAME camnav_eval_smoke
                  $<TARGET_FILE:camnav> ${PROJECT_SOURCE_DIR})
 set_tests_properties(camnav_eval_smoke PROPERTIES LABELS integration TIMEOUT 900)
 
+# A short walk in the demo building, rendered once for the tests that replay it.
+set(SMOKE_WALK ${CMAKE_BINARY_DIR}/test-renders/smoke-walk)
+add_test(NAME render_smoke_walk
+         COMMAND $<TARGET_FILE:camnav> sim --scenario ${PROJECT_SOURCE_DIR}/tests/sim/smoke-walk.scenario.json
+                 --out ${SMOKE_WALK})
+set_tests_properties(render_smoke_walk PROPERTIES LABELS integration TIMEOUT 600
+                     FIXTURES_SETUP smoke_walk)
+
 add_test(NAME camnav_replay
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/replay_test.py
-                 $<TARGET_FILE:camnav> ${PROJECT_SOURCE_DIR})
-set_tests_properties(camnav_replay PROPERTIES LABELS integration TIMEOUT 900)
+                 $<TARGET_FILE:camnav> ${PROJECT_SOURCE_DIR} ${SMOKE_WALK})
+set_tests_properties(camnav_replay PROPERTIES LABELS integration TIMEOUT 900
+                     FIXTURES_REQUIRED smoke_walk)
 
 add_test(NAME camnavd_websocket
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/ws_session_test.py
-                 $<TARGET_FILE:camnav> $<TARGET_FILE:camnavd> ${PROJECT_SOURCE_DIR})
-set_tests_properties(camnavd_websocket PROPERTIES LABELS integration TIMEOUT 900)
+                 $<TARGET_FILE:camnav> $<TARGET_FILE:camnavd> ${PROJECT_SOURCE_DIR} ${SMOKE_WALK})
+set_tests_properties(camnavd_websocket PROPERTIES LABELS integration TIMEOUT 900
+                     FIXTURES_REQUIRED smoke_walk)
+
+add_test(NAME camnavd_rtsp_ingest
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/rtsp_ingest_test.py
+                 $<TARGET_FILE:camnavd> ${PROJECT_SOURCE_DIR} ${SMOKE_WALK})
+set_tests_properties(camnavd_rtsp_ingest PROPERTIES LABELS integration TIMEOUT 900
+                     FIXTURES_REQUIRED smoke_walk)

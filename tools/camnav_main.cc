@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core/utils/logger.hpp>
 
+#include "media/camera_source.h"
 #include "tools/commands.h"
 
 namespace camnav::tools {
@@ -28,6 +29,7 @@ int main(int argc, char** argv) {
   using namespace camnav::tools;
   // OpenCV's own warnings (e.g. the end of an image sequence) are not the command's messages.
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
+  camnav::media::SetStreamDefaults();
   CLI::App app{"camnav: indoor visual navigation, offline tools"};
   app.require_subcommand(1);
   CommandContext context;

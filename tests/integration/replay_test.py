@@ -8,7 +8,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from checks import Checks  # noqa: E402
 
 CAMNAV, SRC = sys.argv[1], sys.argv[2]
-work = tempfile.mkdtemp()
+# The rendered walk: given (rendered once for several tests) or rendered here.
+work = sys.argv[3] if len(sys.argv) > 3 else tempfile.mkdtemp()
 check = Checks()
 SCENARIO = os.path.join(SRC, "tests", "sim", "smoke-walk.scenario.json")
 SEQ = "corridor-to-kitchen"
@@ -21,9 +22,10 @@ def replay(*options, timeout=300):
                            *options], capture_output=True, text=True, timeout=timeout)
 
 
-r = subprocess.run([CAMNAV, "sim", "--scenario", SCENARIO, "--out", work],
-                   capture_output=True, text=True, timeout=600)
-check(r.returncode == 0, "sim renders the walk: " + r.stderr[-300:])
+if not os.path.exists(os.path.join(work, "manifest.json")):
+    r = subprocess.run([CAMNAV, "sim", "--scenario", SCENARIO, "--out", work],
+                       capture_output=True, text=True, timeout=600)
+    check(r.returncode == 0, "sim renders the walk: " + r.stderr[-300:])
 manifest = json.load(open(os.path.join(work, "manifest.json")))
 seq = [s for s in manifest["sequences"] if s["id"] == SEQ][0]
 truth = [json.loads(l) for l in open(os.path.join(work, seq["truth"]))]
@@ -31,7 +33,7 @@ sensors = os.path.join(work, seq["sensors"])
 start = "%.6f" % seq["start_t"]
 
 # Towards the corridor crossing c1 (a landmark id): the walk ends 1.7 m from it.
-out = os.path.join(work, "track.jsonl")
+out = os.path.join(tempfile.mkdtemp(), "track.jsonl")
 r = replay("--sensors", sensors, "--camera-start", start, "--to", "c1", "--out", out)
 check(r.returncode == 0, "replay exits 0: " + r.stderr[-400:])
 lines = [json.loads(l) for l in open(out)]
@@ -68,7 +70,7 @@ check(r.returncode == 0, "a destination with a typo is found: " + r.stderr[-200:
 r = replay("--to", "Nowhere at all")
 check(r.returncode == 2 and "UNKNOWN_DESTINATION" in r.stderr and "did you mean" in r.stderr,
       "unknown destination: exit 2 with suggestions: " + r.stderr[-200:])
-bad = os.path.join(work, "bad.jsonl")
+bad = os.path.join(tempfile.mkdtemp(), "bad.jsonl")
 open(bad, "w").write('{"frame": 0, "gravity": [0, 1]}\n')
 r = replay("--sensors", bad)
 check(r.returncode == 2 and "bad.jsonl:1" in r.stderr and "gravity" in r.stderr,

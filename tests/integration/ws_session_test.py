@@ -12,7 +12,9 @@ from checks import Checks  # noqa: E402
 from wsclient import WebSocket, Closed  # noqa: E402
 
 CAMNAV, CAMNAVD, SRC = sys.argv[1], sys.argv[2], sys.argv[3]
-work = tempfile.mkdtemp()
+# The rendered walk: given (rendered once for several tests) or rendered here.
+work = sys.argv[4] if len(sys.argv) > 4 else tempfile.mkdtemp()
+scratch = tempfile.mkdtemp()
 check = Checks()
 SEQ = "corridor-to-kitchen"
 
@@ -25,9 +27,10 @@ def get(port, path):
         return e.code, e.read()
 
 
-r = subprocess.run([CAMNAV, "sim", "--scenario", os.path.join(SRC, "tests", "sim", "smoke-walk.scenario.json"),
-                    "--out", work], capture_output=True, text=True, timeout=600)
-check(r.returncode == 0, "sim renders the walk: " + r.stderr[-300:])
+if not os.path.exists(os.path.join(work, "manifest.json")):
+    r = subprocess.run([CAMNAV, "sim", "--scenario", os.path.join(SRC, "tests", "sim", "smoke-walk.scenario.json"),
+                        "--out", work], capture_output=True, text=True, timeout=600)
+    check(r.returncode == 0, "sim renders the walk: " + r.stderr[-300:])
 manifest = json.load(open(os.path.join(work, "manifest.json")))
 seq = [s for s in manifest["sequences"] if s["id"] == SEQ][0]
 sensors = [json.loads(l) for l in open(os.path.join(work, seq["sensors"]))]
@@ -44,10 +47,10 @@ for cam in building["cameras"]:
     index = int(seq["start_t"] * info["fps"] + 1e-9)
     stills[cam["id"]] = os.path.join(work, info["frames"] % index)
     cam["source"] = "file:" + stills[cam["id"]]
-still_building = os.path.join(work, "still-building.json")
+still_building = os.path.join(scratch, "still-building.json")
 json.dump(building, open(still_building, "w"))
 
-track = os.path.join(work, "track.jsonl")
+track = os.path.join(scratch, "track.jsonl")
 r = subprocess.run([CAMNAV, "replay", "--building", still_building,
                     "--phone-video", os.path.join(work, "phone", SEQ, "%05d.jpg"),
                     "--phone-intrinsics", os.path.join(work, "phone", "intrinsics.json"),

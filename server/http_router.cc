@@ -7,10 +7,13 @@
 #include <boost/beast/http/field.hpp>
 #include <boost/beast/http/verb.hpp>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "config/building_json.h"
 #include "config/nav_json.h"
+#include "core/locate/locate.h"
 #include "core/route/route.h"
+#include "media/camera_source.h"
 #include "server/camera_ingest.h"
 #include "server/metrics.h"
 #include "server/session_registry.h"
@@ -231,7 +234,97 @@ std::optional<std::string> PercentDecode(std::string_view s) {
   return out;
 }
 
+constexpr int64_t kMaxLocatePixels = int64_t{4096} * 3072;
+
+// POST /api/v1/locate: one phone JPEG against the cameras' live frames.
+Response LocateResponse(const Request& request, const AppState& state) {
+  const auto bad = [&](const std::string& code, const std::string& message) {
+    return ErrorResponse(request, http::status::bad_request, code, message);
+  };
+  const auto header = request.find("X-Camnav-Intrinsics");
+  if (header == request.end()) {
+    return bad("BAD_INTRINSICS", "the X-Camnav-Intrinsics header must give the phone's intrinsics");
+  }
+  const json k_json = json::parse(header->value(), nullptr, false);
+  std::vector<config::Problem> problems;
+  const auto k = k_json.is_discarded()
+                     ? std::nullopt
+                     : config::IntrinsicsFromJson(k_json, "/X-Camnav-Intrinsics", problems);
+  if (!k) {
+    return bad("BAD_INTRINSICS", k_json.is_discarded() ? "X-Camnav-Intrinsics is not JSON"
+                                 : problems.empty()    ? "invalid intrinsics"
+                                                       : problems[0].ToString());
+  }
+  std::optional<Eigen::Vector3d> gravity;
+  if (const auto g = request.find("X-Camnav-Gravity"); g != request.end()) {
+    const json gj = json::parse(g->value(), nullptr, false);
+    if (gj.is_discarded() || !gj.is_array() || gj.size() != 3 || !gj[0].is_number() ||
+        !gj[1].is_number() || !gj[2].is_number()) {
+      return bad("BAD_GRAVITY", "X-Camnav-Gravity must be a JSON array of three numbers");
+    }
+    gravity = Eigen::Vector3d(gj[0].get<double>(), gj[1].get<double>(), gj[2].get<double>());
+    if (const auto why = CheckGravity(gravity)) return bad("BAD_GRAVITY", *why);
+  }
+  LocateMethod method = LocateMethod::kAuto;
+  if (const auto m = QueryParam(request.target(), "method")) {
+    const auto parsed = ParseLocateMethod(*m);
+    if (!parsed) return bad("BAD_QUERY", "method must be anchor, isat or auto");
+    method = *parsed;
+  }
+  cv::Mat image;
+  if (const auto why = media::DecodeJpeg(request.body(), image, kMaxLocatePixels)) {
+    return bad("BAD_IMAGE", "the body must be the phone's JPEG: " + *why);
+  }
+  if (image.cols != k->width || image.rows != k->height) {
+    return bad("SIZE_MISMATCH", "the JPEG is " + std::to_string(image.cols) + "x" +
+                                    std::to_string(image.rows) + ", the intrinsics say " +
+                                    std::to_string(k->width) + "x" + std::to_string(k->height));
+  }
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<std::shared_ptr<const CameraFrameFeatures>> cameras;
+  if (state.cameras) cameras = state.cameras->Prepared();
+  FrameRefs refs;
+  for (const auto& c : cameras) refs.push_back(c.get());
+  LocateOptions options;
+  cv::Mat grey;
+  cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  Lap lap;
+  const Features features = ExtractFeatures(grey, options.phone_features);
+  const double features_ms = lap();
+  const Fix fix = Locate(*state.building, grey, features, *k, refs, gravity, method, options);
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  if (state.metrics) state.metrics->locate_latency.Observe(ms);
+  if (!fix.ok) {
+    const auto status =
+        fix.failure == "BAD_INPUT" ? http::status::bad_request : http::status::unprocessable_entity;
+    json body = {{"ok", false}, {"error", config::FixErrorJson(fix)}};
+    if (refs.empty() && fix.failure == "NO_POI_MATCH") {
+      body["error"]["message"] = "no camera has a current frame";
+    }
+    return JsonResponse(request, status, body);
+  }
+  json out = config::FixJson(*state.building, fix);
+  out["stages_ms"]["features"] = features_ms;
+  out["elapsed_ms"] = ms;
+  return JsonResponse(request, http::status::ok, out);
+}
+
 }  // namespace
+
+bool IsVisionRequest(const Request& request) {
+  const std::string_view target = request.target();
+  return request.method() == http::verb::post &&
+         target.substr(0, target.find('?')) == "/api/v1/locate";
+}
+
+Response HandleVisionRequest(const Request& request, const AppState& state) {
+  if (state.building == nullptr) {
+    return ErrorResponse(request, http::status::service_unavailable, "NOT_READY",
+                         "no building is loaded");
+  }
+  return LocateResponse(request, state);
+}
 
 std::optional<std::string> QueryParam(std::string_view target, std::string_view name) {
   const size_t q = target.find('?');

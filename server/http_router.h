@@ -44,6 +44,11 @@ std::optional<std::string> QueryParam(std::string_view target, std::string_view 
 
 Response HandleRequest(const Request& request, const AppState& state);
 
+// True for requests that do vision work (POST /api/v1/locate): the server runs them with
+// HandleVisionRequest on its vision pool, never on an I/O thread.
+bool IsVisionRequest(const Request& request);
+Response HandleVisionRequest(const Request& request, const AppState& state);
+
 // A JSON error body {"error": {"code", "message"}} with the given status.
 Response ErrorResponse(const Request& request, boost::beast::http::status status,
                        const std::string& code, const std::string& message);

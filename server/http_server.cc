@@ -5,7 +5,9 @@
 #include <mutex>
 
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
 #include <boost/asio/strand.hpp>
+#include <boost/asio/thread_pool.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket/rfc6455.hpp>
@@ -22,6 +24,8 @@ namespace asio = boost::asio;
 namespace beast = boost::beast;
 namespace http = beast::http;
 using tcp = asio::ip::tcp;
+
+constexpr uint32_t kMaxHeaderBytes = 16 * 1024;
 
 }  // namespace
 
@@ -81,7 +85,7 @@ class Connection : public Closable, public std::enable_shared_from_this<Connecti
     if (closing_) return Close();
     parser_.emplace();
     parser_->body_limit(server_->options.max_request_body_bytes);
-    parser_->header_limit(16 * 1024);
+    parser_->header_limit(kMaxHeaderBytes);
     stream_.expires_after(server_->options.request_timeout);
     http::async_read(
         stream_, buffer_, *parser_,
@@ -102,6 +106,12 @@ class Connection : public Closable, public std::enable_shared_from_this<Connecti
                         "the request body exceeds " +
                             std::to_string(server_->options.max_request_body_bytes) + " bytes");
       response.keep_alive(false);
+    } else if (ec == http::error::header_limit) {
+      request.version(11);
+      response = ErrorResponse(
+          request, http::status::request_header_fields_too_large, "HEADERS_TOO_LARGE",
+          "the request's headers exceed " + std::to_string(kMaxHeaderBytes) + " bytes");
+      response.keep_alive(false);
     } else if (ec) {
       return Close();
     } else if (beast::websocket::is_upgrade(parser_->get())) {
@@ -109,9 +119,28 @@ class Connection : public Closable, public std::enable_shared_from_this<Connecti
     } else {
       request = parser_->release();
       const auto state = server_->state();
+      if (IsVisionRequest(request)) return RunOnVisionPool(std::move(request), state);
       response = HandleRequest(request, *state);
       if (request.method() == http::verb::head) response.body().clear();
     }
+    Write(request, std::move(response));
+  }
+
+  // Vision work (POST /api/v1/locate) runs on the vision pool; the answer is written from the
+  // connection's strand.
+  void RunOnVisionPool(Request request, std::shared_ptr<const AppState> state) {
+    busy_ = true;
+    asio::post(server_->vision, [self = shared_from_this(), request = std::move(request),
+                                 state = std::move(state)]() mutable {
+      Response response = HandleVisionRequest(request, *state);
+      asio::post(self->stream_.get_executor(),
+                 [self, request = std::move(request), response = std::move(response)]() mutable {
+                   self->Write(request, std::move(response));
+                 });
+    });
+  }
+
+  void Write(const Request& request, Response response) {
     if (closing_) response.keep_alive(false);
     busy_ = true;
     const auto res = std::make_shared<Response>(std::move(response));

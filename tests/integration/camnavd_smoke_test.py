@@ -63,6 +63,14 @@ try:
     check(reply.startswith(b"HTTP/1.1 413") and b"TOO_LARGE" in reply, "oversize body: 413 TOO_LARGE")
     status, _, _ = get(base, "/livez")
     check(status == 200, "still serving after an oversize request")
+    # Huge headers: 431 with a JSON error.
+    huge = socket.create_connection(("127.0.0.1", port), timeout=5)
+    huge.sendall(b"GET /livez HTTP/1.1\r\nHost: x\r\nX-Big: " + b"a" * 40000 + b"\r\n\r\n")
+    reply = huge.recv(4096)
+    huge.close()
+    check(reply.startswith(b"HTTP/1.1 431") and b"HEADERS_TOO_LARGE" in reply, "huge headers: 431")
+    status, _, _ = get(base, "/livez")
+    check(status == 200, "still serving after huge headers")
     # An idle keep-alive connection must not hold up shutdown.
     idle = socket.create_connection(("127.0.0.1", port))
     idle.sendall(b"GET /livez HTTP/1.1\r\nHost: x\r\n\r\n")

@@ -9,7 +9,7 @@ from checks import Checks  # noqa: E402
 
 CAMNAV, SRC = sys.argv[1], sys.argv[2]
 # The rendered walk: given (rendered once for several tests) or rendered here.
-work = sys.argv[3] if len(sys.argv) > 3 else tempfile.mkdtemp()
+work = os.path.abspath(sys.argv[3]) if len(sys.argv) > 3 else tempfile.mkdtemp()
 check = Checks()
 SCENARIO = os.path.join(SRC, "tests", "sim", "smoke-walk.scenario.json")
 SEQ = "corridor-to-kitchen"

@@ -9,7 +9,7 @@ import urllib.request, urllib.error
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from checks import Checks  # noqa: E402
 
-CAMNAVD, SRC, WORK = sys.argv[1], sys.argv[2], sys.argv[3]
+CAMNAVD, SRC, WORK = sys.argv[1], sys.argv[2], os.path.abspath(sys.argv[3])
 RTSP_SERVE = os.path.join(SRC, "scripts", "rtsp-serve")
 CYCLES = int(os.environ.get("CAMNAV_RTSP_CYCLES", "20"))
 check = Checks()

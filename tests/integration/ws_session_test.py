@@ -13,7 +13,7 @@ from wsclient import WebSocket, Closed  # noqa: E402
 
 CAMNAV, CAMNAVD, SRC = sys.argv[1], sys.argv[2], sys.argv[3]
 # The rendered walk: given (rendered once for several tests) or rendered here.
-work = sys.argv[4] if len(sys.argv) > 4 else tempfile.mkdtemp()
+work = os.path.abspath(sys.argv[4]) if len(sys.argv) > 4 else tempfile.mkdtemp()
 scratch = tempfile.mkdtemp()
 check = Checks()
 SEQ = "corridor-to-kitchen"
@@ -141,6 +141,34 @@ try:
           "metrics count the processed frames")
     check('camnav_camera_up{camera="cam-lobby"} 1' in text, "metrics show the camera up")
     check("camnav_update_latency_ms_bucket" in text, "latency histogram")
+
+    # POST /api/v1/locate: one JPEG against the cameras' current frames.
+    def post(path, body, headers):
+        req = urllib.request.Request("http://127.0.0.1:%d%s" % (port, path), data=body,
+                                     headers=headers, method="POST")
+        try:
+            with urllib.request.urlopen(req, timeout=30) as r:
+                return r.status, json.loads(r.read())
+        except urllib.error.HTTPError as e:
+            return e.code, json.loads(e.read())
+    truth = [json.loads(l) for l in open(os.path.join(work, seq["truth"]))]
+    jpeg3 = open(os.path.join(work, "phone", SEQ, "00003.jpg"), "rb").read()
+    status, fix = post("/api/v1/locate", jpeg3, {"X-Camnav-Intrinsics": json.dumps(intrinsics),
+                                                "X-Camnav-Gravity": json.dumps(sensors[3]["gravity"])})
+    check(status == 200 and fix["ok"], "POST locate fixes a frame: %s" % fix)
+    if status == 200:
+        e = ((fix["position"][0] - truth[3]["position"][0]) ** 2 + (fix["position"][1] - truth[3]["position"][1]) ** 2) ** 0.5
+        check(e < 0.3, "POST locate within 0.3 m (%.2f)" % e)
+        check(fix["camera"] and fix["poi"] and fix["elapsed_ms"] > 0, "the answer of camnav locate --json")
+    status, err = post("/api/v1/locate", jpeg3, {})
+    check(status == 400 and err["error"]["code"] == "BAD_INTRINSICS", "POST locate without intrinsics: 400")
+    status, err = post("/api/v1/locate", b"not a jpeg", {"X-Camnav-Intrinsics": json.dumps(intrinsics)})
+    check(status == 400 and err["error"]["code"] == "BAD_IMAGE", "POST locate of garbage: 400 BAD_IMAGE")
+    small = dict(intrinsics, width=320, height=240, cx=160, cy=120)
+    status, err = post("/api/v1/locate", jpeg3, {"X-Camnav-Intrinsics": json.dumps(small)})
+    check(status == 400 and err["error"]["code"] == "SIZE_MISMATCH", "POST locate of the wrong size: 400")
+    status, err = post("/api/v1/locate?method=magic", jpeg3, {"X-Camnav-Intrinsics": json.dumps(intrinsics)})
+    check(status == 400 and err["error"]["code"] == "BAD_QUERY", "POST locate with an unknown method: 400")
 
     # Bad messages: an error each, the session goes on.
     bad = WebSocket("127.0.0.1", port)

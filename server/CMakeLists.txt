@@ -1,7 +1,12 @@
-# server/: camnavd, the daemon (HTTP, later WebSocket, camera ingest, storage).
+# server/: camnavd, the daemon (HTTP, WebSocket sessions, camera ingest, metrics; later storage).
+# The OpenAPI document, compiled in (configure runs again when it changes).
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/api/openapi.json CAMNAV_OPENAPI_JSON)
+configure_file(openapi_doc.cc.in ${CMAKE_CURRENT_BINARY_DIR}/openapi_doc.cc @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS api/openapi.json)
+
 camnav_library(camnav_server
   SOURCES daemon_options.cc http_router.cc http_server.cc log.cc camera_ingest.cc metrics.cc ws_session.cc
-    session_registry.cc
+    session_registry.cc ${CMAKE_CURRENT_BINARY_DIR}/openapi_doc.cc
   LIBS camnav_config camnav_media camnav_core_nav Boost::headers Threads::Threads)
 target_compile_definitions(camnav_server PUBLIC BOOST_ASIO_NO_DEPRECATED)
 

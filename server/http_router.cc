@@ -16,6 +16,7 @@
 #include "media/camera_source.h"
 #include "server/camera_ingest.h"
 #include "server/metrics.h"
+#include "server/openapi.h"
 #include "server/session_registry.h"
 
 namespace camnav::server {
@@ -371,6 +372,14 @@ Response HandleRequest(const Request& request, const AppState& state) {
     }
     return JsonResponse(request, ready ? http::status::ok : http::status::service_unavailable,
                         body);
+  }
+  if (path == "/openapi.json" && read_only) {
+    Response res{http::status::ok, request.version()};
+    res.set(http::field::content_type, "application/json");
+    res.keep_alive(request.keep_alive());
+    res.body() = std::string(OpenApiDocument());
+    res.prepare_payload();
+    return res;
   }
   if (path == "/metrics" && read_only) {
     Response res{http::status::ok, request.version()};

@@ -10,6 +10,7 @@ import urllib.request, urllib.error
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from checks import Checks  # noqa: E402
 from wsclient import WebSocket, Closed  # noqa: E402
+from openapi_check import OpenApi  # noqa: E402
 
 CAMNAV, CAMNAVD, SRC = sys.argv[1], sys.argv[2], sys.argv[3]
 # The rendered walk: given (rendered once for several tests) or rendered here.
@@ -19,12 +20,19 @@ check = Checks()
 SEQ = "corridor-to-kitchen"
 
 
+api = None  # the daemon's OpenAPI document, once it runs
+api_problems = []
+
+
 def get(port, path):
     try:
         with urllib.request.urlopen("http://127.0.0.1:%d%s" % (port, path), timeout=10) as r:
-            return r.status, r.read()
+            status, ctype, body = r.status, r.headers.get("Content-Type", ""), r.read()
     except urllib.error.HTTPError as e:
-        return e.code, e.read()
+        status, ctype, body = e.code, e.headers.get("Content-Type", ""), e.read()
+    if api:
+        api_problems.extend(api.check("GET", path, status, ctype, body))
+    return status, body
 
 
 if not os.path.exists(os.path.join(work, "manifest.json")):
@@ -79,6 +87,10 @@ log_lines = []
 threading.Thread(target=lambda: log_lines.extend(iter(proc.stdout.readline, "")), daemon=True).start()
 
 try:
+    status, body = get(port, "/openapi.json")
+    check(status == 200, "/openapi.json is served")
+    api = OpenApi(json.loads(body))
+    get(port, "/openapi.json")
     online = False
     for _ in range(100):
         status, body = get(port, "/api/v1/cameras")
@@ -148,9 +160,11 @@ try:
                                      headers=headers, method="POST")
         try:
             with urllib.request.urlopen(req, timeout=30) as r:
-                return r.status, json.loads(r.read())
+                status, ctype, raw = r.status, r.headers.get("Content-Type", ""), r.read()
         except urllib.error.HTTPError as e:
-            return e.code, json.loads(e.read())
+            status, ctype, raw = e.code, e.headers.get("Content-Type", ""), e.read()
+        api_problems.extend(api.check("POST", path, status, ctype, raw))
+        return status, json.loads(raw)
     truth = [json.loads(l) for l in open(os.path.join(work, seq["truth"]))]
     jpeg3 = open(os.path.join(work, "phone", SEQ, "00003.jpg"), "rb").read()
     status, fix = post("/api/v1/locate", jpeg3, {"X-Camnav-Intrinsics": json.dumps(intrinsics),
@@ -262,6 +276,13 @@ try:
     check(m["type"] == "update" and m["position"], "the other client's session goes on: %s" % m.get("state"))
     status, _ = get(port, "/livez")
     check(status == 200, "the daemon is alive after the flood")
+    for path in ("/api/v1/building", "/api/v1/floors/L2/image", "/api/v1/floors/L9/image",
+                 "/api/v1/destinations?q=%zz", "/api/v1/route?from=entrance&to=stairs&accessible=1"):
+        get(port, path)
+    check(not api_problems, "every answer matches the OpenAPI document: %s" % api_problems[:5])
+    undocumented = [(p, m) for p, ops in api.doc["paths"].items() for m in ops
+                    if p != "/api/v1/ws" and not any(s[0] == p and s[1] == m for s in api.seen)]
+    check(not undocumented, "every documented route was checked: %s" % undocumented)
 
     # SIGTERM: sessions are closed with 1001, the daemon ends within 5 s.
     t0 = time.time()

@@ -35,6 +35,7 @@ find_package(Boost 1.81 EXACT REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Ceres 2.1 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(SQLite3 REQUIRED)
 
 # ---- the layers -------------------------------------------------------------------------------
 add_subdirectory(core)

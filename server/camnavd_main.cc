@@ -1,7 +1,11 @@
 // camnavd: the camnav daemon. Serves the web client, the REST API and (later) WebSocket
 // sessions for one building on one port. See docs/interfaces.md and ARCHITECTURE.md.
 #include <csignal>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <mutex>
+#include <sstream>
 #include <thread>
 
 #include <CLI/CLI.hpp>
@@ -19,6 +23,7 @@
 #include "config/vocabulary_file.h"
 #include "core/route/route.h"
 #include "media/camera_source.h"
+#include "server/admin.h"
 #include "server/camera_ingest.h"
 #include "server/daemon_options.h"
 #include "server/http_router.h"
@@ -26,6 +31,8 @@
 #include "server/log.h"
 #include "server/metrics.h"
 #include "server/session_registry.h"
+#include "server/sha256.h"
+#include "server/storage.h"
 #include "server/ws_session.h"
 
 namespace {
@@ -85,6 +92,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--vocabulary", options.vocabulary_path,
                  "vocabulary file for camera selection (default: the shipped one; none: off)");
+  app.add_option("--data", options.data_dir,
+                 "folder of the database (building versions); created when missing");
+  app.add_option("--admin-token-file", options.admin_token_file,
+                 "file whose first line is the admin bearer token (16+ characters)");
   app.add_flag("--healthcheck", healthcheck,
                "probe a running camnavd's /readyz at --listen and exit 0 when ready");
   try {
@@ -101,18 +112,85 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   }
 
-  const auto loaded = camnav::config::LoadBuildingFile(options.building_path);
+  // Storage: building versions, in DIR/camnav.db.
+  std::shared_ptr<camnav::server::Storage> storage;
+  if (!options.data_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(options.data_dir, ec);
+    std::string error;
+    storage = camnav::server::Storage::Open(
+        (std::filesystem::path(options.data_dir) / "camnav.db").string(), error);
+    if (!storage) {
+      std::cerr << "camnavd: --data: " << error << "\n";
+      return kExitBadInput;
+    }
+  }
+  // The building: the file given (stored as the active version when it differs from it), or
+  // the stored active version.
+  camnav::config::LoadOptions load_options;
+  load_options.base_dir = options.building_path.empty()
+                              ? options.data_dir
+                              : std::filesystem::path(options.building_path).parent_path().string();
+  if (load_options.base_dir.empty()) load_options.base_dir = ".";
+  std::string text;
+  std::string what = options.building_path;
+  int64_t version = 0;
+  if (!options.building_path.empty()) {
+    std::ifstream in(options.building_path, std::ios::binary);
+    std::ostringstream content;
+    content << in.rdbuf();
+    if (!in) {
+      std::cerr << "camnavd: cannot read " << options.building_path << "\n";
+      return kExitBadInput;
+    }
+    text = content.str();
+  } else if (storage) {
+    std::string error;
+    const auto active = storage->ActiveBuilding(error);
+    if (!active) {
+      std::cerr << "camnavd: " << options.data_dir << " holds no building"
+                << (error.empty() ? "" : ": " + error) << "; give --building\n";
+      return kExitBadInput;
+    }
+    text = active->second;
+    version = active->first.version;
+    what = options.data_dir + " (version " + std::to_string(version) + ")";
+  } else {
+    std::cerr << "camnavd: --building FILE (or --data DIR holding a stored building) is needed\n";
+    return kExitBadInput;
+  }
+  const auto loaded = camnav::config::LoadBuildingText(text, load_options);
   for (const auto& w : loaded.warnings) {
     Log(LogLevel::kWarn, "building file warning",
-        {{"file", options.building_path}, {"path", w.path}, {"problem", w.message}});
+        {{"file", what}, {"path", w.path}, {"problem", w.message}});
   }
   if (!loaded.ok()) {
     for (const auto& e : loaded.errors) {
       Log(LogLevel::kError, "building file error",
-          {{"file", options.building_path}, {"path", e.path}, {"problem", e.message}});
-      std::cerr << "camnavd: " << options.building_path << ": " << e.ToString() << "\n";
+          {{"file", what}, {"path", e.path}, {"problem", e.message}});
+      std::cerr << "camnavd: " << what << ": " << e.ToString() << "\n";
     }
     return kExitBadInput;
+  }
+  if (storage && !options.building_path.empty()) {
+    std::string error;
+    const auto stored = storage->AddBuildingVersion(loaded.building->id(), text, error);
+    if (!stored) {
+      std::cerr << "camnavd: --data: cannot store the building: " << error << "\n";
+      return kExitBadInput;
+    }
+    version = *stored;
+  }
+  camnav::server::AdminOptions admin_options;
+  admin_options.base_dir = load_options.base_dir;
+  if (!options.admin_token_file.empty()) {
+    std::string error;
+    const std::string token = camnav::server::ReadTokenFile(options.admin_token_file, error);
+    if (token.empty()) {
+      std::cerr << "camnavd: --admin-token-file: " << error << "\n";
+      return kExitBadInput;
+    }
+    admin_options.token_sha256 = camnav::server::Sha256(token);  // the token itself is not kept
   }
 
   camnav::server::WsOptions ws_options;
@@ -124,21 +202,44 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   }
   camnav::media::SetStreamDefaults();
-  auto state = std::make_shared<camnav::server::AppState>();
-  state->building = loaded.building;
-  state->graph = std::make_shared<const camnav::RouteGraph>(*loaded.building);
-  state->web_root = options.web_root;
-  state->metrics = std::make_shared<camnav::server::Metrics>();
-  state->sessions = std::make_shared<camnav::server::SessionRegistry>();
-  state->cameras = std::make_shared<camnav::server::CameraSet>(
-      loaded.building, camnav::server::IngestOptions{}, ws_options.session.locate,
-      std::vector<camnav::LocateMethod>{ws_options.session.method});
-  const std::shared_ptr<const camnav::server::AppState> snapshot = state;
+
+  // The served state, replaced whole when an admin switches the building; replaced states'
+  // cameras are stopped, and the states kept until exit (sessions may still hold them).
+  std::mutex state_mutex;
+  std::shared_ptr<const camnav::server::AppState> current;
+  std::vector<std::shared_ptr<const camnav::server::AppState>> retired;
+  auto base = std::make_shared<camnav::server::AppState>();
+  base->web_root = options.web_root;
+  base->metrics = std::make_shared<camnav::server::Metrics>();
+  base->sessions = std::make_shared<camnav::server::SessionRegistry>();
+  const auto make_state = [&](std::shared_ptr<const camnav::Building> building, int64_t v) {
+    auto next = std::make_shared<camnav::server::AppState>(*base);
+    next->building = building;
+    next->graph = std::make_shared<const camnav::RouteGraph>(*building);
+    next->building_version = v;
+    next->cameras = std::make_shared<camnav::server::CameraSet>(
+        building, camnav::server::IngestOptions{}, ws_options.session.locate,
+        std::vector<camnav::LocateMethod>{ws_options.session.method});
+    next->cameras->Start();
+    return std::shared_ptr<const camnav::server::AppState>(std::move(next));
+  };
+  base->admin = std::make_shared<camnav::server::Admin>(
+      storage, admin_options, [&](std::shared_ptr<const camnav::Building> building, int64_t v) {
+        auto next = make_state(std::move(building), v);
+        const std::lock_guard lock(state_mutex);
+        current->cameras->RequestStop();
+        retired.push_back(std::move(current));
+        current = std::move(next);
+      });
+  current = make_state(loaded.building, version);
+  const auto provider = [&] {
+    const std::lock_guard lock(state_mutex);
+    return current;
+  };
 
   asio::io_context io(options.io_threads);
   asio::thread_pool vision(static_cast<size_t>(options.vision_threads));
-  camnav::server::HttpServer server(
-      io, options, [snapshot] { return snapshot; }, vision, ws_options);
+  camnav::server::HttpServer server(io, options, provider, vision, ws_options);
   if (const auto error = server.Start()) {
     Log(LogLevel::kError, "cannot start", {{"error", *error}});
     std::cerr << "camnavd: " << *error << "\n";
@@ -148,7 +249,10 @@ int main(int argc, char** argv) {
   const std::string shown_host = at->host == "0.0.0.0" ? "127.0.0.1" : at->host;
   const std::string url = "http://" + shown_host + ":" + std::to_string(server.port()) + "/";
   Log(LogLevel::kInfo, "listening",
-      {{"url", url}, {"building", loaded.building->id()}, {"port", server.port()}});
+      {{"url", url},
+       {"building", loaded.building->id()},
+       {"version", version},
+       {"port", server.port()}});
   std::cerr << "camnavd: serving " << loaded.building->name() << " at " << url << "\n";
 
   asio::signal_set signals(io, SIGINT, SIGTERM);
@@ -168,17 +272,21 @@ int main(int argc, char** argv) {
     if (ec) return;
     Log(LogLevel::kInfo, "shutting down", {{"signal", signal_number}});
     stop_deadline = std::chrono::steady_clock::now() + options.shutdown_grace;
-    state->cameras->RequestStop();
+    provider()->cameras->RequestStop();
     server.Stop();
     wait_for_drain();
   });
 
-  state->cameras->Start();
   std::vector<std::thread> threads;
   for (int i = 1; i < options.io_threads; ++i) threads.emplace_back([&io] { io.run(); });
   io.run();
   for (auto& t : threads) t.join();
-  state->cameras->Stop(std::chrono::milliseconds(500));
+  {
+    const std::lock_guard lock(state_mutex);
+    for (const auto& r : retired) r->cameras->RequestStop();
+    current->cameras->Stop(std::chrono::milliseconds(500));
+    for (const auto& r : retired) r->cameras->Stop(std::chrono::milliseconds(100));
+  }
   vision.join();
   return 0;
 }

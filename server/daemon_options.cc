@@ -31,7 +31,7 @@ std::optional<HostPort> ParseListen(const std::string& listen) {
 }
 
 std::optional<std::string> DaemonOptions::Check() const {
-  if (building_path.empty()) return "--building is required";
+  if (building_path.empty() && data_dir.empty()) return "--building (or --data) is required";
   if (!ParseListen(listen)) return "--listen must be host:port, e.g. 127.0.0.1:8080";
   if (io_threads < 1 || io_threads > 64) return "io_threads must be in [1, 64]";
   if (vision_threads < 1 || vision_threads > 64) return "vision_threads must be in [1, 64]";

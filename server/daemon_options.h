@@ -14,7 +14,10 @@ struct DaemonOptions {
   std::string web_root;                   // static files of the web client
   int io_threads = 2;
   int vision_threads = 2;
-  std::string vocabulary_path;  // empty: the shipped vocabulary; "none": no camera selection
+  std::string vocabulary_path;
+  std::string data_dir;          // empty: no storage (no building versions)
+  std::string admin_token_file;  // empty: admin routes answer 401  // empty: the shipped
+                                 // vocabulary; "none": no camera selection
   size_t max_request_body_bytes = size_t{8} << 20;
   std::chrono::seconds request_timeout{30};
   std::chrono::seconds shutdown_grace{4};

@@ -14,6 +14,7 @@
 #include "core/locate/locate.h"
 #include "core/route/route.h"
 #include "media/camera_source.h"
+#include "server/admin.h"
 #include "server/camera_ingest.h"
 #include "server/metrics.h"
 #include "server/openapi.h"
@@ -311,6 +312,38 @@ Response LocateResponse(const Request& request, const AppState& state) {
   return JsonResponse(request, http::status::ok, out);
 }
 
+// The admin routes (bearer token): PUT building, GET building/versions, POST building/rollback.
+std::optional<Response> AdminResponse(const Request& request, const AppState& state,
+                                      std::string_view path) {
+  const auto method = request.method();
+  const bool put_building = method == http::verb::put && path == "/api/v1/building";
+  const bool versions = method == http::verb::get && path == "/api/v1/building/versions";
+  const bool rollback = method == http::verb::post && path == "/api/v1/building/rollback";
+  if (!put_building && !versions && !rollback) return std::nullopt;
+  const auto header = request.find(http::field::authorization);
+  const std::string_view authorization =
+      header == request.end() ? std::string_view() : std::string_view(header->value());
+  const Admin::Auth auth =
+      state.admin ? state.admin->Authorize(authorization) : Admin::Auth::kMissing;
+  if (auth == Admin::Auth::kLimited) {
+    return ErrorResponse(request, http::status::too_many_requests, "TOO_MANY_ATTEMPTS",
+                         "too many failed admin logins; wait a minute");
+  }
+  if (auth != Admin::Auth::kOk) {
+    Response res = ErrorResponse(
+        request, http::status::unauthorized, "UNAUTHORIZED",
+        !state.admin ? "admin routes are off: start camnavd with --admin-token-file"
+        : auth == Admin::Auth::kMissing ? "admin routes need Authorization: Bearer TOKEN"
+                                        : "the admin token is wrong");
+    res.set(http::field::www_authenticate, "Bearer");
+    return res;
+  }
+  const auto [status, body] = put_building ? state.admin->PutBuilding(request.body())
+                              : versions   ? state.admin->Versions()
+                                           : state.admin->Rollback(request.body());
+  return JsonResponse(request, static_cast<http::status>(status), body);
+}
+
 }  // namespace
 
 bool IsVisionRequest(const Request& request) {
@@ -392,6 +425,7 @@ Response HandleRequest(const Request& request, const AppState& state) {
     return res;
   }
   if (path.rfind("/api/", 0) == 0) {
+    if (auto admin = AdminResponse(request, state, path)) return std::move(*admin);
     if (!read_only) {
       return ErrorResponse(
           request, http::status::method_not_allowed, "METHOD_NOT_ALLOWED",

@@ -179,7 +179,7 @@ class Connection : public Closable, public std::enable_shared_from_this<Connecti
     }
     std::weak_ptr<HttpServer::Impl> weak_server = server_;
     auto key = std::make_shared<const void*>(nullptr);
-    auto session = StartWebSocketSession(std::move(stream_), std::move(request), state,
+    auto session = StartWebSocketSession(std::move(stream_), std::move(request), server_->state,
                                          server_->vision, server_->ws_options, [weak_server, key] {
                                            if (auto s = weak_server.lock()) {
                                              const std::lock_guard lock(s->mutex);

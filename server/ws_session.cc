@@ -61,10 +61,11 @@ struct FrameMessage {
 
 class WsSession : public Closable, public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(beast::tcp_stream stream, std::shared_ptr<const AppState> state,
+  WsSession(beast::tcp_stream stream, std::function<std::shared_ptr<const AppState>()> provider,
             asio::thread_pool& vision, const WsOptions& options, std::function<void()> on_end)
       : ws_(std::move(stream)),
-        state_(std::move(state)),
+        provider_(std::move(provider)),
+        state_(provider_()),
         vision_(vision),
         options_(options),
         on_end_(std::move(on_end)),
@@ -175,6 +176,7 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
     const Destination d = FindDestination(*state_->building, query);
     if (!d.landmark) return Error("UNKNOWN_DESTINATION", UnknownPlaceMessage(query, d));
     pending_to_ = query;  // applied by the next frame's job, which owns the session
+    destination_query_ = query;
     summary_.destination = state_->building->landmarks()[*d.landmark].id;
     consecutive_errors_ = 0;
   }
@@ -246,6 +248,16 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
   // Decodes and processes one frame on the vision pool; the update comes back to the strand.
   void Process(FrameMessage frame) {
     busy_ = true;
+    // A new building version: go on with it (locating again, the same destination).
+    if (auto now = provider_(); now && now != state_ && now->building) {
+      const bool same_building = now->building == state_->building;
+      state_ = std::move(now);
+      if (!same_building) {
+        session_ = std::make_shared<Session>(state_->building, state_->graph, intrinsics_,
+                                             options_.session);
+        if (destination_query_) pending_to_ = destination_query_;
+      }
+    }
     auto to = std::move(pending_to_);
     pending_to_.reset();
     asio::post(vision_, [self = shared_from_this(), frame = std::move(frame), to]() mutable {
@@ -360,7 +372,8 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
 
   websocket::stream<beast::tcp_stream> ws_;
   beast::flat_buffer buffer_;
-  std::shared_ptr<const AppState> state_;
+  std::function<std::shared_ptr<const AppState>()> provider_;
+  std::shared_ptr<const AppState> state_;  // as of the last frame
   asio::thread_pool& vision_;
   WsOptions options_;
   std::function<void()> on_end_;
@@ -374,6 +387,7 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
   SessionSummary summary_;
   bool started_ = false;
   std::optional<std::string> pending_to_;
+  std::optional<std::string> destination_query_;
   std::optional<FrameMessage> waiting_;
   bool busy_ = false;
   int64_t dropped_ = 0;  // since the last update
@@ -399,10 +413,10 @@ std::optional<std::string> WsOptions::Check() const {
   return session.Check();
 }
 
-std::shared_ptr<Closable> StartWebSocketSession(beast::tcp_stream stream, Request upgrade,
-                                                std::shared_ptr<const AppState> state,
-                                                asio::thread_pool& vision, const WsOptions& options,
-                                                std::function<void()> on_end) {
+std::shared_ptr<Closable> StartWebSocketSession(
+    beast::tcp_stream stream, Request upgrade,
+    std::function<std::shared_ptr<const AppState>()> state, asio::thread_pool& vision,
+    const WsOptions& options, std::function<void()> on_end) {
   stream.expires_never();  // the WebSocket stream has its own timeouts
   auto session = std::make_shared<WsSession>(std::move(stream), std::move(state), vision, options,
                                              std::move(on_end));

@@ -38,12 +38,12 @@ class Closable {
   virtual void Shutdown() = 0;
 };
 
-// Takes over `stream` after the HTTP upgrade request `upgrade` to /api/v1/ws. `on_end` runs
-// when the session is gone.
-std::shared_ptr<Closable> StartWebSocketSession(boost::beast::tcp_stream stream, Request upgrade,
-                                                std::shared_ptr<const AppState> state,
-                                                boost::asio::thread_pool& vision,
-                                                const WsOptions& options,
-                                                std::function<void()> on_end);
+// Takes over `stream` after the HTTP upgrade request `upgrade` to /api/v1/ws. `state` gives the
+// served state for each frame: when its building changes, the session goes on with the new one
+// (locating again, same destination). `on_end` runs when the session is gone.
+std::shared_ptr<Closable> StartWebSocketSession(
+    boost::beast::tcp_stream stream, Request upgrade,
+    std::function<std::shared_ptr<const AppState>()> state, boost::asio::thread_pool& vision,
+    const WsOptions& options, std::function<void()> on_end);
 
 }  // namespace camnav::server

@@ -15,6 +15,7 @@ camnav_executable(camnav_unit_tests
     config/bad_buildings_test.cc
     config/vocabulary_file_test.cc
     server/http_router_test.cc
+    server/storage_test.cc
   LIBS camnav_config camnav_server camnav_core_sim camnav_core_locate camnav_core_place camnav_core_route camnav_core_nav
     GTest::gtest_main
     GTest::gmock)
@@ -112,6 +113,12 @@ add_test(NAME camnavd_websocket
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/ws_session_test.py
                  $<TARGET_FILE:camnav> $<TARGET_FILE:camnavd> ${PROJECT_SOURCE_DIR} ${SMOKE_WALK})
 set_tests_properties(camnavd_websocket PROPERTIES LABELS integration TIMEOUT 900
+                     FIXTURES_REQUIRED smoke_walk)
+
+add_test(NAME camnavd_admin
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/admin_test.py
+                 $<TARGET_FILE:camnavd> ${PROJECT_SOURCE_DIR} ${SMOKE_WALK})
+set_tests_properties(camnavd_admin PROPERTIES LABELS integration TIMEOUT 900
                      FIXTURES_REQUIRED smoke_walk)
 
 add_test(NAME camnavd_rtsp_ingest

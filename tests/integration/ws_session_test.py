@@ -280,8 +280,9 @@ try:
                  "/api/v1/destinations?q=%zz", "/api/v1/route?from=entrance&to=stairs&accessible=1"):
         get(port, path)
     check(not api_problems, "every answer matches the OpenAPI document: %s" % api_problems[:5])
-    undocumented = [(p, m) for p, ops in api.doc["paths"].items() for m in ops
-                    if p != "/api/v1/ws" and not any(s[0] == p and s[1] == m for s in api.seen)]
+    undocumented = [(p, m) for p, ops in api.doc["paths"].items() for m, op in ops.items()
+                    if p != "/api/v1/ws" and "security" not in op  # admin: admin_test.py
+                    and not any(s[0] == p and s[1] == m for s in api.seen)]
     check(not undocumented, "every documented route was checked: %s" % undocumented)
 
     # SIGTERM: sessions are closed with 1001, the daemon ends within 5 s.

@@ -1,0 +1,188 @@
+#include "server/storage.h"
+
+#include <chrono>
+
+#include <sqlite3.h>
+
+#include "server/sha256.h"
+
+namespace camnav::server {
+namespace {
+
+// A prepared statement, finalised when it goes out of scope.
+class Statement {
+ public:
+  Statement(sqlite3* db, const char* sql) { sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr); }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+  sqlite3_stmt* get() { return stmt_; }
+  bool ok() const { return stmt_ != nullptr; }
+  void Bind(int i, int64_t v) { sqlite3_bind_int64(stmt_, i, v); }
+  void Bind(int i, const std::string& v) {
+    sqlite3_bind_text(stmt_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
+  }
+  int Step() { return sqlite3_step(stmt_); }
+  int64_t Int(int i) { return sqlite3_column_int64(stmt_, i); }
+  std::string Text(int i) {
+    const auto* p = reinterpret_cast<const char*>(sqlite3_column_text(stmt_, i));
+    return p ? std::string(p, static_cast<size_t>(sqlite3_column_bytes(stmt_, i))) : "";
+  }
+
+ private:
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
+constexpr const char* kSchema = R"sql(
+CREATE TABLE IF NOT EXISTS building_versions (
+  version INTEGER PRIMARY KEY AUTOINCREMENT,
+  building_id TEXT NOT NULL,
+  sha256 TEXT NOT NULL,
+  text TEXT NOT NULL,
+  created_unix INTEGER NOT NULL,
+  active INTEGER NOT NULL DEFAULT 0
+);
+CREATE INDEX IF NOT EXISTS building_versions_active ON building_versions(active);
+)sql";
+
+constexpr const char* kVersionColumns =
+    "SELECT version, building_id, sha256, length(text), created_unix, active FROM "
+    "building_versions";
+
+BuildingVersion ReadVersion(Statement& s) {
+  return {s.Int(0), s.Text(1), s.Text(2), s.Int(3), s.Int(4), s.Int(5) != 0};
+}
+
+}  // namespace
+
+std::unique_ptr<Storage> Storage::Open(const std::string& path, std::string& error) {
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) !=
+      SQLITE_OK) {
+    error = "cannot open " + path + ": " + (db ? sqlite3_errmsg(db) : "out of memory");
+    sqlite3_close(db);
+    return nullptr;
+  }
+  std::unique_ptr<Storage> s(new Storage(db));
+  sqlite3_busy_timeout(db, 5000);
+  if (!s->Exec("PRAGMA journal_mode=WAL", error) || !s->Exec("PRAGMA synchronous=FULL", error) ||
+      !s->Exec(kSchema, error)) {
+    error = path + ": " + error;
+    return nullptr;
+  }
+  Statement check(db, "PRAGMA quick_check");
+  if (!check.ok() || check.Step() != SQLITE_ROW || check.Text(0) != "ok") {
+    error = path + ": the database fails its integrity check";
+    return nullptr;
+  }
+  return s;
+}
+
+Storage::~Storage() { sqlite3_close(db_); }
+
+bool Storage::Exec(const char* sql, std::string& error) {
+  char* message = nullptr;
+  if (sqlite3_exec(db_, sql, nullptr, nullptr, &message) != SQLITE_OK) {
+    error = message ? message : "SQLite error";
+    sqlite3_free(message);
+    return false;
+  }
+  return true;
+}
+
+std::optional<int64_t> Storage::AddBuildingVersion(const std::string& building_id,
+                                                   const std::string& text, std::string& error) {
+  const std::lock_guard lock(mutex_);
+  const std::string digest = Sha256Hex(text);
+  if (!Exec("BEGIN IMMEDIATE", error)) return std::nullopt;
+  {
+    Statement same(db_, "SELECT version FROM building_versions WHERE active = 1 AND sha256 = ?");
+    same.Bind(1, digest);
+    if (same.ok() && same.Step() == SQLITE_ROW) {
+      const int64_t version = same.Int(0);
+      Exec("COMMIT", error);
+      return version;
+    }
+  }
+  const int64_t now = std::chrono::duration_cast<std::chrono::seconds>(
+                          std::chrono::system_clock::now().time_since_epoch())
+                          .count();
+  Statement clear(db_, "UPDATE building_versions SET active = 0 WHERE active = 1");
+  Statement insert(db_,
+                   "INSERT INTO building_versions (building_id, sha256, text, created_unix, "
+                   "active) VALUES (?, ?, ?, ?, 1)");
+  insert.Bind(1, building_id);
+  insert.Bind(2, digest);
+  insert.Bind(3, text);
+  insert.Bind(4, now);
+  if (!clear.ok() || !insert.ok() || clear.Step() != SQLITE_DONE || insert.Step() != SQLITE_DONE) {
+    error = sqlite3_errmsg(db_);
+    std::string ignored;
+    Exec("ROLLBACK", ignored);
+    return std::nullopt;
+  }
+  const int64_t version = sqlite3_last_insert_rowid(db_);
+  if (!Exec("COMMIT", error)) return std::nullopt;
+  return version;
+}
+
+bool Storage::ActivateBuildingVersion(int64_t version, std::string& error) {
+  const std::lock_guard lock(mutex_);
+  if (!Exec("BEGIN IMMEDIATE", error)) return false;
+  Statement exists(db_, "SELECT 1 FROM building_versions WHERE version = ?");
+  exists.Bind(1, version);
+  if (!exists.ok() || exists.Step() != SQLITE_ROW) {
+    error = "no version " + std::to_string(version);
+    std::string ignored;
+    Exec("ROLLBACK", ignored);
+    return false;
+  }
+  Statement clear(db_, "UPDATE building_versions SET active = 0 WHERE active = 1");
+  Statement set(db_, "UPDATE building_versions SET active = 1 WHERE version = ?");
+  set.Bind(1, version);
+  if (!clear.ok() || !set.ok() || clear.Step() != SQLITE_DONE || set.Step() != SQLITE_DONE) {
+    error = sqlite3_errmsg(db_);
+    std::string ignored;
+    Exec("ROLLBACK", ignored);
+    return false;
+  }
+  return Exec("COMMIT", error);
+}
+
+std::vector<BuildingVersion> Storage::BuildingVersions(std::string& error) {
+  const std::lock_guard lock(mutex_);
+  std::vector<BuildingVersion> out;
+  Statement s(db_, (std::string(kVersionColumns) + " ORDER BY version").c_str());
+  if (!s.ok()) {
+    error = sqlite3_errmsg(db_);
+    return out;
+  }
+  while (s.Step() == SQLITE_ROW) out.push_back(ReadVersion(s));
+  return out;
+}
+
+std::optional<std::pair<BuildingVersion, std::string>> Storage::ActiveBuilding(std::string& error) {
+  const std::lock_guard lock(mutex_);
+  Statement active(db_,
+                   "SELECT version, building_id, sha256, length(text), created_unix, active, "
+                   "text FROM building_versions WHERE active = 1");
+  if (!active.ok()) {
+    error = sqlite3_errmsg(db_);
+    return std::nullopt;
+  }
+  if (active.Step() != SQLITE_ROW) return std::nullopt;
+  return std::make_pair(ReadVersion(active), active.Text(6));
+}
+
+std::optional<std::string> Storage::BuildingText(int64_t version, std::string& error) {
+  const std::lock_guard lock(mutex_);
+  Statement s(db_, "SELECT text FROM building_versions WHERE version = ?");
+  s.Bind(1, version);
+  if (!s.ok() || s.Step() != SQLITE_ROW) {
+    error = "no version " + std::to_string(version);
+    return std::nullopt;
+  }
+  return s.Text(0);
+}
+
+}  // namespace camnav::server

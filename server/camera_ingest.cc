@@ -31,6 +31,9 @@ std::optional<std::string> IngestOptions::Check() const {
     return "backoff_initial must be > 0 and <= backoff_max";
   }
   if (stall_after.count() <= 0) return "stall_after must be > 0";
+  if (prepare_interval.count() < 0 || demand_window.count() <= 0) {
+    return "prepare_interval must be >= 0 and demand_window > 0";
+  }
   return std::nullopt;
 }
 
@@ -95,10 +98,50 @@ struct CameraIngest::State {
   CameraStatus status;
   std::deque<Clock::time_point> recent;  // kept frames' times, last 5 s
 
-  std::mutex prepare_mutex;  // one preparation at a time
+  // Prepares the latest frame when sessions want it and the prepared one is old enough.
+  void PrepareIfWanted();
+  // Prepares the latest frame now (under prepare_mutex).
+  void PrepareLatest();
+
+  std::atomic<int64_t> demand_ns{-1};  // steady-clock time of the last Prepared() call
+  std::mutex prepare_mutex;            // one preparation at a time; guards the three below
   std::shared_ptr<const CameraFrameFeatures> prepared;
   int64_t prepared_seq = -1;
+  Clock::time_point prepared_frame_time;
 };
+
+void CameraIngest::State::PrepareLatest() {
+  cv::Mat latest;
+  int64_t seq = 0;
+  Clock::time_point time;
+  {
+    const std::lock_guard lock(mutex);
+    if (frame.empty()) return;
+    latest = frame;
+    seq = frame_seq;
+    time = frame_time;
+  }
+  if (seq == prepared_seq) {
+    prepared_frame_time = time;  // a still image kept fresh
+    return;
+  }
+  prepared = std::make_shared<const CameraFrameFeatures>(
+      PrepareCameraFrame(*building, camera, latest, locate, methods));
+  prepared_seq = seq;
+  prepared_frame_time = time;
+}
+
+void CameraIngest::State::PrepareIfWanted() {
+  const auto now = Clock::now();
+  const int64_t demand = demand_ns.load();
+  if (demand < 0 ||
+      now.time_since_epoch() - std::chrono::nanoseconds(demand) > options.demand_window) {
+    return;
+  }
+  const std::lock_guard lock(prepare_mutex);
+  if (prepared && now - prepared_frame_time < options.prepare_interval) return;
+  PrepareLatest();
+}
 
 bool CameraIngest::State::Sleep(milliseconds duration) {
   std::unique_lock lock(stop_mutex);
@@ -154,6 +197,7 @@ void CameraIngest::State::Run() {
         SetConnected(true);
         for (bool same = false; !stop; same = true) {
           Keep(still, same);
+          PrepareIfWanted();
           if (!Sleep(std::chrono::duration_cast<milliseconds>(period))) break;
         }
         break;
@@ -193,6 +237,7 @@ void CameraIngest::State::Run() {
               if (ok && Keep(image.clone(), false)) {
                 ++kept;
                 next_keep = std::max(next_keep + period, now);
+                PrepareIfWanted();
               }
             }
           } catch (const cv::Exception& e) {
@@ -300,20 +345,17 @@ CameraStatus CameraIngest::Status() const {
 
 std::shared_ptr<const CameraFrameFeatures> CameraIngest::Prepared() {
   State& st = *state_;
-  cv::Mat frame;
-  int64_t seq = 0;
+  const auto now = Clock::now();
+  st.demand_ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch()).count();
   {
     const std::lock_guard lock(st.mutex);
-    if (st.frame.empty() || Clock::now() - st.frame_time > st.options.stall_after) return nullptr;
-    frame = st.frame;
-    seq = st.frame_seq;
+    if (st.frame.empty() || now - st.frame_time > st.options.stall_after) return nullptr;
   }
   const std::lock_guard lock(st.prepare_mutex);
-  if (st.prepared_seq != seq) {
-    st.prepared = std::make_shared<const CameraFrameFeatures>(
-        PrepareCameraFrame(*st.building, st.camera, frame, st.locate, st.methods));
-    st.prepared_seq = seq;
-  }
+  // The worker keeps it fresh while there is demand; here only the first time, or after a
+  // pause in demand left it old.
+  if (!st.prepared || now - st.prepared_frame_time > st.options.stall_after) st.PrepareLatest();
   return st.prepared;
 }
 

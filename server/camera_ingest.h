@@ -32,6 +32,11 @@ struct IngestOptions {
   std::chrono::milliseconds stall_after{5000};
   // file: sources play at the camera's fps and start again at their end (simulated cameras).
   bool loop_files = true;
+  // While sessions ask for a camera's features (within demand_window), its worker prepares a
+  // new frame's features itself, at most once per prepare_interval, so that sessions never
+  // wait for them; without demand nothing is prepared.
+  std::chrono::milliseconds prepare_interval{1000};
+  std::chrono::milliseconds demand_window{10000};
 
   std::optional<std::string> Check() const;
 };
@@ -69,9 +74,9 @@ class CameraIngest {
   void Stop(std::chrono::steady_clock::time_point deadline);
 
   CameraStatus Status() const;
-  // The latest frame's features; computed here on the first call for each new frame (callers
-  // for the same frame wait for one computation). Null before the first frame, and when the
-  // latest frame is older than the stall time.
+  // The features of the latest prepared frame (at most prepare_interval older than the latest
+  // frame); computed here only when there is none yet or it is older than the stall time.
+  // Null before the first frame, and when the latest frame is older than the stall time.
   std::shared_ptr<const CameraFrameFeatures> Prepared();
   // The latest frame itself (BGR), for thumbnails; empty before the first.
   cv::Mat LatestFrame() const;

@@ -10,7 +10,10 @@ class Closed(Exception):
 
 
 class WebSocket:
-    def __init__(self, host, port, path="/api/v1/ws", timeout=30):
+    def __init__(self, host, port, path="/api/v1/ws", timeout=30, zero_mask=False):
+        # zero_mask: a load generator's shortcut; the all-zero masking key leaves the payload as
+        # it is (valid framing, but not the unpredictable key RFC 6455 asks browsers for).
+        self.zero_mask = zero_mask
         self.sock = socket.create_connection((host, port), timeout=timeout)
         key = base64.b64encode(os.urandom(16)).decode()
         self.sock.sendall(("GET %s HTTP/1.1\r\nHost: %s:%d\r\nUpgrade: websocket\r\n"
@@ -40,9 +43,12 @@ class WebSocket:
             header += bytes([0x80 | 126]) + struct.pack(">H", n)
         else:
             header += bytes([0x80 | 127]) + struct.pack(">Q", n)
-        mask = os.urandom(4)
-        masked = bytes(b ^ mask[i % 4] for i, b in enumerate(payload)) if n < 4096 else \
-            _xor_fast(payload, mask)
+        if self.zero_mask:
+            mask, masked = b"\x00\x00\x00\x00", payload
+        else:
+            mask = os.urandom(4)
+            masked = bytes(b ^ mask[i % 4] for i, b in enumerate(payload)) if n < 4096 else \
+                _xor_fast(payload, mask)
         self.sock.sendall(header + mask + masked)
 
     def send_text(self, text):

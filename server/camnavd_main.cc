@@ -94,6 +94,9 @@ int main(int argc, char** argv) {
                  "vocabulary file for camera selection (default: the shipped one; none: off)");
   app.add_option("--data", options.data_dir,
                  "folder of the database (building versions); created when missing");
+  app.add_option("--trajectory-hours", options.trajectory_hours,
+                 "hours session trajectories are kept (with --data)")
+      ->capture_default_str();
   app.add_option("--admin-token-file", options.admin_token_file,
                  "file whose first line is the admin bearer token (16+ characters)");
   app.add_flag("--healthcheck", healthcheck,
@@ -212,6 +215,7 @@ int main(int argc, char** argv) {
   base->web_root = options.web_root;
   base->metrics = std::make_shared<camnav::server::Metrics>();
   base->sessions = std::make_shared<camnav::server::SessionRegistry>();
+  if (storage) base->writer = std::make_shared<camnav::server::StorageWriter>(storage);
   const auto make_state = [&](std::shared_ptr<const camnav::Building> building, int64_t v) {
     auto next = std::make_shared<camnav::server::AppState>(*base);
     next->building = building;
@@ -255,6 +259,27 @@ int main(int argc, char** argv) {
        {"port", server.port()}});
   std::cerr << "camnavd: serving " << loaded.building->name() << " at " << url << "\n";
 
+  // Trajectories expire: at start, then every hour.
+  asio::steady_timer expiry(io);
+  std::function<void()> expire = [&] {
+    if (base->writer) {
+      const auto retention = std::chrono::hours(options.trajectory_hours);
+      base->writer->Post([retention](camnav::server::Storage& s) {
+        const auto before = std::chrono::duration_cast<std::chrono::seconds>(
+                                (std::chrono::system_clock::now() - retention).time_since_epoch())
+                                .count();
+        std::string error;
+        const int64_t n = s.ExpireSessions(before, error);
+        if (n > 0) Log(LogLevel::kInfo, "sessions expired", {{"sessions", n}});
+      });
+    }
+    expiry.expires_after(std::chrono::hours(1));
+    expiry.async_wait([&](beast::error_code ec) {
+      if (!ec) expire();
+    });
+  };
+  expire();
+
   asio::signal_set signals(io, SIGINT, SIGTERM);
   asio::steady_timer drain(io);
   // After a signal: check every 20 ms whether the connections have drained, up to the grace.
@@ -273,6 +298,7 @@ int main(int argc, char** argv) {
     Log(LogLevel::kInfo, "shutting down", {{"signal", signal_number}});
     stop_deadline = std::chrono::steady_clock::now() + options.shutdown_grace;
     provider()->cameras->RequestStop();
+    expiry.cancel();
     server.Stop();
     wait_for_drain();
   });

@@ -35,6 +35,9 @@ std::optional<std::string> DaemonOptions::Check() const {
   if (!ParseListen(listen)) return "--listen must be host:port, e.g. 127.0.0.1:8080";
   if (io_threads < 1 || io_threads > 64) return "io_threads must be in [1, 64]";
   if (vision_threads < 1 || vision_threads > 64) return "vision_threads must be in [1, 64]";
+  if (trajectory_hours < 1 || trajectory_hours > 24 * 365) {
+    return "trajectory_hours must be in [1, 8760]";
+  }
   if (max_request_body_bytes < 1024) return "max_request_body_bytes must be >= 1024";
   if (request_timeout.count() < 1) return "request_timeout must be >= 1 s";
   return std::nullopt;

@@ -15,7 +15,8 @@ struct DaemonOptions {
   int io_threads = 2;
   int vision_threads = 2;
   std::string vocabulary_path;
-  std::string data_dir;          // empty: no storage (no building versions)
+  std::string data_dir;          // empty: no storage (no building versions, no trajectories)
+  int trajectory_hours = 24;     // session trajectories older than this are deleted
   std::string admin_token_file;  // empty: admin routes answer 401  // empty: the shipped
                                  // vocabulary; "none": no camera selection
   size_t max_request_body_bytes = size_t{8} << 20;

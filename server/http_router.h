@@ -23,6 +23,7 @@ using Request = boost::beast::http::request<boost::beast::http::string_body>;
 using Response = boost::beast::http::response<boost::beast::http::string_body>;
 
 class Admin;
+class StorageWriter;
 class CameraSet;
 class SessionRegistry;
 struct Metrics;
@@ -35,8 +36,9 @@ struct AppState {
   std::shared_ptr<CameraSet> cameras;
   std::shared_ptr<SessionRegistry> sessions;
   std::shared_ptr<Metrics> metrics;
-  std::shared_ptr<Admin> admin;  // null: admin routes answer 401
-  int64_t building_version = 0;  // the stored version served (0 without storage)
+  std::shared_ptr<Admin> admin;           // null: admin routes answer 401
+  std::shared_ptr<StorageWriter> writer;  // null without --data: nothing is recorded
+  int64_t building_version = 0;           // the stored version served (0 without storage)
   std::string web_root;
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
 };

@@ -43,7 +43,31 @@ CREATE TABLE IF NOT EXISTS building_versions (
   active INTEGER NOT NULL DEFAULT 0
 );
 CREATE INDEX IF NOT EXISTS building_versions_active ON building_versions(active);
+CREATE TABLE IF NOT EXISTS sessions (
+  id TEXT PRIMARY KEY,
+  building_version INTEGER NOT NULL,
+  started_unix INTEGER NOT NULL,
+  updated_unix INTEGER NOT NULL,
+  state TEXT NOT NULL,
+  frames INTEGER NOT NULL
+);
+CREATE INDEX IF NOT EXISTS sessions_updated ON sessions(updated_unix);
+CREATE TABLE IF NOT EXISTS trajectory_points (
+  session TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+  t REAL NOT NULL,
+  state TEXT NOT NULL,
+  floor TEXT,
+  x REAL,
+  y REAL
+);
+CREATE INDEX IF NOT EXISTS trajectory_points_session ON trajectory_points(session);
 )sql";
+
+int64_t NowUnix() {
+  return std::chrono::duration_cast<std::chrono::seconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
 
 constexpr const char* kVersionColumns =
     "SELECT version, building_id, sha256, length(text), created_unix, active FROM "
@@ -66,7 +90,7 @@ std::unique_ptr<Storage> Storage::Open(const std::string& path, std::string& err
   std::unique_ptr<Storage> s(new Storage(db));
   sqlite3_busy_timeout(db, 5000);
   if (!s->Exec("PRAGMA journal_mode=WAL", error) || !s->Exec("PRAGMA synchronous=FULL", error) ||
-      !s->Exec(kSchema, error)) {
+      !s->Exec("PRAGMA foreign_keys=ON", error) || !s->Exec(kSchema, error)) {
     error = path + ": " + error;
     return nullptr;
   }
@@ -104,9 +128,7 @@ std::optional<int64_t> Storage::AddBuildingVersion(const std::string& building_i
       return version;
     }
   }
-  const int64_t now = std::chrono::duration_cast<std::chrono::seconds>(
-                          std::chrono::system_clock::now().time_since_epoch())
-                          .count();
+  const int64_t now = NowUnix();
   Statement clear(db_, "UPDATE building_versions SET active = 0 WHERE active = 1");
   Statement insert(db_,
                    "INSERT INTO building_versions (building_id, sha256, text, created_unix, "
@@ -183,6 +205,115 @@ std::optional<std::string> Storage::BuildingText(int64_t version, std::string& e
     return std::nullopt;
   }
   return s.Text(0);
+}
+
+bool Storage::RecordSession(const std::string& id, int64_t building_version,
+                            const std::string& state, int64_t frames,
+                            const std::vector<TrackPoint>& points, std::string& error) {
+  const std::lock_guard lock(mutex_);
+  if (!Exec("BEGIN IMMEDIATE", error)) return false;
+  const int64_t now = NowUnix();
+  Statement upsert(db_,
+                   "INSERT INTO sessions (id, building_version, started_unix, updated_unix, "
+                   "state, frames) VALUES (?1, ?2, ?3, ?3, ?4, ?5) ON CONFLICT(id) DO UPDATE "
+                   "SET updated_unix = ?3, state = ?4, frames = ?5");
+  upsert.Bind(1, id);
+  upsert.Bind(2, building_version);
+  upsert.Bind(3, now);
+  upsert.Bind(4, state);
+  upsert.Bind(5, frames);
+  bool ok = upsert.ok() && upsert.Step() == SQLITE_DONE;
+  Statement insert(db_,
+                   "INSERT INTO trajectory_points (session, t, state, floor, x, y) "
+                   "VALUES (?, ?, ?, ?, ?, ?)");
+  for (size_t i = 0; ok && i < points.size(); ++i) {
+    const TrackPoint& p = points[i];
+    sqlite3_reset(insert.get());
+    insert.Bind(1, id);
+    sqlite3_bind_double(insert.get(), 2, p.t_s);
+    insert.Bind(3, p.state);
+    if (p.floor.empty()) {
+      sqlite3_bind_null(insert.get(), 4);
+      sqlite3_bind_null(insert.get(), 5);
+      sqlite3_bind_null(insert.get(), 6);
+    } else {
+      insert.Bind(4, p.floor);
+      sqlite3_bind_double(insert.get(), 5, p.x);
+      sqlite3_bind_double(insert.get(), 6, p.y);
+    }
+    ok = insert.ok() && insert.Step() == SQLITE_DONE;
+  }
+  if (!ok) {
+    error = sqlite3_errmsg(db_);
+    std::string ignored;
+    Exec("ROLLBACK", ignored);
+    return false;
+  }
+  return Exec("COMMIT", error);
+}
+
+int64_t Storage::ExpireSessions(int64_t before_unix, std::string& error) {
+  const std::lock_guard lock(mutex_);
+  Statement del(db_, "DELETE FROM sessions WHERE updated_unix < ?");
+  del.Bind(1, before_unix);
+  if (!del.ok() || del.Step() != SQLITE_DONE) {
+    error = sqlite3_errmsg(db_);
+    return 0;
+  }
+  return sqlite3_changes(db_);
+}
+
+int64_t Storage::SessionCount(std::string& error) {
+  const std::lock_guard lock(mutex_);
+  Statement s(db_, "SELECT count(*) FROM sessions");
+  if (!s.ok() || s.Step() != SQLITE_ROW) {
+    error = sqlite3_errmsg(db_);
+    return 0;
+  }
+  return s.Int(0);
+}
+
+StorageWriter::StorageWriter(std::shared_ptr<Storage> storage, size_t max_pending)
+    : storage_(std::move(storage)), max_pending_(max_pending) {
+  thread_ = std::thread([this] {
+    for (;;) {
+      std::function<void(Storage&)> write;
+      {
+        std::unique_lock lock(mutex_);
+        cv_.wait(lock, [this] { return stop_ || !queue_.empty(); });
+        if (queue_.empty()) return;  // stopping, and everything written
+        write = std::move(queue_.front());
+        queue_.pop_front();
+      }
+      write(*storage_);
+    }
+  });
+}
+
+StorageWriter::~StorageWriter() {
+  {
+    const std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  thread_.join();
+}
+
+void StorageWriter::Post(std::function<void(Storage&)> write) {
+  {
+    const std::lock_guard lock(mutex_);
+    if (queue_.size() >= max_pending_) {
+      ++dropped_;
+      return;
+    }
+    queue_.push_back(std::move(write));
+  }
+  cv_.notify_one();
+}
+
+int64_t StorageWriter::dropped() const {
+  const std::lock_guard lock(mutex_);
+  return dropped_;
 }
 
 }  // namespace camnav::server

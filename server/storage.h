@@ -3,11 +3,15 @@
 // mutex: the storage is its only owner. No camera or phone frame is ever written.
 #pragma once
 
+#include <condition_variable>
 #include <cstdint>
+#include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 struct sqlite3;
@@ -21,6 +25,14 @@ struct BuildingVersion {
   int64_t size_bytes = 0;
   int64_t created_unix = 0;
   bool active = false;
+};
+
+// One point of a session's trajectory.
+struct TrackPoint {
+  double t_s = 0.0;
+  std::string state;
+  std::string floor;  // empty when the position is unknown
+  double x = 0.0, y = 0.0;
 };
 
 class Storage {
@@ -42,12 +54,42 @@ class Storage {
   std::optional<std::pair<BuildingVersion, std::string>> ActiveBuilding(std::string& error);
   std::optional<std::string> BuildingText(int64_t version, std::string& error);
 
+  // A session's summary (created or updated) and more of its trajectory, in one transaction.
+  bool RecordSession(const std::string& id, int64_t building_version, const std::string& state,
+                     int64_t frames, const std::vector<TrackPoint>& points, std::string& error);
+  // Deletes sessions (and their trajectories) last updated before `before_unix`; how many.
+  int64_t ExpireSessions(int64_t before_unix, std::string& error);
+  int64_t SessionCount(std::string& error);
+
  private:
   explicit Storage(sqlite3* db) : db_(db) {}
   bool Exec(const char* sql, std::string& error);
 
   std::mutex mutex_;
   sqlite3* db_;
+};
+
+// Runs writes to the storage in order on a thread of its own, so that no I/O or vision thread
+// waits for the disk. The queue is bounded: writes beyond max_pending are dropped and counted.
+class StorageWriter {
+ public:
+  explicit StorageWriter(std::shared_ptr<Storage> storage, size_t max_pending = 1000);
+  ~StorageWriter();  // runs what is queued, then ends
+  StorageWriter(const StorageWriter&) = delete;
+  StorageWriter& operator=(const StorageWriter&) = delete;
+
+  void Post(std::function<void(Storage&)> write);
+  int64_t dropped() const;
+
+ private:
+  std::shared_ptr<Storage> storage_;
+  size_t max_pending_;
+  mutable std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<std::function<void(Storage&)>> queue_;
+  bool stop_ = false;
+  int64_t dropped_ = 0;
+  std::thread thread_;
 };
 
 }  // namespace camnav::server

@@ -18,6 +18,7 @@
 #include "server/log.h"
 #include "server/metrics.h"
 #include "server/session_registry.h"
+#include "server/storage.h"
 
 namespace camnav::server {
 namespace {
@@ -75,6 +76,7 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
   }
 
   ~WsSession() override {
+    Record(true);
     if (state_->sessions && started_) state_->sessions->Remove(summary_.id);
     if (state_->metrics && started_) state_->metrics->sessions_active.fetch_sub(1);
     if (on_end_) on_end_();
@@ -306,6 +308,16 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
       summary_.state = update["state"];
       summary_.area = update["area"].is_string() ? update["area"].get<std::string>() : "";
       ++summary_.frames;
+      TrackPoint point;
+      point.t_s = update["t"].get<double>();
+      point.state = summary_.state;
+      if (update["position"].is_array() && update["floor"].is_string()) {
+        point.floor = update["floor"].get<std::string>();
+        point.x = update["position"][0].get<double>();
+        point.y = update["position"][1].get<double>();
+      }
+      track_.push_back(std::move(point));
+      Record(false);
       Send(update);
       PublishSummary();
     }
@@ -315,6 +327,25 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
       waiting_.reset();
       Process(std::move(next));
     }
+  }
+
+  // The summary and the trajectory so far, to storage: at the first update, then every 2 s (or
+  // 50 points), and at the end.
+  void Record(bool final) {
+    if (!started_ || !state_->writer) return;
+    const auto now = Clock::now();
+    if (!final && track_.size() < 50 && now - last_record_ < std::chrono::seconds(2)) return;
+    last_record_ = now;
+    auto points = std::make_shared<std::vector<TrackPoint>>(std::move(track_));
+    track_.clear();
+    state_->writer->Post([id = summary_.id, version = state_->building_version,
+                          state = summary_.state, frames = summary_.frames,
+                          points](Storage& storage) {
+      std::string error;
+      if (!storage.RecordSession(id, version, state, frames, *points, error)) {
+        Log(LogLevel::kWarn, "cannot record a session", {{"session", id}, {"error", error}});
+      }
+    });
   }
 
   void PublishSummary() {
@@ -393,6 +424,9 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
   int64_t dropped_ = 0;  // since the last update
   int64_t dropped_total_ = 0;
   int consecutive_errors_ = 0;
+
+  std::vector<TrackPoint> track_;    // not yet recorded
+  Clock::time_point last_record_{};  // the first update is recorded at once
 
   std::deque<std::string> outbox_;
   bool writing_ = false;

@@ -4,7 +4,7 @@ bearer token (and with a wrong one), failures are rate-limited (429); PUT buildi
 lists every problem with its path, stores a version and switches to it without dropping an
 open WebSocket session; versions and rollback; a restart with only --data serves the stored
 version. Then 50 times kill -9 during uploads: the database passes PRAGMA integrity_check and
-holds every version whose upload was acknowledged."""
+holds every version whose upload was acknowledged, with sessions being recorded meanwhile."""
 import json, os, random, signal, subprocess, sys, tempfile, threading, time, sqlite3
 import urllib.request, urllib.error
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -125,6 +125,16 @@ finally:
     proc.send_signal(signal.SIGTERM)
     proc.wait(timeout=10)
 
+# The session's summary and trajectory were recorded (and no frame was written anywhere).
+db = sqlite3.connect(os.path.join(data, "camnav.db"))
+rows = db.execute("SELECT id, frames FROM sessions").fetchall()
+check(any(frames >= 2 for _, frames in rows), "the session is recorded: %s" % rows)
+points = db.execute("SELECT count(*) FROM trajectory_points").fetchone()[0]
+check(points >= 2, "its trajectory is recorded (%d points)" % points)
+files = [f for f in os.listdir(data) if not f.startswith("camnav.db")]
+check(not files, "nothing but the database in --data: %s" % files)
+db.close()
+
 # Restart from the data folder alone: the active version (1).
 proc, port = start("--data", data)
 try:
@@ -154,7 +164,19 @@ for cycle in range(KILLS):
                 return
             if status == 200:
                 acknowledged[r["version"]] = body["name"]
-    threads = [threading.Thread(target=upload) for _ in range(2)]
+    def session():
+        try:
+            ws = WebSocket("127.0.0.1", port, timeout=5)
+            ws.send_json({"type": "hello", "intrinsics": intrinsics})
+            ws.recv_json()
+            i = 0
+            while not stop.is_set():
+                ws.send_frame({"t": i * 100}, jpeg)
+                ws.recv_json()
+                i += 1
+        except Exception:
+            return
+    threads = [threading.Thread(target=upload) for _ in range(2)] + [threading.Thread(target=session)]
     for t in threads:
         t.start()
     time.sleep(rng.uniform(0.05, 0.4))
@@ -171,5 +193,8 @@ check(len(acknowledged) > KILLS, "uploads were acknowledged (%d)" % len(acknowle
 check(not missing, "every acknowledged upload is stored (%d missing)" % len(missing))
 check(db.execute("SELECT count(*) FROM building_versions WHERE active = 1").fetchone()[0] == 1,
       "exactly one active version")
-print("kill -9 cycles: %d, acknowledged uploads: %d, all stored" % (KILLS, len(acknowledged)))
+recorded = db.execute("SELECT count(*) FROM sessions").fetchone()[0]
+check(recorded > 0, "sessions were recorded between the kills (%d)" % recorded)
+print("kill -9 cycles: %d, acknowledged uploads: %d, all stored; %d sessions recorded" %
+      (KILLS, len(acknowledged), recorded))
 check.finish()

@@ -54,6 +54,16 @@ TEST(Storage, VersionsOnARealFile) {
   EXPECT_FALSE(versions[1].active);
   EXPECT_EQ(versions[1].size_bytes, 8);
   EXPECT_EQ(s->BuildingText(2, error), "{\"v\": 2}");
+
+  // Sessions and their trajectories; expiry deletes both.
+  const std::vector<TrackPoint> points = {{0.0, "locating", "", 0, 0},
+                                          {0.1, "tracking", "L2", 3, 4}};
+  EXPECT_TRUE(s->RecordSession("s1", 1, "tracking", 2, points, error)) << error;
+  EXPECT_TRUE(s->RecordSession("s1", 1, "arrived", 3, {}, error)) << error;
+  EXPECT_EQ(s->SessionCount(error), 1);
+  EXPECT_EQ(s->ExpireSessions(0, error), 0);  // nothing older than 1970
+  EXPECT_EQ(s->ExpireSessions(int64_t{1} << 40, error), 1);
+  EXPECT_EQ(s->SessionCount(error), 0);
   std::filesystem::remove_all(dir);
 }
 

@@ -80,7 +80,10 @@ int main(int argc, char** argv) {
   options.web_root = CAMNAV_DEFAULT_WEB_ROOT;
 #endif
   bool healthcheck = false;
+  std::string config_path;
   CLI::App app{"camnavd: the camnav daemon"};
+  app.add_option("--config", config_path,
+                 "daemon.json with these settings; options given here as well override it");
   app.add_option("--building", options.building_path, "camnav.building/1 file to serve");
   app.add_option("--listen", options.listen, "host:port to listen on")->capture_default_str();
   app.add_option("--web-root", options.web_root, "folder of the web client's static files")
@@ -108,6 +111,25 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     std::cerr << "camnavd: " << e.what() << "\n";
     return kExitBadInput;
+  }
+  if (!config_path.empty()) {
+    // The file's settings, then the ones given on the command line on top.
+    camnav::server::DaemonOptions from_file = options;
+    if (const auto bad = camnav::server::LoadDaemonConfig(config_path, from_file)) {
+      std::cerr << "camnavd: --config: " << *bad << "\n";
+      return kExitBadInput;
+    }
+    const auto given = [&](const char* name) { return app.count(name) > 0; };
+    if (given("--building")) from_file.building_path = options.building_path;
+    if (given("--listen")) from_file.listen = options.listen;
+    if (given("--web-root")) from_file.web_root = options.web_root;
+    if (given("--io-threads")) from_file.io_threads = options.io_threads;
+    if (given("--vision-threads")) from_file.vision_threads = options.vision_threads;
+    if (given("--vocabulary")) from_file.vocabulary_path = options.vocabulary_path;
+    if (given("--data")) from_file.data_dir = options.data_dir;
+    if (given("--admin-token-file")) from_file.admin_token_file = options.admin_token_file;
+    if (given("--trajectory-hours")) from_file.trajectory_hours = options.trajectory_hours;
+    options = from_file;
   }
   if (healthcheck) return Healthcheck(options.listen);
   if (const auto bad = options.Check()) {

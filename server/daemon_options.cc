@@ -1,8 +1,56 @@
 #include "server/daemon_options.h"
 
 #include <charconv>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
 
 namespace camnav::server {
+
+std::optional<std::string> LoadDaemonConfig(const std::string& path, DaemonOptions& options) {
+  std::ifstream in(path);
+  if (!in) return "cannot read " + path;
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (text.str().size() > (size_t{1} << 20)) return path + ": larger than 1 MiB";
+  const nlohmann::json j = nlohmann::json::parse(text.str(), nullptr, false);
+  if (j.is_discarded()) return path + ": not JSON";
+  if (!j.is_object()) return path + ": must be a JSON object";
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  const auto file = [&](const nlohmann::json& v) {
+    const std::filesystem::path p(v.get<std::string>());
+    return (p.is_absolute() || v.get<std::string>().empty() ? p : dir / p).string();
+  };
+  for (const auto& [key, value] : j.items()) {
+    const std::string where = path + ": /" + key;
+    const bool is_path = key == "building" || key == "web_root" || key == "data" ||
+                         key == "admin_token_file" || key == "vocabulary";
+    if (is_path || key == "listen") {
+      if (!value.is_string()) return where + " must be a string";
+      if (key == "listen") options.listen = value.get<std::string>();
+      if (key == "building") options.building_path = file(value);
+      if (key == "web_root") options.web_root = file(value);
+      if (key == "data") options.data_dir = file(value);
+      if (key == "admin_token_file") options.admin_token_file = file(value);
+      if (key == "vocabulary") {
+        options.vocabulary_path = value == "none" ? std::string("none") : file(value);
+      }
+    } else if (key == "io_threads" || key == "vision_threads" || key == "trajectory_hours") {
+      if (!value.is_number_integer()) return where + " must be an integer";
+      const int v = value.get<int>();
+      if (key == "io_threads") options.io_threads = v;
+      if (key == "vision_threads") options.vision_threads = v;
+      if (key == "trajectory_hours") options.trajectory_hours = v;
+    } else {
+      return where +
+             ": unknown setting (building, listen, web_root, io_threads, vision_threads, "
+             "vocabulary, data, admin_token_file, trajectory_hours)";
+    }
+  }
+  return std::nullopt;
+}
 
 std::optional<HostPort> ParseListen(const std::string& listen) {
   HostPort out;

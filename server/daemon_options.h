@@ -31,6 +31,12 @@ struct HostPort {
   uint16_t port = 0;
 };
 
+// Reads a daemon.json (the command line's settings under the same names: building, listen,
+// web_root, io_threads, vision_threads, vocabulary, data, admin_token_file, trajectory_hours)
+// into `options`; relative paths are relative to the file's folder. The problem, naming the
+// key, when the file is not valid.
+std::optional<std::string> LoadDaemonConfig(const std::string& path, DaemonOptions& options);
+
 // "127.0.0.1:8080", "[::1]:8080", ":8080" (all interfaces) or "8080".
 std::optional<HostPort> ParseListen(const std::string& listen);
 

@@ -100,4 +100,28 @@ run = subprocess.run([CAMNAVD, "--building", DEMO, "--listen", "nonsense"],
                      capture_output=True, text=True, timeout=20)
 check(run.returncode == 2 and "--listen" in run.stderr, "a bad --listen: exit 2 naming it")
 
+# --config daemon.json: the same settings; relative paths from the file's folder; the command
+# line on top; unknown or mistyped settings refused by name.
+conf_dir = tempfile.mkdtemp()
+conf = os.path.join(conf_dir, "daemon.json")
+json.dump({"building": os.path.relpath(DEMO, conf_dir), "listen": "127.0.0.1:1", "io_threads": 1}, open(conf, "w"))
+proc2 = subprocess.Popen([CAMNAVD, "--config", conf, "--listen", "127.0.0.1:0"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+port2 = None
+for line in iter(proc2.stdout.readline, ""):
+    entry = json.loads(line)
+    if entry.get("msg") == "listening":
+        port2 = entry["port"]
+        break
+check(port2 not in (None, 1), "--config with --listen on top starts (port %s)" % port2)
+if port2:
+    status, _, body = get("http://127.0.0.1:%d" % port2, "/readyz")
+    check(status == 200 and json.loads(body)["building"] == "demo-office", "--config: the building from the file")
+proc2.send_signal(signal.SIGTERM)
+proc2.wait(timeout=10)
+for content, what in (({"bulding": "x"}, "/bulding"), ({"io_threads": "two"}, "/io_threads"), ("[1]", "object")):
+    open(conf, "w").write(content if isinstance(content, str) else json.dumps(content))
+    run = subprocess.run([CAMNAVD, "--config", conf], capture_output=True, text=True, timeout=20)
+    check(run.returncode == 2 and what in run.stderr, "a bad config (%s): exit 2 naming it: %s" % (what, run.stderr.strip()))
+
 check.finish()

@@ -226,6 +226,13 @@ int main(int argc, char** argv) {
     std::cerr << "camnavd: --vocabulary: " << vocabulary_error << "\n";
     return kExitBadInput;
   }
+  const camnav::server::IngestOptions ingest_options;
+  for (const auto& bad : {ws_options.Check(), ingest_options.Check()}) {
+    if (bad) {
+      std::cerr << "camnavd: " << *bad << "\n";
+      return kExitBadInput;
+    }
+  }
   camnav::media::SetStreamDefaults();
 
   // The served state, replaced whole when an admin switches the building; replaced states'
@@ -237,6 +244,7 @@ int main(int argc, char** argv) {
   base->web_root = options.web_root;
   base->metrics = std::make_shared<camnav::server::Metrics>();
   base->sessions = std::make_shared<camnav::server::SessionRegistry>();
+  base->locate = std::make_shared<const camnav::LocateOptions>(ws_options.session.locate);
   if (storage) base->writer = std::make_shared<camnav::server::StorageWriter>(storage);
   const auto make_state = [&](std::shared_ptr<const camnav::Building> building, int64_t v) {
     auto next = std::make_shared<camnav::server::AppState>(*base);
@@ -244,7 +252,7 @@ int main(int argc, char** argv) {
     next->graph = std::make_shared<const camnav::RouteGraph>(*building);
     next->building_version = v;
     next->cameras = std::make_shared<camnav::server::CameraSet>(
-        building, camnav::server::IngestOptions{}, ws_options.session.locate,
+        building, ingest_options, ws_options.session.locate,
         std::vector<camnav::LocateMethod>{ws_options.session.method});
     next->cameras->Start();
     return std::shared_ptr<const camnav::server::AppState>(std::move(next));

@@ -7,7 +7,6 @@
 #include <boost/beast/http/field.hpp>
 #include <boost/beast/http/verb.hpp>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "config/building_json.h"
 #include "config/nav_json.h"
@@ -287,13 +286,10 @@ Response LocateResponse(const Request& request, const AppState& state) {
   if (state.cameras) cameras = state.cameras->Prepared();
   FrameRefs refs;
   for (const auto& c : cameras) refs.push_back(c.get());
-  LocateOptions options;
-  cv::Mat grey;
-  cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  Lap lap;
-  const Features features = ExtractFeatures(grey, options.phone_features);
-  const double features_ms = lap();
-  const Fix fix = Locate(*state.building, grey, features, *k, refs, gravity, method, options);
+  const LocateOptions defaults;
+  const PhoneFix located = LocatePhoneImage(*state.building, image, *k, refs, gravity, method,
+                                            state.locate ? *state.locate : defaults);
+  const Fix& fix = located.fix;
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   if (state.metrics) state.metrics->locate_latency.Observe(ms);
@@ -307,7 +303,7 @@ Response LocateResponse(const Request& request, const AppState& state) {
     return JsonResponse(request, status, body);
   }
   json out = config::FixJson(*state.building, fix);
-  out["stages_ms"]["features"] = features_ms;
+  out["stages_ms"]["features"] = located.features_ms;
   out["elapsed_ms"] = ms;
   return JsonResponse(request, http::status::ok, out);
 }

@@ -12,6 +12,7 @@
 #include <boost/beast/http/string_body.hpp>
 
 #include "core/building/building.h"
+#include "core/locate/fix.h"
 
 namespace camnav {
 class RouteGraph;
@@ -38,7 +39,9 @@ struct AppState {
   std::shared_ptr<Metrics> metrics;
   std::shared_ptr<Admin> admin;           // null: admin routes answer 401
   std::shared_ptr<StorageWriter> writer;  // null without --data: nothing is recorded
-  int64_t building_version = 0;           // the stored version served (0 without storage)
+  // What the cameras' frames were prepared with; POST locate matches phone images with it.
+  std::shared_ptr<const LocateOptions> locate;
+  int64_t building_version = 0;  // the stored version served (0 without storage)
   std::string web_root;
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
 };

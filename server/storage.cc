@@ -104,6 +104,20 @@ std::unique_ptr<Storage> Storage::Open(const std::string& path, std::string& err
 
 Storage::~Storage() { sqlite3_close(db_); }
 
+bool Storage::Rollback(std::string& error, std::string why) {
+  error = why.empty() ? sqlite3_errmsg(db_) : std::move(why);
+  std::string ignored;
+  Exec("ROLLBACK", ignored);
+  return false;
+}
+
+bool Storage::SetActive(int64_t version) {
+  Statement clear(db_, "UPDATE building_versions SET active = 0 WHERE active = 1");
+  Statement set(db_, "UPDATE building_versions SET active = 1 WHERE version = ?");
+  set.Bind(1, version);
+  return clear.ok() && set.ok() && clear.Step() == SQLITE_DONE && set.Step() == SQLITE_DONE;
+}
+
 bool Storage::Exec(const char* sql, std::string& error) {
   char* message = nullptr;
   if (sqlite3_exec(db_, sql, nullptr, nullptr, &message) != SQLITE_OK) {
@@ -128,22 +142,19 @@ std::optional<int64_t> Storage::AddBuildingVersion(const std::string& building_i
       return version;
     }
   }
-  const int64_t now = NowUnix();
-  Statement clear(db_, "UPDATE building_versions SET active = 0 WHERE active = 1");
   Statement insert(db_,
                    "INSERT INTO building_versions (building_id, sha256, text, created_unix, "
-                   "active) VALUES (?, ?, ?, ?, 1)");
+                   "active) VALUES (?, ?, ?, ?, 0)");
   insert.Bind(1, building_id);
   insert.Bind(2, digest);
   insert.Bind(3, text);
-  insert.Bind(4, now);
-  if (!clear.ok() || !insert.ok() || clear.Step() != SQLITE_DONE || insert.Step() != SQLITE_DONE) {
-    error = sqlite3_errmsg(db_);
-    std::string ignored;
-    Exec("ROLLBACK", ignored);
+  insert.Bind(4, NowUnix());
+  const bool inserted = insert.ok() && insert.Step() == SQLITE_DONE;
+  const int64_t version = sqlite3_last_insert_rowid(db_);
+  if (!inserted || !SetActive(version)) {
+    Rollback(error);
     return std::nullopt;
   }
-  const int64_t version = sqlite3_last_insert_rowid(db_);
   if (!Exec("COMMIT", error)) return std::nullopt;
   return version;
 }
@@ -154,20 +165,9 @@ bool Storage::ActivateBuildingVersion(int64_t version, std::string& error) {
   Statement exists(db_, "SELECT 1 FROM building_versions WHERE version = ?");
   exists.Bind(1, version);
   if (!exists.ok() || exists.Step() != SQLITE_ROW) {
-    error = "no version " + std::to_string(version);
-    std::string ignored;
-    Exec("ROLLBACK", ignored);
-    return false;
+    return Rollback(error, "no version " + std::to_string(version));
   }
-  Statement clear(db_, "UPDATE building_versions SET active = 0 WHERE active = 1");
-  Statement set(db_, "UPDATE building_versions SET active = 1 WHERE version = ?");
-  set.Bind(1, version);
-  if (!clear.ok() || !set.ok() || clear.Step() != SQLITE_DONE || set.Step() != SQLITE_DONE) {
-    error = sqlite3_errmsg(db_);
-    std::string ignored;
-    Exec("ROLLBACK", ignored);
-    return false;
-  }
+  if (!SetActive(version)) return Rollback(error);
   return Exec("COMMIT", error);
 }
 
@@ -243,12 +243,7 @@ bool Storage::RecordSession(const std::string& id, int64_t building_version,
     }
     ok = insert.ok() && insert.Step() == SQLITE_DONE;
   }
-  if (!ok) {
-    error = sqlite3_errmsg(db_);
-    std::string ignored;
-    Exec("ROLLBACK", ignored);
-    return false;
-  }
+  if (!ok) return Rollback(error);
   return Exec("COMMIT", error);
 }
 

@@ -64,6 +64,10 @@ class Storage {
  private:
   explicit Storage(sqlite3* db) : db_(db) {}
   bool Exec(const char* sql, std::string& error);
+  // Ends the open transaction without its changes; `error` is `why`, or SQLite's last error.
+  bool Rollback(std::string& error, std::string why = "");
+  // Makes `version` the only active one (inside a transaction).
+  bool SetActive(int64_t version);
 
   std::mutex mutex_;
   sqlite3* db_;

@@ -2,6 +2,7 @@
 
 #include <deque>
 #include <optional>
+#include <sstream>
 #include <string>
 
 #include <boost/asio/dispatch.hpp>
@@ -28,6 +29,13 @@ namespace beast = boost::beast;
 namespace websocket = beast::websocket;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
+
+// A rate for messages: "20", "7.5".
+std::string Rate(double per_s) {
+  std::ostringstream out;
+  out << per_s;
+  return out.str();
+}
 
 double MsSince(Clock::time_point t) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
@@ -77,8 +85,8 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
 
   ~WsSession() override {
     Record(true);
-    if (state_->sessions && started_) state_->sessions->Remove(summary_.id);
-    if (state_->metrics && started_) state_->metrics->sessions_active.fetch_sub(1);
+    if (state_->sessions && session_) state_->sessions->Remove(summary_.id);
+    if (state_->metrics && session_) state_->metrics->sessions_active.fetch_sub(1);
     if (on_end_) on_end_();
   }
 
@@ -122,8 +130,8 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
 
   void OnText(const std::string& text) {
     if (!text_rate_.Allow()) {
-      return Error("RATE_LIMITED", "more than " + std::to_string(options_.max_texts_per_s) +
-                                       " text messages per second");
+      return Error("RATE_LIMITED",
+                   "more than " + Rate(options_.max_texts_per_s) + " text messages per second");
     }
     const json j = json::parse(text, nullptr, false);
     if (j.is_discarded()) return Error("BAD_JSON", "the message is not JSON");
@@ -163,7 +171,6 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
     const auto graph = state_->graph ? state_->graph : std::make_shared<const RouteGraph>(b);
     session_ = std::make_shared<Session>(state_->building, graph, *k, options_.session);
     intrinsics_ = *k;
-    started_ = true;
     if (state_->metrics) {
       state_->metrics->sessions_active.fetch_add(1);
       state_->metrics->sessions_total.fetch_add(1);
@@ -230,7 +237,7 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
       if (state_->metrics) state_->metrics->frames_dropped.fetch_add(1);
       if (Clock::now() - last_rate_error_ > std::chrono::seconds(1)) {
         last_rate_error_ = Clock::now();
-        Error("RATE_LIMITED", "more than " + std::to_string(options_.max_frames_per_s) +
+        Error("RATE_LIMITED", "more than " + Rate(options_.max_frames_per_s) +
                                   " frames per second: frames dropped");
       }
       return;
@@ -332,7 +339,7 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
   // The summary and the trajectory so far, to storage: at the first update, then every 2 s (or
   // 50 points), and at the end.
   void Record(bool final) {
-    if (!started_ || !state_->writer) return;
+    if (!session_ || !state_->writer) return;
     const auto now = Clock::now();
     if (!final && track_.size() < 50 && now - last_record_ < std::chrono::seconds(2)) return;
     last_record_ = now;
@@ -416,7 +423,6 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
   std::shared_ptr<Session> session_;  // used by one vision job at a time
   Intrinsics intrinsics_;
   SessionSummary summary_;
-  bool started_ = false;
   std::optional<std::string> pending_to_;
   std::optional<std::string> destination_query_;
   std::optional<FrameMessage> waiting_;

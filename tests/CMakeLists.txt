@@ -103,26 +103,15 @@ add_test(NAME render_smoke_walk
 set_tests_properties(render_smoke_walk PROPERTIES LABELS integration TIMEOUT 600
                      FIXTURES_SETUP smoke_walk)
 
-add_test(NAME camnav_replay
-         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/replay_test.py
-                 $<TARGET_FILE:camnav> ${PROJECT_SOURCE_DIR} ${SMOKE_WALK})
-set_tests_properties(camnav_replay PROPERTIES LABELS integration TIMEOUT 900
-                     FIXTURES_REQUIRED smoke_walk)
-
-add_test(NAME camnavd_websocket
-         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/ws_session_test.py
-                 $<TARGET_FILE:camnav> $<TARGET_FILE:camnavd> ${PROJECT_SOURCE_DIR} ${SMOKE_WALK})
-set_tests_properties(camnavd_websocket PROPERTIES LABELS integration TIMEOUT 900
-                     FIXTURES_REQUIRED smoke_walk)
-
-add_test(NAME camnavd_admin
-         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/admin_test.py
-                 $<TARGET_FILE:camnavd> ${PROJECT_SOURCE_DIR} ${SMOKE_WALK})
-set_tests_properties(camnavd_admin PROPERTIES LABELS integration TIMEOUT 900
-                     FIXTURES_REQUIRED smoke_walk)
-
-add_test(NAME camnavd_rtsp_ingest
-         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/rtsp_ingest_test.py
-                 $<TARGET_FILE:camnavd> ${PROJECT_SOURCE_DIR} ${SMOKE_WALK})
-set_tests_properties(camnavd_rtsp_ingest PROPERTIES LABELS integration TIMEOUT 900
-                     FIXTURES_REQUIRED smoke_walk)
+# An end-to-end test script on the rendered smoke walk (given as its last argument).
+function(camnav_walk_test name script)
+  add_test(NAME ${name}
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/${script}
+                   ${ARGN} ${PROJECT_SOURCE_DIR} ${SMOKE_WALK})
+  set_tests_properties(${name} PROPERTIES LABELS integration TIMEOUT 900
+                       FIXTURES_REQUIRED smoke_walk)
+endfunction()
+camnav_walk_test(camnav_replay replay_test.py $<TARGET_FILE:camnav>)
+camnav_walk_test(camnavd_websocket ws_session_test.py $<TARGET_FILE:camnav> $<TARGET_FILE:camnavd>)
+camnav_walk_test(camnavd_admin admin_test.py $<TARGET_FILE:camnavd>)
+camnav_walk_test(camnavd_rtsp_ingest rtsp_ingest_test.py $<TARGET_FILE:camnavd>)

@@ -90,7 +90,8 @@ struct CameraFeed {
   std::string what;
   std::unique_ptr<cv::VideoCapture> capture;  // none for a still image
   double fps = 2.0;
-  int64_t index = -1;  // of the frame `current` holds
+  int64_t index = -1;   // of the frame `current` holds
+  bool warned = false;  // about frames of the wrong size
   std::shared_ptr<const CameraFrameFeatures> current;
 };
 
@@ -226,11 +227,14 @@ int RunReplay(const ReplayArgs& a) {
           read = true;
         }
         if (read && f.index == want) {
-          if (!SizeMismatch(cam_image, b->cameras()[f.camera].intrinsics, f.what)) {
+          const auto bad = SizeMismatch(cam_image, b->cameras()[f.camera].intrinsics, f.what);
+          if (!bad) {
             f.current = std::make_shared<const CameraFrameFeatures>(
                 PrepareCameraFrame(*b, f.camera, cam_image, options.locate, {*method}));
           } else {
             f.current.reset();
+            if (!f.warned) std::cerr << "camnav replay: " << *bad << "; its frames are skipped\n";
+            f.warned = true;
           }
         }
       }

@@ -1,19 +1,6 @@
 #include "tools/locate_pipeline.h"
 
-#include <chrono>
-
-#include <opencv2/imgproc.hpp>
-
-#include "config/vocabulary_file.h"
-
 namespace camnav::tools {
-namespace {
-
-double MsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-
-}  // namespace
 
 std::vector<CameraFrameFeatures> PrepareFrames(const Building& building,
                                                const std::map<size_t, cv::Mat>& camera_frames,
@@ -32,17 +19,15 @@ Fix LocateImage(const Building& building, const cv::Mat& phone_image, const Intr
                 const LocateOptions& options, LocateReport* report) {
   LocateReport local;
   LocateReport& t = report ? *report : local;
-  auto t0 = std::chrono::steady_clock::now();
-  cv::Mat grey = phone_image;
-  if (phone_image.channels() == 3) cv::cvtColor(phone_image, grey, cv::COLOR_BGR2GRAY);
-  const Features phone_features = ExtractFeatures(grey, options.phone_features);
-  t.phone_features_ms = MsSince(t0);
+  FrameRefs refs;
+  for (const CameraFrameFeatures& f : frames) refs.push_back(&f);
+  PhoneFix located = LocatePhoneImage(building, phone_image, phone, refs, gravity, method, options);
+  t.phone_features_ms = located.features_ms;
+  t.pose_ms = located.locate_ms;
   if (t.want_camera_ranking) {
-    t.camera_ranking = RankFrames(options.vocabulary.get(), phone_features, frames);
+    t.camera_ranking = RankFrames(options.vocabulary.get(), located.features, frames);
   }
-  t0 = std::chrono::steady_clock::now();
-  Fix fix = Locate(building, grey, phone_features, phone, frames, gravity, method, options);
-  t.pose_ms = MsSince(t0);
+  Fix fix = std::move(located.fix);
   return fix;
 }
 

@@ -1,5 +1,7 @@
 #include "core/locate/locate.h"
 
+#include <opencv2/imgproc.hpp>
+
 #include "core/locate/anchor.h"
 #include "core/locate/isat.h"
 
@@ -106,6 +108,20 @@ Fix Locate(const Building& b, const cv::Mat& phone_image, const Features& phone,
   if (fix.method.empty()) fix = FailedFix("anchor", "NO_POI_MATCH", "no camera frame shows a POI");
   fix.method = "auto:" + fix.method;
   return fix;
+}
+
+PhoneFix LocatePhoneImage(const Building& b, const cv::Mat& phone_image, const Intrinsics& k,
+                          const FrameRefs& frames, const std::optional<Eigen::Vector3d>& gravity,
+                          LocateMethod method, const LocateOptions& options) {
+  PhoneFix out;
+  Lap lap;
+  cv::Mat grey = phone_image;
+  if (grey.channels() == 3) cv::cvtColor(phone_image, grey, cv::COLOR_BGR2GRAY);
+  out.features = ExtractFeatures(grey, options.phone_features);
+  out.features_ms = lap();
+  out.fix = Locate(b, grey, out.features, k, frames, gravity, method, options);
+  out.locate_ms = lap();
+  return out;
 }
 
 }  // namespace camnav

@@ -27,4 +27,17 @@ Fix Locate(const Building& building, const cv::Mat& phone_image, const Features&
            const std::optional<Eigen::Vector3d>& gravity_in_phone, LocateMethod method,
            const LocateOptions& options);
 
+// What one phone image gives: its features (grey when the image is BGR) and its fix, with the
+// time each took. The per-frame work of sessions, `POST /api/v1/locate` and `camnav locate`.
+struct PhoneFix {
+  Fix fix;
+  Features features;
+  double features_ms = 0.0;
+  double locate_ms = 0.0;  // matching, pose, checks
+};
+PhoneFix LocatePhoneImage(const Building& building, const cv::Mat& phone_image,
+                          const Intrinsics& phone_intrinsics, const FrameRefs& frames,
+                          const std::optional<Eigen::Vector3d>& gravity_in_phone,
+                          LocateMethod method, const LocateOptions& options);
+
 }  // namespace camnav

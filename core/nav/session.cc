@@ -2,8 +2,6 @@
 
 #include <cmath>
 
-#include <opencv2/imgproc.hpp>
-
 #include "core/locate/locate.h"
 
 namespace camnav {
@@ -56,14 +54,11 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
                           std::to_string(frame.image.rows) + ", its intrinsics say " +
                           std::to_string(phone_.width) + "x" + std::to_string(phone_.height));
   } else if (!cameras.empty()) {
-    Lap lap;
-    cv::Mat grey = frame.image;
-    if (grey.channels() == 3) cv::cvtColor(frame.image, grey, cv::COLOR_BGR2GRAY);
-    const Features features = ExtractFeatures(grey, options_.locate.phone_features);
-    u.features_ms = lap();
-    u.fix = Locate(*building_, grey, features, phone_, cameras, frame.gravity_in_phone,
-                   options_.method, options_.locate);
-    u.locate_ms = lap();
+    PhoneFix located = LocatePhoneImage(*building_, frame.image, phone_, cameras,
+                                        frame.gravity_in_phone, options_.method, options_.locate);
+    u.features_ms = located.features_ms;
+    u.locate_ms = located.locate_ms;
+    u.fix = std::move(located.fix);
     if (u.fix->ok) {
       last_fix_ = *u.fix;
       last_fix_t_s_ = frame.t_s;

@@ -59,10 +59,14 @@ check(lines[0]["route"] and lines[0]["route"][-1] == [14.0, 6.5], "the route end
 check(lines[-1]["state"] == "arrived", "arrived at the end (%s)" % lines[-1]["state"])
 check(all(l["state"] != "locating" for l in lines[1:]), "located from the second frame on")
 
-# Without the cameras' footage nothing can be located: the session says so, it does not guess.
+# A camera video of the wrong size (the phone's own frames): said once, its frames skipped,
+# and with no other camera nothing is located: the session says so, it does not guess.
 r = replay("--camera-video", "cam-lobby=" + os.path.join(work, "phone", SEQ, "%05d.jpg"), "--out", out)
-check(r.returncode == 2 and "SIZE_MISMATCH" not in r.stderr or r.returncode == 0,
-      "a camera video of the wrong size is refused or skipped")
+check(r.returncode == 0 and r.stderr.count("camera cam-lobby is 960x540") == 1 and "skipped" in r.stderr,
+      "a camera video of the wrong size is named once and skipped: " + r.stderr[-300:])
+skipped = [json.loads(l) for l in open(out)]
+check(len(skipped) == len(truth) and all(l["state"] == "locating" and l["position"] is None for l in skipped),
+      "without a usable camera every frame is locating, without a position")
 
 # Bad input: exit 2 naming what is wrong.
 r = replay("--to", "Kitchn")

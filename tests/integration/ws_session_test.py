@@ -225,6 +225,33 @@ try:
     bad.send_frame({"t": 100, "gravity": sensors[0]["gravity"]}, jpeg0)
     m = bad.recv_json()
     check(m["type"] == "update", "a good frame after the bad ones is processed")
+    # Rate limits: 20 text messages and 30 frames per second (in bursts of as many).
+    for _ in range(25):
+        bad.send_json({"type": "to", "to": "Kitchen"})
+    def drain(quiet_s):
+        out = []
+        bad.sock.settimeout(quiet_s)
+        try:
+            while True:
+                out.append(bad.recv_json())
+        except OSError:
+            pass
+        bad.sock.settimeout(30)
+        return out
+    texts = drain(1.0)
+    check(texts and all(m["type"] == "error" and m["code"] == "RATE_LIMITED" for m in texts) and
+          5 <= len(texts) < 25, "25 texts at once: those over 20 a second refused with RATE_LIMITED (%d)" % len(texts))
+    time.sleep(1.0)
+    for i in range(45):
+        bad.send_frame({"t": 200 + i, "gravity": sensors[0]["gravity"]}, jpeg0)
+    replies = drain(3.0)
+    seen = [m.get("code") or m["type"] for m in replies]
+    dropped = sum(m.get("dropped", 0) for m in replies)
+    check("RATE_LIMITED" in seen, "45 frames at once: RATE_LIMITED (%s)" % seen[:5])
+    check(seen.count("RATE_LIMITED") == 1, "the rate error is said once per second, not per frame: %s" % seen)
+    check(0 < seen.count("update") < 45 and dropped > 0,
+          "frames over the rate or waiting behind newer ones are dropped (%d updates, %d dropped)"
+          % (seen.count("update"), dropped))
 
     # Oversize: closed with 1009.
     big = WebSocket("127.0.0.1", port)

@@ -68,21 +68,24 @@ json FixOutcome(const Building& b, const Fix& fix) {
 }  // namespace
 
 json NavUpdateJson(const Building& b, const NavUpdate& u) {
-  json out = {{"frame", u.frame},
-              {"t", u.t_s},
-              {"state", NavStateName(u.state)},
-              {"floor", u.floor ? json(b.floors()[*u.floor].id) : json(nullptr)},
-              {"position", nullptr},
-              {"heading_deg", u.heading_deg ? json(*u.heading_deg) : json(nullptr)},
-              {"area", u.area ? json(b.areas()[*u.area].id) : json(nullptr)},
-              {"area_name", u.area ? json(b.areas()[*u.area].name) : json(nullptr)},
-              {"remaining_m", nullptr},
-              {"instruction", nullptr},
-              {"route", json::array()},
-              {"position_sigma_m", u.position ? json(u.position_sigma_m) : json(nullptr)},
-              {"since_fix_s", u.position ? json(u.since_fix_s) : json(nullptr)},
-              {"fix", u.fix ? FixOutcome(b, *u.fix) : json(nullptr)},
-              {"stages_ms", {{"features", u.features_ms}, {"locate", u.locate_ms}}}};
+  json out = {
+      {"frame", u.frame},
+      {"t", u.t_s},
+      {"state", NavStateName(u.state)},
+      {"floor", u.floor ? json(b.floors()[*u.floor].id) : json(nullptr)},
+      {"position", nullptr},
+      {"heading_deg", u.heading_deg ? json(*u.heading_deg) : json(nullptr)},
+      {"area", u.area ? json(b.areas()[*u.area].id) : json(nullptr)},
+      {"area_name", u.area ? json(b.areas()[*u.area].name) : json(nullptr)},
+      {"remaining_m", nullptr},
+      {"instruction", nullptr},
+      {"route", json::array()},
+      {"position_sigma_m", u.position ? json(u.position_sigma_m) : json(nullptr)},
+      {"since_fix_s", u.position ? json(u.since_fix_s) : json(nullptr)},
+      {"fix", u.fix ? FixOutcome(b, *u.fix) : json(nullptr)},
+      {"source", u.source.empty() ? json(nullptr) : json(u.source)},
+      {"tracked_points", u.tracked_points},
+      {"stages_ms", {{"features", u.features_ms}, {"locate", u.locate_ms}, {"track", u.track_ms}}}};
   if (u.position) out["position"] = {u.position->x(), u.position->y()};
   if (u.guidance) {
     const Guidance& g = *u.guidance;

@@ -36,8 +36,15 @@ camnav_core_layer(route
   SOURCES route/route.cc route/guide.cc
   DEPS building)
 
+# Visual odometry between fixes: the local map, tracking by PnP, keyframes, local bundle
+# adjustment (the navigation session now; the trace mode next).
+camnav_core_layer(vo
+  SOURCES vo/tracker.cc vo/bundle.cc
+  DEPS locate
+  LIBS opencv_calib3d Ceres::ceres)
+
 # One navigation session: frames in, updates out (the daemon's sessions and camnav replay).
 camnav_core_layer(nav
   SOURCES nav/session.cc
-  DEPS locate route
+  DEPS vo route
   LIBS opencv_imgproc)

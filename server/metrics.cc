@@ -75,6 +75,11 @@ std::string Metrics::Render(const std::vector<CameraStatus>& cameras) const {
                                "Phone frame received to update sent, milliseconds");
   out << locate_latency.Render("camnav_locate_latency_ms",
                                "Features and localization of one phone frame, milliseconds");
+  out << track_latency.Render("camnav_track_latency_ms",
+                              "Visual odometry tracking of one phone frame, milliseconds");
+  out << maintain_latency.Render(
+      "camnav_map_maintenance_ms",
+      "New map points and local bundle adjustment after a frame's update, milliseconds");
   out << "# HELP camnav_camera_up 1 when the camera is online\n# TYPE camnav_camera_up gauge\n";
   for (const CameraStatus& c : cameras) {
     out << "camnav_camera_up{camera=\"" << Label(c.id) << "\"} "

@@ -36,8 +36,10 @@ struct Metrics {
   std::atomic<int64_t> frames_dropped{0};  // replaced by a newer frame before processing
   std::atomic<int64_t> client_errors{0};   // error messages sent to clients
   std::atomic<int64_t> http_requests{0};
-  LatencyHistogram update_latency;  // frame received -> update sent
-  LatencyHistogram locate_latency;  // features + localization of one frame
+  LatencyHistogram update_latency;    // frame received -> update sent
+  LatencyHistogram locate_latency;    // features + localization of one frame
+  LatencyHistogram track_latency;     // the odometry's per-frame tracking
+  LatencyHistogram maintain_latency;  // new map points and local bundle adjustment, per frame
 
   std::string Render(const std::vector<CameraStatus>& cameras) const;
 };

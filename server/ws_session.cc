@@ -287,18 +287,25 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
         out = config::NavUpdateJson(*self->state_->building, u);
         if (self->state_->metrics) {
           self->state_->metrics->locate_latency.Observe(u.features_ms + u.locate_ms);
+          self->state_->metrics->track_latency.Observe(u.track_ms);
         }
       }
       asio::post(self->ws_.get_executor(),
                  [self, out = std::move(out), code, message, received = frame.received]() mutable {
                    self->OnProcessed(std::move(out), code, message, received);
                  });
+      // The odometry's heavier work once the update is on its way; the next frame waits for it.
+      if (code.empty()) {
+        const MaintenanceStats m = self->session_->Maintain();
+        if (self->state_->metrics && m.ms > 0)
+          self->state_->metrics->maintain_latency.Observe(m.ms);
+      }
+      asio::post(self->ws_.get_executor(), [self] { self->OnIdle(); });
     });
   }
 
   void OnProcessed(json update, const std::string& code, const std::string& message,
                    Clock::time_point received) {
-    busy_ = false;
     if (!code.empty()) {
       Error(code, message);
     } else {
@@ -328,6 +335,11 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
       Send(update);
       PublishSummary();
     }
+  }
+
+  // The session is free again: the next waiting frame, or the close the server asked for.
+  void OnIdle() {
+    busy_ = false;
     if (closing_) return Close(websocket::close_code::going_away, "the server is stopping");
     if (waiting_ && !closed_) {
       FrameMessage next = std::move(*waiting_);

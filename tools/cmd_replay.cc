@@ -242,6 +242,7 @@ int RunReplay(const ReplayArgs& a) {
     }
     const NavUpdate u = session.Process(frame, cameras);
     out << config::NavUpdateJson(*b, u).dump() << "\n";
+    session.Maintain();
     ++states[NavStateName(u.state)];
     if (u.fix && u.fix->ok) ++fixes;
     if (u.state == NavState::kArrived && !arrived_at) arrived_at = i;

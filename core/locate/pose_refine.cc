@@ -10,6 +10,8 @@
 #include <ceres/rotation.h>
 #include <ceres/solver.h>
 
+#include "core/locate/gravity_cost.h"
+
 namespace camnav {
 namespace {
 
@@ -32,21 +34,6 @@ struct ReprojectionCost {
     if (q[2] <= T(1e-9)) q[2] = T(1e-9);
     residual[0] = (q[0] / q[2] - T(observed.x())) * T(fx * *weight);
     residual[1] = (q[1] / q[2] - T(observed.y())) * T(fy * *weight);
-    return true;
-  }
-};
-
-// The floor's down direction seen in the camera against the measured one, in radians / sigma.
-struct GravityCost {
-  Eigen::Vector3d down_in_cam;  // unit
-  double inv_sigma_rad;
-
-  template <typename T>
-  bool operator()(const T* const pose, T* residual) const {
-    const T down[3] = {T(0), T(0), T(-1)};
-    T q[3];
-    ceres::AngleAxisRotatePoint(pose, down, q);
-    for (int i = 0; i < 3; ++i) residual[i] = (q[i] - T(down_in_cam[i])) * T(inv_sigma_rad);
     return true;
   }
 };

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <opencv2/imgproc.hpp>
+
 #include "core/locate/locate.h"
 
 namespace camnav {
@@ -23,6 +25,7 @@ const char* NavStateName(NavState state) {
 std::optional<std::string> SessionOptions::Check() const {
   if (auto e = locate.Check()) return "locate: " + *e;
   if (auto e = guidance.Check()) return "guidance: " + *e;
+  if (auto e = tracker.Check()) return "tracker: " + *e;
   if (!(hold_s >= 0 && std::isfinite(hold_s))) return "hold_s must be >= 0";
   return std::nullopt;
 }
@@ -32,7 +35,8 @@ Session::Session(std::shared_ptr<const Building> building, std::shared_ptr<const
     : building_(std::move(building)),
       graph_(std::move(graph)),
       phone_(phone),
-      options_(std::move(options)) {}
+      options_(std::move(options)),
+      tracker_(phone_, options_.tracker) {}
 
 std::optional<std::string> Session::SetDestination(std::string_view query) {
   const Destination d = FindDestination(*building_, query);
@@ -53,31 +57,65 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
                       "the phone frame is " + std::to_string(frame.image.cols) + "x" +
                           std::to_string(frame.image.rows) + ", its intrinsics say " +
                           std::to_string(phone_.width) + "x" + std::to_string(phone_.height));
-  } else if (!cameras.empty()) {
-    PhoneFix located = LocatePhoneImage(*building_, frame.image, phone_, cameras,
-                                        frame.gravity_in_phone, options_.method, options_.locate);
-    u.features_ms = located.features_ms;
-    u.locate_ms = located.locate_ms;
-    u.fix = std::move(located.fix);
-    if (u.fix->ok) {
-      last_fix_ = *u.fix;
-      last_fix_t_s_ = frame.t_s;
-    }
-  }
-  if (last_fix_ && frame.t_s - last_fix_t_s_ <= options_.hold_s) {
-    u.state = NavState::kTracking;
-    u.floor = last_fix_->floor;
-    u.position = last_fix_->position_in_floor.head<2>();
-    u.heading_deg = last_fix_->heading_deg;
-    u.area = building_->AreaAt(*u.floor, *u.position);
-    const Eigen::Matrix2d c = last_fix_->position_covariance.topLeftCorner<2, 2>();
-    u.position_sigma_m = std::sqrt(std::max(0.0, c.trace()));
-    u.since_fix_s = std::max(0.0, frame.t_s - last_fix_t_s_);
   } else {
-    u.state = last_fix_ ? NavState::kLost : NavState::kLocating;
+    Features features;
+    if (!cameras.empty()) {
+      PhoneFix located = LocatePhoneImage(*building_, frame.image, phone_, cameras,
+                                          frame.gravity_in_phone, options_.method, options_.locate);
+      u.features_ms = located.features_ms;
+      u.locate_ms = located.locate_ms;
+      u.fix = std::move(located.fix);
+      features = std::move(located.features);
+    } else if (options_.odometry) {
+      Lap lap;
+      cv::Mat grey = frame.image;
+      if (grey.channels() == 3) cv::cvtColor(frame.image, grey, cv::COLOR_BGR2GRAY);
+      features = ExtractFeatures(grey, options_.locate.phone_features);
+      u.features_ms = lap();
+    }
+    const Fix* fix = u.fix && u.fix->ok ? &*u.fix : nullptr;
+    if (fix) last_fix_t_s_ = frame.t_s;
+    std::optional<Known> now;
+    if (options_.odometry) {
+      const std::optional<Eigen::Vector3d> gravity =
+          CheckGravity(frame.gravity_in_phone) ? std::nullopt : frame.gravity_in_phone;
+      const TrackResult tr = tracker_.Track(features, frame.t_s, gravity, fix);
+      u.track_ms = tr.track_ms;
+      u.tracked_points = tr.tracked;
+      if (tr.ok) {
+        now = Known{fix      ? fix->floor
+                    : known_ ? known_->floor
+                             : 0,
+                    tr.cam_from_floor, tr.position_in_floor, tr.position_covariance, frame.t_s};
+        u.source = PoseSourceName(tr.source);
+      }
+    } else if (fix) {
+      now = Known{fix->floor, fix->cam_from_floor, fix->position_in_floor, fix->position_covariance,
+                  frame.t_s};
+      u.source = "fix";
+    }
+    if (now) known_ = now;
+  }
+  if (known_ && frame.t_s - known_->t_s <= options_.hold_s) {
+    if (u.source.empty()) u.source = "held";
+    u.state = NavState::kTracking;
+    u.floor = known_->floor;
+    u.position = known_->position_in_floor.head<2>();
+    u.heading_deg = HeadingDeg(known_->cam_from_floor);
+    u.area = building_->AreaAt(*u.floor, *u.position);
+    const Eigen::Matrix2d c = known_->position_covariance.topLeftCorner<2, 2>();
+    u.position_sigma_m = std::sqrt(std::max(0.0, c.trace()));
+    u.since_fix_s = last_fix_t_s_ ? std::max(0.0, frame.t_s - *last_fix_t_s_) : 0.0;
+  } else {
+    u.source.clear();
+    u.state = known_ ? NavState::kLost : NavState::kLocating;
   }
   AddGuidance(u);
   return u;
+}
+
+MaintenanceStats Session::Maintain() {
+  return options_.odometry ? tracker_.Maintain() : MaintenanceStats{};
 }
 
 void Session::AddGuidance(NavUpdate& u) {

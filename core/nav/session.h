@@ -4,7 +4,8 @@
 //
 // States (docs/interfaces.md): locating until the first fix; tracking while the position is
 // known; lost when it no longer is; arrived within GuidanceOptions::arrive_m of the destination.
-// Between fixes the position is the last fix's, trusted for SessionOptions::hold_s.
+// Between fixes visual odometry (core/vo) tracks the phone from the fixes' map; when neither a
+// fix nor the odometry places a frame, the last position is held for SessionOptions::hold_s.
 #pragma once
 
 #include <cstdint>
@@ -21,6 +22,7 @@
 #include "core/locate/fix.h"
 #include "core/route/guide.h"
 #include "core/route/route.h"
+#include "core/vo/tracker.h"
 
 namespace camnav {
 
@@ -32,8 +34,12 @@ struct SessionOptions {
   LocateOptions locate;
   RouteOptions route;
   GuidanceOptions guidance;
-  // After a fix the position is trusted for this long without another; then the user is lost.
-  double hold_s = 3.0;
+  TrackerOptions tracker;
+  // Visual odometry between fixes; off, the position is the last fix's for hold_s.
+  bool odometry = true;
+  // When neither a fix nor the odometry places a frame, the last position is held this long;
+  // then the user is lost.
+  double hold_s = 1.0;
 
   std::optional<std::string> Check() const;
 };
@@ -55,7 +61,12 @@ struct NavUpdate {
   std::optional<double> heading_deg;
   std::optional<size_t> area;
   double position_sigma_m = 0.0;  // 1 sigma of the position on the floor
-  double since_fix_s = 0.0;       // age of the fix the position comes from
+  double since_fix_s = 0.0;       // time since the last fix
+  // Where the position comes from: "fix", "vo" (tracked since a fix), "relocalized" (tracking
+  // found again against the session's own map), "held" (the last position, nothing placed this
+  // frame); empty while there is none.
+  std::string source;
+  int tracked_points = 0;  // map points the odometry matched in this frame
 
   // This frame's localization, when it was tried.
   std::optional<Fix> fix;
@@ -64,6 +75,7 @@ struct NavUpdate {
   std::vector<Eigen::Vector2d> route;  // the remaining route on the floor, from the user
   double features_ms = 0.0;            // the phone frame's features
   double locate_ms = 0.0;              // matching, pose, checks
+  double track_ms = 0.0;               // the odometry's per-frame work
 };
 
 class Session {
@@ -81,6 +93,11 @@ class Session {
   // the wrong size is refused as BAD_INPUT in the update's fix; the session goes on.
   NavUpdate Process(const PhoneFrame& frame, const FrameRefs& cameras);
 
+  // The odometry's heavier work (new map points, local bundle adjustment), to run after each
+  // update is out, before the next frame; cheap when there is nothing to do.
+  MaintenanceStats Maintain();
+  const Tracker& tracker() const { return tracker_; }
+
   const Building& building() const { return *building_; }
   const Intrinsics& intrinsics() const { return phone_; }
   int64_t frames() const { return frames_; }
@@ -96,9 +113,17 @@ class Session {
   std::unique_ptr<Guide> guide_;
   int64_t frames_ = 0;
   bool arrived_ = false;
-  // The last accepted fix.
-  std::optional<Fix> last_fix_;
-  double last_fix_t_s_ = 0.0;
+  Tracker tracker_;
+  // The last known pose, where it came from, and the last fix's time.
+  struct Known {
+    size_t floor = 0;
+    Rigid3d cam_from_floor;
+    Eigen::Vector3d position_in_floor = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d position_covariance = Eigen::Matrix3d::Zero();
+    double t_s = 0.0;
+  };
+  std::optional<Known> known_;
+  std::optional<double> last_fix_t_s_;
 };
 
 }  // namespace camnav

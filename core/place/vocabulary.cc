@@ -13,19 +13,6 @@ namespace {
 
 constexpr char kMagic[8] = {'C', 'N', 'V', 'O', 'C', 'A', 'B', '1'};
 
-int Hamming(const uint8_t* a, const uint8_t* b, int bytes) {
-  int d = 0;
-  int i = 0;
-  for (; i + 8 <= bytes; i += 8) {
-    uint64_t x, y;
-    std::memcpy(&x, a + i, 8);
-    std::memcpy(&y, b + i, 8);
-    d += std::popcount(x ^ y);
-  }
-  for (; i < bytes; ++i) d += std::popcount(static_cast<unsigned>(a[i] ^ b[i]));
-  return d;
-}
-
 // Bitwise majority of the rows `members` of `data`.
 void Median(const std::vector<const uint8_t*>& members, int bytes, uint8_t* out) {
   std::vector<int> ones(static_cast<size_t>(bytes) * 8, 0);
@@ -57,6 +44,19 @@ bool Get(const std::vector<uint8_t>& in, size_t& at, T& v) {
 }
 
 }  // namespace
+
+int HammingDistance(const uint8_t* a, const uint8_t* b, int bytes) {
+  int d = 0;
+  int i = 0;
+  for (; i + 8 <= bytes; i += 8) {
+    uint64_t x, y;
+    std::memcpy(&x, a + i, 8);
+    std::memcpy(&y, b + i, 8);
+    d += std::popcount(x ^ y);
+  }
+  for (; i < bytes; ++i) d += std::popcount(static_cast<unsigned>(a[i] ^ b[i]));
+  return d;
+}
 
 std::optional<std::string> VocabularyOptions::Check() const {
   if (branching < 2 || branching > 64) return "branching must be in [2, 64]";
@@ -117,7 +117,7 @@ std::optional<Vocabulary> Vocabulary::Train(const std::vector<cv::Mat>& images,
     while (centres.size() < k) {
       double sum = 0;
       for (size_t i = 0; i < job.members.size(); ++i) {
-        const double d = Hamming(job.members[i], centres.back().data(), bytes);
+        const double d = HammingDistance(job.members[i], centres.back().data(), bytes);
         nearest[i] = std::min(nearest[i], d * d);
         sum += nearest[i];
       }
@@ -133,7 +133,7 @@ std::optional<Vocabulary> Vocabulary::Train(const std::vector<cv::Mat>& images,
       for (size_t i = 0; i < job.members.size(); ++i) {
         int best = std::numeric_limits<int>::max();
         for (size_t c = 0; c < k; ++c) {
-          const int d = Hamming(job.members[i], centres[c].data(), bytes);
+          const int d = HammingDistance(job.members[i], centres[c].data(), bytes);
           if (d < best) {
             best = d;
             assignment[i] = c;
@@ -193,7 +193,7 @@ uint32_t Vocabulary::Word(const uint8_t* descriptor) const {
     uint32_t best = nodes_[n].first_child;
     int best_d = std::numeric_limits<int>::max();
     for (uint32_t c = nodes_[n].first_child; c < nodes_[n].first_child + nodes_[n].children; ++c) {
-      const int d = Hamming(
+      const int d = HammingDistance(
           descriptor, &centres_[static_cast<size_t>(c) * static_cast<size_t>(descriptor_bytes_)],
           descriptor_bytes_);
       if (d < best_d) {

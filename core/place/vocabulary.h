@@ -14,6 +14,9 @@
 
 namespace camnav {
 
+// Bits that differ between two binary descriptors of `bytes` bytes.
+int HammingDistance(const uint8_t* a, const uint8_t* b, int bytes);
+
 // Sparse TF-IDF vector, sorted by word, L1-normalised.
 using BowVector = std::vector<std::pair<uint32_t, float>>;
 

@@ -1,0 +1,170 @@
+#include "core/vo/bundle.h"
+
+#include <cmath>
+
+#include <Eigen/Dense>
+#include <ceres/autodiff_cost_function.h>
+#include <ceres/loss_function.h>
+#include <ceres/problem.h>
+#include <ceres/rotation.h>
+#include <ceres/solver.h>
+
+#include "core/locate/gravity_cost.h"
+
+namespace camnav {
+namespace {
+
+using Pose = std::array<double, 6>;  // angle-axis of cam_from_floor, then its translation
+
+Pose ToParameters(const Rigid3d& cam_from_floor) {
+  Pose p{};
+  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> r = cam_from_floor.rotation;
+  ceres::RotationMatrixToAngleAxis(ceres::RowMajorAdapter3x3(r.data()), p.data());
+  for (int i = 0; i < 3; ++i) p[static_cast<size_t>(3 + i)] = cam_from_floor.translation[i];
+  return p;
+}
+
+Rigid3d FromParameters(const Pose& p) {
+  Eigen::Matrix<double, 3, 3, Eigen::RowMajor> r;
+  ceres::AngleAxisToRotationMatrix(p.data(), ceres::RowMajorAdapter3x3(r.data()));
+  return {r, Eigen::Vector3d(p[3], p[4], p[5])};
+}
+
+struct ReprojectionCost {
+  Eigen::Vector2d observed;
+  double fx, fy;
+
+  template <typename T>
+  bool operator()(const T* const pose, const T* const point, T* residual) const {
+    T q[3];
+    ceres::AngleAxisRotatePoint(pose, point, q);
+    q[0] += pose[3];
+    q[1] += pose[4];
+    q[2] += pose[5];
+    if (q[2] <= T(1e-6)) q[2] = T(1e-6);
+    residual[0] = (q[0] / q[2] - T(observed.x())) * T(fx);
+    residual[1] = (q[1] / q[2] - T(observed.y())) * T(fy);
+    return true;
+  }
+};
+
+// The camera centre (-R^T t) against a fix's position, whitened by its covariance.
+struct PositionPriorCost {
+  Eigen::Vector3d position;
+  Eigen::Matrix3d sqrt_information;
+
+  template <typename T>
+  bool operator()(const T* const pose, T* residual) const {
+    const T minus_aa[3] = {-pose[0], -pose[1], -pose[2]};
+    const T t[3] = {pose[3], pose[4], pose[5]};
+    T rt_t[3];
+    ceres::AngleAxisRotatePoint(minus_aa, t, rt_t);
+    T d[3];
+    for (int i = 0; i < 3; ++i) d[i] = -rt_t[i] - T(position[i]);
+    for (int r = 0; r < 3; ++r) {
+      residual[r] = T(sqrt_information(r, 0)) * d[0] + T(sqrt_information(r, 1)) * d[1] +
+                    T(sqrt_information(r, 2)) * d[2];
+    }
+    return true;
+  }
+};
+
+// The floor's axes seen in the camera against a fix's rotation (small angles: radians / sigma).
+struct RotationPriorCost {
+  Eigen::Matrix3d cam_from_floor;
+  double inv_sigma_rad;
+
+  template <typename T>
+  bool operator()(const T* const pose, T* residual) const {
+    for (int axis = 0; axis < 3; ++axis) {
+      T v[3] = {T(0), T(0), T(0)};
+      v[axis] = T(1);
+      T q[3];
+      ceres::AngleAxisRotatePoint(pose, v, q);
+      for (int i = 0; i < 3; ++i) {
+        residual[3 * axis + i] = (q[i] - T(cam_from_floor(i, axis))) * T(inv_sigma_rad);
+      }
+    }
+    return true;
+  }
+};
+
+}  // namespace
+
+std::vector<double> AdjustBundle(std::vector<BundleKeyframe>& keyframes,
+                                 std::vector<Eigen::Vector3d>& points,
+                                 const std::vector<BundleObservation>& observations,
+                                 const BundleOptions& options) {
+  std::vector<Pose> poses;
+  poses.reserve(keyframes.size());
+  for (const BundleKeyframe& kf : keyframes) poses.push_back(ToParameters(kf.cam_from_floor));
+  ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  ceres::HuberLoss huber(options.huber_px);
+  for (const BundleObservation& o : observations) {
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 6, 3>(
+                                 new ReprojectionCost{o.normalized, options.fx, options.fy}),
+                             &huber, poses[o.keyframe].data(), points[o.point].data());
+  }
+  bool gauge = false;
+  for (size_t i = 0; i < keyframes.size(); ++i) {
+    const BundleKeyframe& kf = keyframes[i];
+    if (!problem.HasParameterBlock(poses[i].data())) continue;
+    if (kf.fixed) {
+      problem.SetParameterBlockConstant(poses[i].data());
+      gauge = true;
+      continue;
+    }
+    if (kf.prior) {
+      const Eigen::Matrix3d information = kf.prior->position_covariance.inverse();
+      const Eigen::Matrix3d sqrt_information = Eigen::LLT<Eigen::Matrix3d>(information).matrixU();
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<PositionPriorCost, 3, 6>(
+              new PositionPriorCost{kf.prior->position_in_floor, sqrt_information}),
+          nullptr, poses[i].data());
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<RotationPriorCost, 9, 6>(new RotationPriorCost{
+              kf.prior->cam_from_floor_rotation, 180.0 / (M_PI * kf.prior->rotation_sigma_deg)}),
+          nullptr, poses[i].data());
+      gauge = true;
+    }
+    if (kf.down_in_cam) {
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<GravityCost, 3, 6>(new GravityCost{
+                                   *kf.down_in_cam, 180.0 / (M_PI * options.gravity_sigma_deg)}),
+                               nullptr, poses[i].data());
+    }
+  }
+  if (!gauge) {
+    for (size_t i = 0; i < keyframes.size(); ++i) {
+      if (problem.HasParameterBlock(poses[i].data())) {
+        problem.SetParameterBlockConstant(poses[i].data());
+        break;
+      }
+    }
+  }
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::DENSE_SCHUR;
+  solver.max_num_iterations = options.max_iterations;
+  solver.num_threads = 1;
+  solver.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+  for (size_t i = 0; i < keyframes.size(); ++i) {
+    if (!keyframes[i].fixed) keyframes[i].cam_from_floor = FromParameters(poses[i]);
+  }
+  std::vector<double> errors;
+  errors.reserve(observations.size());
+  for (const BundleObservation& o : observations) {
+    const Eigen::Vector3d q = keyframes[o.keyframe].cam_from_floor * points[o.point];
+    if (q.z() <= 1e-6) {
+      errors.push_back(1e9);
+      continue;
+    }
+    const Eigen::Vector2d d = q.head<2>() / q.z() - o.normalized;
+    errors.push_back(std::hypot(d.x() * options.fx, d.y() * options.fy));
+  }
+  return errors;
+}
+
+}  // namespace camnav

@@ -1,0 +1,49 @@
+// Local bundle adjustment (Ceres): keyframe poses and map points from their observations, with
+// the fixes as pose priors and the gravity readings as tilt priors.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/geometry/rigid3.h"
+
+namespace camnav {
+
+struct BundlePrior {
+  Eigen::Vector3d position_in_floor = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d position_covariance = Eigen::Matrix3d::Identity();  // m^2
+  Eigen::Matrix3d cam_from_floor_rotation = Eigen::Matrix3d::Identity();
+  double rotation_sigma_deg = 3.0;
+};
+
+struct BundleKeyframe {
+  Rigid3d cam_from_floor;
+  bool fixed = false;  // held where it is (outside the local window)
+  std::optional<BundlePrior> prior;
+  std::optional<Eigen::Vector3d> down_in_cam;  // unit, from the gravity reading
+};
+
+struct BundleObservation {
+  size_t keyframe = 0;
+  size_t point = 0;
+  Eigen::Vector2d normalized = Eigen::Vector2d::Zero();  // undistorted, z = 1
+};
+
+struct BundleOptions {
+  double fx = 500.0, fy = 500.0;  // to state errors in pixels
+  double huber_px = 2.0;
+  double gravity_sigma_deg = 1.0;
+  int max_iterations = 10;
+};
+
+// Refines the keyframes (those not fixed) and all points in place. When no keyframe is fixed
+// or has a prior, the first is held to fix the gauge. Returns each observation's reprojection
+// error in pixels after the adjustment.
+std::vector<double> AdjustBundle(std::vector<BundleKeyframe>& keyframes,
+                                 std::vector<Eigen::Vector3d>& points_in_floor,
+                                 const std::vector<BundleObservation>& observations,
+                                 const BundleOptions& options);
+
+}  // namespace camnav

@@ -1,0 +1,882 @@
+#include "core/vo/tracker.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <deque>
+#include <limits>
+#include <unordered_map>
+
+#include <Eigen/Dense>
+#include <opencv2/calib3d.hpp>
+
+#include "core/locate/pose_refine.h"
+#include "core/place/vocabulary.h"
+#include "core/vo/bundle.h"
+
+namespace camnav {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+struct MapPoint {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  cv::Mat descriptor;  // one row: the latest keyframe's observation
+  int observations = 0;
+  int projected = 0;  // times it fell inside a tracked frame
+  int found = 0;      // times it was matched there
+};
+
+struct Keyframe {
+  int64_t id = 0;
+  double t_s = 0.0;
+  Rigid3d cam_from_floor;
+  Features features;
+  std::vector<Eigen::Vector2d> normalized;  // undistorted keypoints, z = 1
+  std::vector<int64_t> point_of;            // per keypoint: its map point, or -1
+  std::optional<Eigen::Vector3d> down_in_cam;
+  std::optional<BundlePrior> prior;
+  bool grown = false;  // new points made with the keyframes before it
+  int tracked = 0;     // map points it saw when it was made
+};
+
+Eigen::Vector3d Centre(const Rigid3d& cam_from_floor) {
+  return -(cam_from_floor.rotation.transpose() * cam_from_floor.translation);
+}
+
+Rigid3d FromCentre(const Eigen::Matrix3d& cam_from_floor_rotation, const Eigen::Vector3d& c) {
+  return {cam_from_floor_rotation, -(cam_from_floor_rotation * c)};
+}
+
+double AngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return Eigen::AngleAxisd(a * b.transpose()).angle() / kDeg;
+}
+
+// a * exp(w * log(a^T b)): from rotation a towards b by the share w.
+Eigen::Matrix3d Slerp(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b, double w) {
+  const Eigen::AngleAxisd d(a.transpose() * b);
+  return a * Eigen::AngleAxisd(d.angle() * w, d.axis()).toRotationMatrix();
+}
+
+// Keypoints by grid cell, for searches around a pixel.
+class KeypointGrid {
+ public:
+  KeypointGrid(const Features& f, int width, int height, double cell)
+      : cell_(cell),
+        cols_(std::max(1, static_cast<int>(std::ceil(width / cell)))),
+        rows_(std::max(1, static_cast<int>(std::ceil(height / cell)))),
+        cells_(static_cast<size_t>(cols_ * rows_)) {
+    for (size_t i = 0; i < f.keypoints.size(); ++i) {
+      const cv::Point2f& p = f.keypoints[i].pt;
+      cells_[Index(Col(static_cast<double>(p.x)), Row(static_cast<double>(p.y)))].push_back(
+          static_cast<int>(i));
+    }
+  }
+  template <typename F>
+  void ForEachNear(const Eigen::Vector2d& p, double radius, F&& f) const {
+    const int c0 = Col(p.x() - radius), c1 = Col(p.x() + radius);
+    const int r0 = Row(p.y() - radius), r1 = Row(p.y() + radius);
+    for (int r = r0; r <= r1; ++r) {
+      for (int c = c0; c <= c1; ++c) {
+        for (int i : cells_[Index(c, r)]) f(i);
+      }
+    }
+  }
+
+ private:
+  int Col(double x) const { return std::clamp(static_cast<int>(x / cell_), 0, cols_ - 1); }
+  int Row(double y) const { return std::clamp(static_cast<int>(y / cell_), 0, rows_ - 1); }
+  size_t Index(int c, int r) const { return static_cast<size_t>(r * cols_ + c); }
+  double cell_;
+  int cols_, rows_;
+  std::vector<std::vector<int>> cells_;
+};
+
+struct PointMatch {
+  int keypoint = 0;
+  int64_t point = 0;
+};
+
+struct PoseEstimate {
+  bool ok = false;
+  Rigid3d cam_from_floor;
+  Eigen::Matrix3d position_covariance = Eigen::Matrix3d::Zero();
+  std::vector<PointMatch> inliers;
+};
+
+}  // namespace
+
+const char* PoseSourceName(PoseSource source) {
+  switch (source) {
+    case PoseSource::kNone:
+      return "none";
+    case PoseSource::kFix:
+      return "fix";
+    case PoseSource::kTracked:
+      return "vo";
+    case PoseSource::kRelocalized:
+      return "relocalized";
+  }
+  return "none";
+}
+
+std::optional<std::string> TrackerOptions::Check() const {
+  if (!(search_radius_px > 0)) return "search_radius_px must be > 0";
+  if (!(wide_search_factor >= 1)) return "wide_search_factor must be >= 1";
+  if (max_hamming < 1) return "max_hamming must be >= 1";
+  if (!(ratio > 0 && ratio <= 1)) return "ratio must be in (0, 1]";
+  if (min_tracked < 6) return "min_tracked must be >= 6";
+  if (!(inlier_px > 0)) return "inlier_px must be > 0";
+  if (max_pose_points < min_tracked) return "max_pose_points must be >= min_tracked";
+  if (!(init_baseline_m > 0)) return "init_baseline_m must be > 0";
+  if (!(init_window_s > 0)) return "init_window_s must be > 0";
+  if (min_init_points < 6) return "min_init_points must be >= 6";
+  if (!(min_parallax_deg >= 0 && min_parallax_deg < 90))
+    return "min_parallax_deg must be in [0, 90)";
+  if (!(max_point_error_px > 0)) return "max_point_error_px must be > 0";
+  if (!(max_point_depth_m > 0)) return "max_point_depth_m must be > 0";
+  if (!(keyframe_translation_m > 0)) return "keyframe_translation_m must be > 0";
+  if (!(keyframe_rotation_deg > 0)) return "keyframe_rotation_deg must be > 0";
+  if (!(keyframe_tracked_share > 0 && keyframe_tracked_share <= 1)) {
+    return "keyframe_tracked_share must be in (0, 1]";
+  }
+  if (!(fix_keyframe_interval_s >= 0)) return "fix_keyframe_interval_s must be >= 0";
+  if (local_keyframes < 2) return "local_keyframes must be >= 2";
+  if (ba_iterations < 1) return "ba_iterations must be >= 1";
+  if (!(ba_huber_px > 0)) return "ba_huber_px must be > 0";
+  if (!(min_fix_sigma_m > 0)) return "min_fix_sigma_m must be > 0";
+  if (!(prior_rotation_deg > 0)) return "prior_rotation_deg must be > 0";
+  if (!(drift_per_m >= 0)) return "drift_per_m must be >= 0";
+  if (!(max_fix_disagreement_m > 0)) return "max_fix_disagreement_m must be > 0";
+  if (!(max_prediction_error_m > 0)) return "max_prediction_error_m must be > 0";
+  if (!(max_speed_mps > 0)) return "max_speed_mps must be > 0";
+  if (!(max_acceleration_mps >= 0)) return "max_acceleration_mps must be >= 0";
+  if (!(turn_inlier_deg > 0)) return "turn_inlier_deg must be > 0";
+  if (!(max_turn_s >= 0)) return "max_turn_s must be >= 0";
+  if (!(turn_position_sigma_m > 0)) return "turn_position_sigma_m must be > 0";
+  if (reloc_keyframes < 0) return "reloc_keyframes must be >= 0";
+  if (reloc_min_inliers < 6) return "reloc_min_inliers must be >= 6";
+  if (max_keyframes < local_keyframes) return "max_keyframes must be >= local_keyframes";
+  if (auto e = refine.Check()) return "refine: " + *e;
+  return std::nullopt;
+}
+
+struct Tracker::State {
+  Intrinsics k;
+  TrackerOptions o;
+  double scale = 1.0;  // image width / 640: pixel radii scale with it
+
+  std::unordered_map<int64_t, MapPoint> points;
+  std::deque<Keyframe> keyframes;
+  int64_t next_keyframe = 0;
+  int64_t next_point = 0;
+  size_t floor = 0;
+  std::optional<Keyframe> pending;  // the first fixed frame, waiting for a second to start the map
+
+  // The previous frame's features and rays, for the turn fallback; how long it has been used.
+  Features prev_features;
+  std::vector<Eigen::Vector3d> prev_rays;
+  double turning_since = -1.0;
+  // Motion model: the last two tracked poses.
+  std::optional<Rigid3d> last_pose, prev_pose;
+  double last_t = 0.0, prev_t = 0.0;
+  // Fixes.
+  double last_fix_keyframe_t = -std::numeric_limits<double>::infinity();
+  double distance_since_fix = 0.0;
+  double fix_variance = 0.01;  // per axis, m^2: the last fix's, after fusing it with the track
+  std::optional<Fix> disagreeing;
+  double disagreeing_t = 0.0;
+
+  // Applies a correction of the floor frame (new_from_old, acting on points) to the map and the
+  // motion model.
+  void MoveMap(const Rigid3d& new_from_old) {
+    const Rigid3d old_from_new = new_from_old.Inverse();
+    for (auto& [id, p] : points) p.position = new_from_old * p.position;
+    for (Keyframe& kf : keyframes) kf.cam_from_floor = kf.cam_from_floor * old_from_new;
+    if (last_pose) last_pose = *last_pose * old_from_new;
+    if (prev_pose) prev_pose = *prev_pose * old_from_new;
+  }
+
+  void ClearMap() {
+    points.clear();
+    keyframes.clear();
+    pending.reset();
+    last_pose.reset();
+    prev_pose.reset();
+    disagreeing.reset();
+    distance_since_fix = 0.0;
+    turning_since = -1.0;
+    prev_features = Features();
+    prev_rays.clear();
+    last_fix_keyframe_t = -std::numeric_limits<double>::infinity();
+  }
+
+  Keyframe MakeKeyframe(const Features& f, double t, const Rigid3d& pose,
+                        const std::optional<Eigen::Vector3d>& gravity) {
+    Keyframe kf;
+    kf.id = next_keyframe++;
+    kf.t_s = t;
+    kf.cam_from_floor = pose;
+    kf.features = f;
+    kf.normalized.reserve(f.size());
+    for (const cv::KeyPoint& p : f.keypoints) {
+      kf.normalized.push_back(RayThroughPixel(k, Eigen::Vector2d(p.pt.x, p.pt.y)).head<2>());
+    }
+    kf.point_of.assign(f.size(), -1);
+    if (gravity && gravity->norm() > 0) kf.down_in_cam = gravity->normalized();
+    return kf;
+  }
+
+  BundlePrior PriorOf(const Fix& fix) const {
+    BundlePrior p;
+    p.position_in_floor = fix.position_in_floor;
+    p.position_covariance = fix.position_covariance;
+    const double min_var = o.min_fix_sigma_m * o.min_fix_sigma_m;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(p.position_covariance);
+    const Eigen::Vector3d ev = eig.eigenvalues().cwiseMax(min_var);
+    p.position_covariance = eig.eigenvectors() * ev.asDiagonal() * eig.eigenvectors().transpose();
+    p.cam_from_floor_rotation = fix.cam_from_floor.rotation;
+    p.rotation_sigma_deg = o.prior_rotation_deg;
+    return p;
+  }
+
+  // A point seen at normalised rays a and b from two poses (linear triangulation), checked.
+  std::optional<Eigen::Vector3d> Triangulate(const Rigid3d& pa, const Eigen::Vector2d& a,
+                                             const Rigid3d& pb, const Eigen::Vector2d& b) const {
+    Eigen::Matrix4d m;
+    const auto rows = [&](const Rigid3d& p, const Eigen::Vector2d& x, int r) {
+      Eigen::Matrix<double, 3, 4> proj;
+      proj << p.rotation, p.translation;
+      m.row(r) = x.x() * proj.row(2) - proj.row(0);
+      m.row(r + 1) = x.y() * proj.row(2) - proj.row(1);
+    };
+    rows(pa, a, 0);
+    rows(pb, b, 2);
+    const Eigen::JacobiSVD<Eigen::Matrix4d> svd(m, Eigen::ComputeFullV);
+    const Eigen::Vector4d h = svd.matrixV().col(3);
+    if (std::abs(h[3]) < 1e-12) return std::nullopt;
+    const Eigen::Vector3d x = h.head<3>() / h[3];
+    const Eigen::Vector3d qa = pa * x, qb = pb * x;
+    if (qa.z() < 0.2 || qb.z() < 0.2) return std::nullopt;
+    if (qa.z() > o.max_point_depth_m || qb.z() > o.max_point_depth_m) return std::nullopt;
+    const Eigen::Vector3d ra = x - Centre(pa), rb = x - Centre(pb);
+    const double parallax = std::acos(std::clamp(ra.normalized().dot(rb.normalized()), -1.0, 1.0));
+    if (parallax < o.min_parallax_deg * kDeg) return std::nullopt;
+    const double ea = ((qa.head<2>() / qa.z()) - a).norm() * k.fx;
+    const double eb = ((qb.head<2>() / qb.z()) - b).norm() * k.fx;
+    if (ea > o.max_point_error_px || eb > o.max_point_error_px) return std::nullopt;
+    return x;
+  }
+
+  // New points from the unmatched keypoints of two keyframes. Returns how many.
+  int Grow(Keyframe& a, Keyframe& b) {
+    std::vector<size_t> ra, rb;
+    for (size_t i = 0; i < a.point_of.size(); ++i) {
+      if (!Has(a.point_of[i])) ra.push_back(i);
+    }
+    for (size_t i = 0; i < b.point_of.size(); ++i) {
+      if (!Has(b.point_of[i])) rb.push_back(i);
+    }
+    if (ra.empty() || rb.empty()) return 0;
+    MatchOptions mo;
+    mo.max_hamming = o.max_hamming;
+    const std::vector<Match> matches =
+        MatchFeatures(SelectRows(a.features, ra), SelectRows(b.features, rb), mo);
+    int made = 0;
+    for (const Match& m : matches) {
+      const size_t ia = ra[static_cast<size_t>(m.query)];
+      const size_t ib = rb[static_cast<size_t>(m.train)];
+      const auto x =
+          Triangulate(a.cam_from_floor, a.normalized[ia], b.cam_from_floor, b.normalized[ib]);
+      if (!x) continue;
+      MapPoint p;
+      p.position = *x;
+      p.descriptor = b.features.descriptors.row(static_cast<int>(ib)).clone();
+      p.observations = 2;
+      const int64_t id = next_point++;
+      points.emplace(id, std::move(p));
+      a.point_of[ia] = id;
+      b.point_of[ib] = id;
+      ++made;
+    }
+    return made;
+  }
+
+  Rigid3d Predict(double t) const {
+    if (!prev_pose || !(last_t > prev_t)) return *last_pose;
+    const double s = std::clamp((t - last_t) / (last_t - prev_t), 0.0, 3.0);
+    // No faster than a person walks: a wrong last pose must not send the guess away.
+    const Eigen::Vector3d step = Centre(*last_pose) - Centre(*prev_pose);
+    const double speed = step.norm() / (last_t - prev_t);
+    const Eigen::Vector3d velocity_step =
+        speed > o.max_speed_mps ? Eigen::Vector3d(step * (o.max_speed_mps / speed)) : step;
+    const Eigen::AngleAxisd d(last_pose->rotation * prev_pose->rotation.transpose());
+    const Eigen::Matrix3d r =
+        Eigen::AngleAxisd(d.angle() * s, d.axis()).toRotationMatrix() * last_pose->rotation;
+    const Eigen::Vector3d c = Centre(*last_pose) + velocity_step * s;
+    return FromCentre(r, c);
+  }
+
+  // Map points projected through `pose`, each matched to the best keypoint near its projection.
+  std::vector<PointMatch> GuidedMatch(const Features& f, const KeypointGrid& grid,
+                                      const Rigid3d& pose, double radius, bool count) {
+    std::vector<std::pair<int, int64_t>> best_of_keypoint(f.size(), {INT32_MAX, -1});
+    const int bytes = f.descriptors.cols;
+    for (auto& [id, p] : points) {
+      const Eigen::Vector3d q = pose * p.position;
+      if (q.z() < 0.2) continue;
+      const auto px = ProjectToPixel(k, q);
+      if (!px || !k.Contains(*px)) continue;
+      if (count) ++p.projected;
+      int best = INT32_MAX, second = INT32_MAX, best_i = -1;
+      const uchar* d = p.descriptor.ptr<uchar>(0);
+      grid.ForEachNear(*px, radius, [&](int i) {
+        const cv::Point2f& kp = f.keypoints[static_cast<size_t>(i)].pt;
+        if (std::hypot(static_cast<double>(kp.x) - px->x(), static_cast<double>(kp.y) - px->y()) >
+            radius)
+          return;
+        const int h = HammingDistance(d, f.descriptors.ptr<uchar>(i), bytes);
+        if (h < best) {
+          second = best;
+          best = h;
+          best_i = i;
+        } else if (h < second) {
+          second = h;
+        }
+      });
+      if (best_i < 0 || best > o.max_hamming) continue;
+      if (second != INT32_MAX && best > o.ratio * second) continue;
+      auto& slot = best_of_keypoint[static_cast<size_t>(best_i)];
+      if (best < slot.first) slot = {best, id};
+    }
+    std::vector<PointMatch> out;
+    for (size_t i = 0; i < best_of_keypoint.size(); ++i) {
+      if (best_of_keypoint[i].second >= 0) {
+        out.push_back({static_cast<int>(i), best_of_keypoint[i].second});
+      }
+    }
+    return out;
+  }
+
+  // The pose from matched map points: PnP RANSAC first when the initial pose may be far off,
+  // then the Ceres refinement (with the gravity prior) and its inliers.
+  PoseEstimate SolvePose(const Features& f, const std::vector<PointMatch>& matches,
+                         const Rigid3d& initial, const std::optional<Eigen::Vector3d>& gravity,
+                         bool ransac, int min_inliers) const {
+    PoseEstimate out;
+    if (static_cast<int>(matches.size()) < min_inliers) return out;
+    std::vector<Eigen::Vector3d> xs;
+    std::vector<Eigen::Vector2d> px;
+    // At most max_pose_points, spread over the matches: more add time, not precision.
+    const size_t stride =
+        std::max<size_t>(1, matches.size() / static_cast<size_t>(o.max_pose_points) +
+                                (matches.size() % static_cast<size_t>(o.max_pose_points) ? 1 : 0));
+    std::vector<PointMatch> used;
+    for (size_t i = 0; i < matches.size(); i += stride) used.push_back(matches[i]);
+    for (const PointMatch& m : used) {
+      xs.push_back(points.at(m.point).position);
+      const cv::Point2f& p = f.keypoints[static_cast<size_t>(m.keypoint)].pt;
+      px.emplace_back(p.x, p.y);
+    }
+    Rigid3d start = initial;
+    std::vector<size_t> use(used.size());
+    for (size_t i = 0; i < use.size(); ++i) use[i] = i;
+    if (ransac) {
+      std::vector<cv::Point3d> obj;
+      std::vector<cv::Point2d> img;
+      for (size_t i = 0; i < xs.size(); ++i) {
+        obj.emplace_back(xs[i].x(), xs[i].y(), xs[i].z());
+        const Eigen::Vector3d r = RayThroughPixel(k, px[i]);
+        img.emplace_back(r.x(), r.y());
+      }
+      cv::Mat rvec, tvec;
+      std::vector<int> inl;
+      const float thr = static_cast<float>(o.inlier_px * scale / k.fx);
+      if (!cv::solvePnPRansac(obj, img, cv::Mat::eye(3, 3, CV_64F), cv::Mat(), rvec, tvec, false,
+                              200, thr, 0.999, inl, cv::SOLVEPNP_EPNP) ||
+          static_cast<int>(inl.size()) < min_inliers) {
+        return out;
+      }
+      cv::Mat r;
+      cv::Rodrigues(rvec, r);
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) start.rotation(i, j) = r.at<double>(i, j);
+        start.translation[i] = tvec.at<double>(i);
+      }
+      use.clear();
+      for (int i : inl) use.push_back(static_cast<size_t>(i));
+    }
+    for (int round = 0; round < 2; ++round) {
+      std::vector<Eigen::Vector3d> sx;
+      std::vector<Eigen::Vector2d> sp;
+      for (size_t i : use) {
+        sx.push_back(xs[i]);
+        sp.push_back(px[i]);
+      }
+      if (static_cast<int>(sx.size()) < min_inliers) return out;
+      const RefinedPose r = RefinePose(sx, sp, k, start, gravity, o.refine);
+      start = r.cam_from_floor;
+      out.position_covariance = r.position_covariance;
+      const double thr = std::max(o.inlier_px * scale, 3.0 * r.sigma_px);
+      // Inliers among all matches under the refined pose.
+      use.clear();
+      for (size_t i = 0; i < xs.size(); ++i) {
+        const auto p = ProjectToPixel(k, start * xs[i]);
+        if (p && (*p - px[i]).norm() < thr) use.push_back(i);
+      }
+    }
+    if (static_cast<int>(use.size()) < min_inliers) return out;
+    out.ok = true;
+    out.cam_from_floor = start;
+    for (size_t i : use) out.inliers.push_back(used[i]);
+    return out;
+  }
+
+  std::vector<Eigen::Vector3d> Rays(const Features& f) const {
+    std::vector<Eigen::Vector3d> rays;
+    rays.reserve(f.size());
+    for (const cv::KeyPoint& p : f.keypoints) {
+      rays.push_back(RayThroughPixel(k, Eigen::Vector2d(p.pt.x, p.pt.y)).normalized());
+    }
+    return rays;
+  }
+
+  // A quick turn shows too little of the map for PnP and gives new points no parallax: the
+  // rotation from the previous frame (frame-to-frame matches, rotation only, RANSAC) with the
+  // centre where the motion model puts it.
+  std::optional<Rigid3d> TurnFallback(const Features& f, const std::vector<Eigen::Vector3d>& rays,
+                                      const Rigid3d& predicted) const {
+    if (!last_pose || prev_features.size() == 0 || f.size() == 0) return std::nullopt;
+    MatchOptions mo;
+    mo.max_hamming = o.max_hamming;
+    const std::vector<Match> ms = MatchFeatures(prev_features, f, mo);
+    if (static_cast<int>(ms.size()) < o.min_tracked) return std::nullopt;
+    const auto kabsch = [&](const std::vector<size_t>& use) {
+      Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+      for (size_t i : use) {
+        h += prev_rays[static_cast<size_t>(ms[i].query)] *
+             rays[static_cast<size_t>(ms[i].train)].transpose();
+      }
+      const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+      d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
+      return Eigen::Matrix3d(svd.matrixV() * d * svd.matrixU().transpose());
+    };
+    const double cos_thr = std::cos(o.turn_inlier_deg * kDeg);
+    const auto inliers_of = [&](const Eigen::Matrix3d& r) {
+      std::vector<size_t> in;
+      for (size_t i = 0; i < ms.size(); ++i) {
+        const Eigen::Vector3d a = r * prev_rays[static_cast<size_t>(ms[i].query)];
+        if (a.dot(rays[static_cast<size_t>(ms[i].train)]) >= cos_thr) in.push_back(i);
+      }
+      return in;
+    };
+    std::vector<size_t> best;
+    uint64_t seed = 0x9e3779b97f4a7c15ull ^ ms.size();
+    for (int it = 0; it < 60; ++it) {
+      seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+      const size_t a = static_cast<size_t>((seed >> 33) % ms.size());
+      const size_t b = static_cast<size_t>((seed >> 13) % ms.size());
+      if (a == b) continue;
+      std::vector<size_t> in = inliers_of(kabsch({a, b}));
+      if (in.size() > best.size()) best = std::move(in);
+    }
+    if (static_cast<int>(best.size()) < o.min_tracked) return std::nullopt;
+    best = inliers_of(kabsch(best));
+    if (static_cast<int>(best.size()) < o.min_tracked) return std::nullopt;
+    const Eigen::Matrix3d cur_from_prev = kabsch(best);
+    return FromCentre(cur_from_prev * last_pose->rotation, Centre(predicted));
+  }
+
+  PoseEstimate Relocalize(const Features& f, const KeypointGrid& grid,
+                          const std::optional<Eigen::Vector3d>& gravity) {
+    PoseEstimate best;
+    MatchOptions mo;
+    mo.max_hamming = o.max_hamming;
+    int tried = 0;
+    for (auto it = keyframes.rbegin(); it != keyframes.rend() && tried < o.reloc_keyframes;
+         ++it, ++tried) {
+      std::vector<size_t> rows;
+      for (size_t i = 0; i < it->point_of.size(); ++i) {
+        if (Has(it->point_of[i])) rows.push_back(i);
+      }
+      if (static_cast<int>(rows.size()) < o.reloc_min_inliers) continue;
+      const std::vector<Match> ms = MatchFeatures(f, SelectRows(it->features, rows), mo);
+      std::vector<PointMatch> pm;
+      for (const Match& m : ms) {
+        pm.push_back({m.query, it->point_of[rows[static_cast<size_t>(m.train)]]});
+      }
+      PoseEstimate e = SolvePose(f, pm, it->cam_from_floor, gravity, true, o.reloc_min_inliers);
+      if (e.ok && e.inliers.size() > best.inliers.size()) best = std::move(e);
+    }
+    if (!best.ok) return best;
+    // More points now that the pose is known.
+    const std::vector<PointMatch> more =
+        GuidedMatch(f, grid, best.cam_from_floor, o.search_radius_px * scale, false);
+    PoseEstimate refined =
+        SolvePose(f, more, best.cam_from_floor, gravity, false, o.reloc_min_inliers);
+    return refined.ok && refined.inliers.size() >= best.inliers.size() ? refined : best;
+  }
+
+  void AddKeyframe(Keyframe kf, const std::vector<PointMatch>& seen) {
+    for (const PointMatch& m : seen) {
+      auto it = points.find(m.point);
+      if (it == points.end()) continue;
+      kf.point_of[static_cast<size_t>(m.keypoint)] = m.point;
+      ++it->second.observations;
+      it->second.descriptor = kf.features.descriptors.row(m.keypoint).clone();
+    }
+    kf.tracked = static_cast<int>(seen.size());
+    keyframes.push_back(std::move(kf));
+  }
+
+  void RemoveObservation(Keyframe& kf, size_t i) {
+    const int64_t id = kf.point_of[i];
+    kf.point_of[i] = -1;
+    auto it = points.find(id);
+    if (it != points.end() && --it->second.observations < 2) Forget(id);
+  }
+
+  // Keyframes may still name a forgotten point: every use checks Has().
+  void Forget(int64_t id) { points.erase(id); }
+  bool Has(int64_t id) const { return id >= 0 && points.count(id) > 0; }
+};
+
+Tracker::Tracker(const Intrinsics& intrinsics, TrackerOptions options)
+    : s_(std::make_unique<State>()) {
+  s_->k = intrinsics;
+  s_->o = std::move(options);
+  s_->scale = std::max(0.25, intrinsics.width / 640.0);
+}
+Tracker::~Tracker() = default;
+Tracker::Tracker(Tracker&&) noexcept = default;
+Tracker& Tracker::operator=(Tracker&&) noexcept = default;
+
+void Tracker::Reset() { s_->ClearMap(); }
+bool Tracker::initialized() const { return !s_->keyframes.empty(); }
+size_t Tracker::keyframes() const { return s_->keyframes.size(); }
+size_t Tracker::points() const { return s_->points.size(); }
+
+std::vector<MapPointView> Tracker::MapPoints() const {
+  std::vector<MapPointView> out;
+  out.reserve(s_->points.size());
+  for (const auto& [id, p] : s_->points) out.push_back({id, s_->floor, p.position, p.observations});
+  std::sort(out.begin(), out.end(),
+            [](const MapPointView& a, const MapPointView& b) { return a.id < b.id; });
+  return out;
+}
+
+TrackResult Tracker::Track(const Features& f, double t,
+                           const std::optional<Eigen::Vector3d>& gravity, const Fix* fix) {
+  State& s = *s_;
+  const TrackerOptions& o = s.o;
+  Lap lap;
+  TrackResult r;
+  const bool binary = f.binary() && f.descriptors.type() == CV_8U;
+  const auto finish = [&](TrackResult& out) {
+    // The turn fallback needs the previous frame with its pose.
+    s.prev_features = out.ok && binary ? f : Features();
+    s.prev_rays = out.ok && binary ? s.Rays(f) : std::vector<Eigen::Vector3d>{};
+    if (out.ok) {
+      out.position_in_floor = Centre(out.cam_from_floor);
+      if (s.last_pose)
+        s.distance_since_fix += (out.position_in_floor - Centre(*s.last_pose)).norm();
+      if (out.source == PoseSource::kFix) s.distance_since_fix = 0.0;
+      s.prev_pose = s.last_pose;
+      s.prev_t = s.last_t;
+      s.last_pose = out.cam_from_floor;
+      s.last_t = t;
+      out.distance_since_fix_m = s.distance_since_fix;
+    }
+    out.track_ms = lap();
+    return out;
+  };
+  if (fix && !s.keyframes.empty() && fix->floor != s.floor) s.ClearMap();
+
+  // Starting the map: two fixed frames far enough apart.
+  if (s.keyframes.empty()) {
+    if (!fix) {
+      r.failure = "NOT_INITIALIZED";
+      return finish(r);
+    }
+    r.ok = true;
+    r.source = PoseSource::kFix;
+    r.cam_from_floor = fix->cam_from_floor;
+    r.position_covariance = fix->position_covariance;
+    s.fix_variance =
+        std::max(o.min_fix_sigma_m * o.min_fix_sigma_m, fix->position_covariance.trace() / 3.0);
+    if (!binary) return finish(r);
+    Keyframe kf = s.MakeKeyframe(f, t, fix->cam_from_floor, gravity);
+    kf.prior = s.PriorOf(*fix);
+    if (s.pending && (t - s.pending->t_s > o.init_window_s || s.floor != fix->floor)) {
+      s.pending.reset();
+    }
+    if (!s.pending) {
+      s.floor = fix->floor;
+      s.pending = std::move(kf);
+      return finish(r);
+    }
+    const double baseline = (Centre(s.pending->cam_from_floor) - fix->position_in_floor).norm();
+    if (baseline < o.init_baseline_m) return finish(r);
+    Keyframe first = std::move(*s.pending);
+    s.pending.reset();
+    const int made = s.Grow(first, kf);
+    if (made < o.min_init_points) {
+      s.points.clear();
+      kf.point_of.assign(kf.point_of.size(), -1);
+      s.pending = std::move(kf);
+      return finish(r);
+    }
+    first.grown = kf.grown = true;
+    kf.tracked = made;
+    s.keyframes.push_back(std::move(first));
+    s.keyframes.push_back(std::move(kf));
+    s.last_fix_keyframe_t = t;
+    r.keyframe = true;
+    r.tracked = made;
+    return finish(r);
+  }
+
+  // Tracking against the map.
+  const KeypointGrid grid(f, s.k.width, s.k.height, 32.0 * s.scale);
+  const Rigid3d predicted = s.Predict(t);
+  const double radius = o.search_radius_px * s.scale;
+  PoseEstimate e;
+  if (binary) {
+    e = s.SolvePose(f, s.GuidedMatch(f, grid, predicted, radius, true), predicted, gravity, false,
+                    o.min_tracked);
+    if (!e.ok) {
+      e = s.SolvePose(f, s.GuidedMatch(f, grid, predicted, radius * o.wide_search_factor, false),
+                      predicted, gravity, true, o.min_tracked);
+    }
+    if (!e.ok && fix) {
+      e = s.SolvePose(f, s.GuidedMatch(f, grid, fix->cam_from_floor, radius, false),
+                      fix->cam_from_floor, gravity, false, o.min_tracked);
+    }
+  }
+  // A tracked pose far from where the motion model expected it is a wrong one (too few or
+  // wrong matches), not a jump of the user.
+  if (e.ok && s.last_pose) {
+    const double dt = std::max(0.0, t - s.last_t);
+    if ((Centre(e.cam_from_floor) - Centre(predicted)).norm() >
+        o.max_prediction_error_m + o.max_acceleration_mps * dt) {
+      e = PoseEstimate();
+    }
+  }
+  r.source = PoseSource::kTracked;
+  const std::vector<Eigen::Vector3d> rays = binary ? s.Rays(f) : std::vector<Eigen::Vector3d>{};
+  bool turning = false;
+  if (!e.ok && binary && !fix && s.turning_since >= 0 && t - s.turning_since > o.max_turn_s) {
+    // Turning for too long: the guess of the centre is no longer worth anything.
+  } else if (!e.ok && binary && !fix) {
+    if (auto turned = s.TurnFallback(f, rays, predicted)) {
+      e.ok = true;
+      e.cam_from_floor = *turned;
+      const double v = o.turn_position_sigma_m * o.turn_position_sigma_m;
+      e.position_covariance = Eigen::Matrix3d::Identity() * v;
+      turning = true;
+    }
+  }
+  if (!e.ok && binary && !fix) {
+    e = s.Relocalize(f, grid, gravity);
+    r.source = PoseSource::kRelocalized;
+  }
+  if (turning) {
+    if (s.turning_since < 0) s.turning_since = t;
+  } else if (e.ok) {
+    s.turning_since = -1.0;
+  }
+  if (!e.ok) {
+    if (fix) {
+      // The map is of no use here: start again from this fix.
+      s.ClearMap();
+      TrackResult restarted = Track(f, t, gravity, fix);
+      restarted.map_restarted = true;
+      return restarted;
+    }
+    r.source = PoseSource::kNone;
+    r.failure = "TRACKING_LOST";
+    // The motion model restarts from the last pose when tracking comes back.
+    s.prev_pose.reset();
+    return finish(r);
+  }
+  for (const PointMatch& m : e.inliers) ++s.points.at(m.point).found;
+  r.ok = true;
+  r.tracked = static_cast<int>(e.inliers.size());
+  r.cam_from_floor = e.cam_from_floor;
+  // The track inherits the uncertainty of the fixes the map was built from, and drifts.
+  const double drift = o.drift_per_m * s.distance_since_fix;
+  r.position_covariance =
+      e.position_covariance + Eigen::Matrix3d::Identity() * (s.fix_variance + drift * drift);
+
+  bool fixed_keyframe = false;
+  if (fix) {
+    const Eigen::Vector3d tracked_c = Centre(e.cam_from_floor);
+    const BundlePrior prior = s.PriorOf(*fix);
+    const Eigen::Matrix3d sum = r.position_covariance + prior.position_covariance;
+    const Eigen::Vector3d d = fix->position_in_floor - tracked_c;
+    const bool agrees =
+        d.norm() <= std::max(o.max_fix_disagreement_m, 3.0 * std::sqrt(sum.trace()));
+    if (agrees) {
+      s.disagreeing.reset();
+      // Kalman update of the position; the rotation moves by the same share.
+      const Eigen::Matrix3d gain = r.position_covariance * sum.inverse();
+      const Eigen::Vector3d c = tracked_c + gain * d;
+      const double w = r.position_covariance.trace() / sum.trace();
+      r.cam_from_floor = FromCentre(
+          Slerp(e.cam_from_floor.rotation, fix->cam_from_floor.rotation, std::clamp(w, 0.0, 1.0)),
+          c);
+      r.position_covariance = (Eigen::Matrix3d::Identity() - gain) * r.position_covariance;
+      s.fix_variance =
+          std::max(o.min_fix_sigma_m * o.min_fix_sigma_m, r.position_covariance.trace() / 3.0);
+      r.source = PoseSource::kFix;
+      // The whole map moves with the correction, so that the next frames track from it.
+      s.MoveMap(r.cam_from_floor.Inverse() * e.cam_from_floor);
+      if (t - s.last_fix_keyframe_t >= o.fix_keyframe_interval_s) {
+        Keyframe kf = s.MakeKeyframe(f, t, r.cam_from_floor, gravity);
+        kf.prior = prior;
+        s.AddKeyframe(std::move(kf), e.inliers);
+        s.last_fix_keyframe_t = t;
+        fixed_keyframe = true;
+        r.keyframe = true;
+      }
+    } else if (s.disagreeing && t - s.disagreeing_t <= 2.0 &&
+               (s.disagreeing->position_in_floor - fix->position_in_floor).norm() <=
+                   o.max_fix_disagreement_m) {
+      // Two fixes in a row agree with each other and not with the track: the track is wrong.
+      s.ClearMap();
+      TrackResult restarted = Track(f, t, gravity, fix);
+      restarted.map_restarted = true;
+      return restarted;
+    } else {
+      s.disagreeing = *fix;
+      s.disagreeing_t = t;
+    }
+  }
+
+  // A turn's pose has a guessed centre: no keyframe (its points would be as wrong).
+  if (!fixed_keyframe && !turning) {
+    const Keyframe& last = s.keyframes.back();
+    const double moved = (Centre(r.cam_from_floor) - Centre(last.cam_from_floor)).norm();
+    const double turned = AngleDeg(r.cam_from_floor.rotation, last.cam_from_floor.rotation);
+    if (moved >= o.keyframe_translation_m || turned >= o.keyframe_rotation_deg ||
+        r.tracked < o.keyframe_tracked_share * last.tracked) {
+      s.AddKeyframe(s.MakeKeyframe(f, t, r.cam_from_floor, gravity), e.inliers);
+      r.keyframe = true;
+    }
+  }
+  return finish(r);
+}
+
+bool Tracker::NeedsMaintenance() const {
+  return std::any_of(s_->keyframes.begin(), s_->keyframes.end(),
+                     [](const Keyframe& kf) { return !kf.grown; });
+}
+
+MaintenanceStats Tracker::Maintain() {
+  State& s = *s_;
+  const TrackerOptions& o = s.o;
+  Lap lap;
+  MaintenanceStats stats;
+  if (!NeedsMaintenance()) return stats;
+  // New points between each new keyframe and some before it: the nearest for points close by,
+  // farther ones for the parallax of distant points ahead when walking forward.
+  for (size_t i = 1; i < s.keyframes.size(); ++i) {
+    if (s.keyframes[i].grown) continue;
+    for (const size_t back : {size_t{1}, size_t{2}, size_t{3}, size_t{5}}) {
+      if (back > i) break;
+      stats.new_points += s.Grow(s.keyframes[i - back], s.keyframes[i]);
+    }
+    s.keyframes[i].grown = true;
+  }
+  // Oldest keyframes beyond the bound go, with their observations.
+  while (static_cast<int>(s.keyframes.size()) > o.max_keyframes) {
+    Keyframe& old = s.keyframes.front();
+    for (size_t i = 0; i < old.point_of.size(); ++i) {
+      if (s.Has(old.point_of[i])) s.RemoveObservation(old, i);
+    }
+    s.keyframes.pop_front();
+  }
+
+  // Local bundle adjustment: the last local_keyframes keyframes and every point they see;
+  // other keyframes that see those points are held fixed.
+  const size_t n = s.keyframes.size();
+  const size_t first_local =
+      n > static_cast<size_t>(o.local_keyframes) ? n - static_cast<size_t>(o.local_keyframes) : 0;
+  std::unordered_map<int64_t, size_t> point_index;
+  std::vector<int64_t> point_ids;
+  for (size_t i = first_local; i < n; ++i) {
+    for (int64_t id : s.keyframes[i].point_of) {
+      if (s.Has(id) && !point_index.count(id)) {
+        point_index.emplace(id, point_ids.size());
+        point_ids.push_back(id);
+      }
+    }
+  }
+  // With two fixes or more in the window, they hold it (also its scale) and the keyframes
+  // before it stay out; otherwise those keyframes are held where they are.
+  const bool window_fixed =
+      std::count_if(s.keyframes.begin() + static_cast<std::ptrdiff_t>(first_local),
+                    s.keyframes.end(),
+                    [](const Keyframe& kf) { return kf.prior.has_value(); }) >= 2;
+  std::vector<BundleKeyframe> bkfs;
+  std::vector<size_t> kf_of_bundle;
+  std::vector<BundleObservation> obs;
+  std::vector<std::pair<size_t, size_t>> obs_where;  // keyframe index, keypoint
+  for (size_t i = window_fixed ? first_local : 0; i < n; ++i) {
+    const Keyframe& kf = s.keyframes[i];
+    const size_t before = obs.size();
+    const size_t b = bkfs.size();
+    for (size_t j = 0; j < kf.point_of.size(); ++j) {
+      auto it = kf.point_of[j] >= 0 ? point_index.find(kf.point_of[j]) : point_index.end();
+      if (it == point_index.end()) continue;
+      obs.push_back({b, it->second, kf.normalized[j]});
+      obs_where.emplace_back(i, j);
+    }
+    if (obs.size() == before) continue;
+    BundleKeyframe bk;
+    bk.cam_from_floor = kf.cam_from_floor;
+    bk.fixed = i < first_local;
+    bk.prior = kf.prior;
+    bk.down_in_cam = kf.down_in_cam;
+    bkfs.push_back(bk);
+    kf_of_bundle.push_back(i);
+  }
+  std::vector<Eigen::Vector3d> xs;
+  xs.reserve(point_ids.size());
+  for (int64_t id : point_ids) xs.push_back(s.points.at(id).position);
+  if (!obs.empty()) {
+    BundleOptions bo;
+    bo.fx = s.k.fx;
+    bo.fy = s.k.fy;
+    bo.huber_px = o.ba_huber_px * s.scale;
+    bo.gravity_sigma_deg = o.refine.gravity_sigma_deg;
+    bo.max_iterations = o.ba_iterations;
+    const std::vector<double> errors = AdjustBundle(bkfs, xs, obs, bo);
+    for (size_t b = 0; b < bkfs.size(); ++b) {
+      s.keyframes[kf_of_bundle[b]].cam_from_floor = bkfs[b].cam_from_floor;
+    }
+    for (size_t p = 0; p < point_ids.size(); ++p) s.points.at(point_ids[p]).position = xs[p];
+    // Observations the adjusted map does not explain go; points left with one view go.
+    const size_t before = s.points.size();
+    for (size_t i = 0; i < obs.size(); ++i) {
+      if (errors[i] <= 3.0 * o.ba_huber_px * s.scale) continue;
+      Keyframe& kf = s.keyframes[obs_where[i].first];
+      if (s.Has(kf.point_of[obs_where[i].second])) s.RemoveObservation(kf, obs_where[i].second);
+    }
+    stats.culled_points += static_cast<int>(before - s.points.size());
+    stats.ba_keyframes = static_cast<int>(n - first_local);
+    stats.ba_points = static_cast<int>(point_ids.size());
+  }
+  // Points seldom found where they should be seen.
+  std::vector<int64_t> rare;
+  for (const auto& [id, p] : s.points) {
+    if (p.projected >= 8 && p.found * 4 < p.projected) rare.push_back(id);
+  }
+  for (int64_t id : rare) s.Forget(id);
+  stats.culled_points += static_cast<int>(rare.size());
+  stats.ms = lap();
+  return stats;
+}
+
+}  // namespace camnav

@@ -1,0 +1,163 @@
+// Visual odometry between fixes: a local map of 3-D points in the floor frame, tracked frame by
+// frame with PnP, grown at keyframes and refined by a local bundle adjustment. Metric scale and
+// the floor frame come from the fixes: the map starts from two fixed frames far enough apart,
+// every later fix becomes a pose prior of a keyframe, and the bundle adjustment pulls the map
+// to it. Built for the navigation session and, later, the trace mode (a recorded track).
+//
+// The per-frame work (`Track`) is prediction, guided matching near the predicted pixels and a
+// pose refinement; the heavy work (`Maintain`: new points at keyframes, the local bundle
+// adjustment, culling) runs after the frame's update is out.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/features/features.h"
+#include "core/geometry/camera.h"
+#include "core/geometry/rigid3.h"
+#include "core/locate/fix.h"
+
+namespace camnav {
+
+struct TrackerOptions {
+  // Guided matching: a map point's descriptor against the frame's keypoints within
+  // search_radius_px of where the predicted pose projects it (the radius is for a 640 px wide
+  // image and scales with the width); wide_search_factor times wider when too few are found.
+  double search_radius_px = 12.0;
+  double wide_search_factor = 4.0;
+  int max_hamming = 80;
+  double ratio = 0.9;  // best / second best candidate's distance
+  // A tracked pose needs this many inliers (reprojection error under max(inlier_px, 3 sigma)).
+  int min_tracked = 15;
+  double inlier_px = 3.0;
+  int max_pose_points = 300;  // matches used for the pose, spread over all of them
+  // The map starts from two fixed frames at least this far apart (and at most init_window_s
+  // apart), with at least min_init_points triangulated between them.
+  double init_baseline_m = 0.3;
+  double init_window_s = 4.0;
+  int min_init_points = 40;
+  // A new point needs this much parallax between its two views and a reprojection error under
+  // max_point_error_px in both.
+  double min_parallax_deg = 0.5;
+  double max_point_error_px = 2.5;
+  double max_point_depth_m = 40.0;
+  // Keyframes: when the camera moved this far or turned this much since the last keyframe, or
+  // tracks fewer than keyframe_tracked_share of the points the last keyframe saw.
+  double keyframe_translation_m = 0.5;
+  double keyframe_rotation_deg = 10.0;
+  double keyframe_tracked_share = 0.6;
+  // A fixed frame becomes a keyframe (its fix a pose prior) when the last fixed keyframe is at
+  // least this old.
+  double fix_keyframe_interval_s = 0.5;
+  // Bundle adjustment over the last local_keyframes keyframes and the points they see.
+  int local_keyframes = 10;
+  int ba_iterations = 10;
+  double ba_huber_px = 2.0;
+  // The prior of a fix on its keyframe: the fix's covariance, but at least this (fixes report
+  // less than their real error at distance); the rotation to within prior_rotation_deg.
+  double min_fix_sigma_m = 0.10;
+  double prior_rotation_deg = 3.0;
+  // Drift the track is assumed to gather per metre walked since the last fix (1 sigma, share of
+  // the distance): it weighs a new fix against the tracked position.
+  double drift_per_m = 0.03;
+  // A fix farther from the tracked position than this and than 3 sigma of its own and the
+  // track's uncertainty disagrees and is not used; two disagreeing fixes in a row that agree
+  // with each other restart the map from them. An agreeing fix moves the map (a rigid
+  // correction) to the fused pose.
+  double max_fix_disagreement_m = 0.75;
+  // A tracked pose farther than max_prediction_error_m + max_acceleration_mps * dt from where
+  // the motion model expected it is refused.
+  double max_prediction_error_m = 0.2;
+  double max_acceleration_mps = 2.0;
+  // The motion model's speed is capped at this (a person walking fast).
+  double max_speed_mps = 2.0;
+  // Quick turns: when PnP fails, the rotation from the previous frame (matches within
+  // turn_inlier_deg of a pure rotation) with the centre from the motion model, for at most
+  // max_turn_s; such a position is worth turn_position_sigma_m.
+  double turn_inlier_deg = 1.0;
+  double max_turn_s = 0.5;
+  double turn_position_sigma_m = 0.3;
+  // Relocalization when tracking fails: the frame against this many of the most recent
+  // keyframes' map points (PnP RANSAC), needing reloc_min_inliers.
+  int reloc_keyframes = 4;
+  int reloc_min_inliers = 30;
+  // Bounds of one session's map: the oldest keyframes (and points only they saw) go beyond.
+  int max_keyframes = 40;
+  // Gravity readings as a prior on the tilt (as PoseRefineOptions).
+  PoseRefineOptions refine;
+
+  TrackerOptions() { refine.max_iterations = 10; }
+  std::optional<std::string> Check() const;
+};
+
+// Where the pose of a tracked frame came from.
+enum class PoseSource { kNone, kFix, kTracked, kRelocalized };
+const char* PoseSourceName(PoseSource source);  // none, fix, vo, relocalized
+
+struct TrackResult {
+  bool ok = false;
+  PoseSource source = PoseSource::kNone;
+  // Why there is no pose (when !ok): NOT_INITIALIZED (no map yet and no fix), TRACKING_LOST.
+  std::string failure;
+  Rigid3d cam_from_floor;
+  Eigen::Vector3d position_in_floor = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d position_covariance = Eigen::Matrix3d::Zero();  // m^2
+  int tracked = 0;             // map points matched in this frame (inliers)
+  bool keyframe = false;       // this frame became a keyframe
+  bool map_restarted = false;  // a fix restarted the map
+  double distance_since_fix_m = 0.0;
+  double track_ms = 0.0;
+};
+
+// One map point as others see it (the semantic map, tests).
+struct MapPointView {
+  int64_t id = 0;
+  size_t floor = 0;
+  Eigen::Vector3d position_in_floor = Eigen::Vector3d::Zero();
+  int observations = 0;  // keyframes that see it
+};
+
+struct MaintenanceStats {
+  int new_points = 0;
+  int culled_points = 0;
+  int ba_keyframes = 0;
+  int ba_points = 0;
+  double ms = 0.0;
+};
+
+class Tracker {
+ public:
+  Tracker(const Intrinsics& intrinsics, TrackerOptions options);
+  ~Tracker();
+  Tracker(Tracker&&) noexcept;
+  Tracker& operator=(Tracker&&) noexcept;
+
+  // One frame: its features (binary descriptors), capture time, gravity reading (the camera's
+  // axes, m/s^2) and the fix it got, if any (only accepted fixes).
+  TrackResult Track(const Features& features, double t_s,
+                    const std::optional<Eigen::Vector3d>& gravity_in_cam, const Fix* fix);
+
+  // New points at the keyframes added since the last call, the local bundle adjustment and
+  // culling. Cheap when there is nothing to do.
+  bool NeedsMaintenance() const;
+  MaintenanceStats Maintain();
+
+  // Drops the map (a new building version, a new floor).
+  void Reset();
+
+  bool initialized() const;
+  size_t keyframes() const;
+  size_t points() const;
+  std::vector<MapPointView> MapPoints() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
+
+}  // namespace camnav

@@ -1,0 +1,261 @@
+// The visual odometry's logic on a synthetic world: points with random binary descriptors seen
+// by a walking camera (keypoints where the points project, with pixel noise and a few flipped
+// descriptor bits). The accuracy on rendered walks is measured by `camnav eval` instead.
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/vo/bundle.h"
+#include "core/vo/tracker.h"
+
+namespace camnav {
+namespace {
+
+struct World {
+  std::vector<Eigen::Vector3d> points;
+  cv::Mat descriptors;  // one 64-byte row per point
+};
+
+// Points on the walls, floor and ceiling of a corridor 3 m wide along +x.
+World Corridor(std::mt19937& rng, int n) {
+  World w;
+  std::uniform_real_distribution<double> x(-2.0, 40.0), u(0.0, 1.0);
+  w.descriptors = cv::Mat(n, 64, CV_8U);
+  for (int i = 0; i < n; ++i) {
+    const double side = u(rng);
+    Eigen::Vector3d p;
+    if (side < 0.35) {
+      p = {x(rng), 0.0, 2.6 * u(rng)};
+    } else if (side < 0.7) {
+      p = {x(rng), 3.0, 2.6 * u(rng)};
+    } else if (side < 0.85) {
+      p = {x(rng), 3.0 * u(rng), 0.0};
+    } else {
+      p = {x(rng), 3.0 * u(rng), 2.6};
+    }
+    w.points.push_back(p);
+    for (int b = 0; b < 64; ++b) w.descriptors.at<uchar>(i, b) = static_cast<uchar>(rng() & 255u);
+  }
+  return w;
+}
+
+const Intrinsics kPhone = Intrinsics::FromFieldOfView(640, 480, 65);
+
+// The camera at `centre` looking along heading `yaw_deg` (level).
+Rigid3d Pose(const Eigen::Vector3d& centre, double yaw_deg) {
+  return CamFromFloor(CamFromFloorRotation(yaw_deg, 0.0, 0.0), centre);
+}
+
+Features See(const World& w, const Rigid3d& cam_from_floor, std::mt19937& rng) {
+  Features f;
+  std::normal_distribution<double> noise(0.0, 0.5);
+  std::vector<int> rows;
+  for (size_t i = 0; i < w.points.size(); ++i) {
+    const Eigen::Vector3d q = cam_from_floor * w.points[i];
+    if (q.z() < 0.3 || q.z() > 25.0) continue;
+    const auto px = ProjectToPixel(kPhone, q);
+    if (!px || !kPhone.Contains(*px)) continue;
+    f.keypoints.emplace_back(static_cast<float>(px->x() + noise(rng)),
+                             static_cast<float>(px->y() + noise(rng)), 12.0f);
+    rows.push_back(static_cast<int>(i));
+  }
+  f.descriptors = cv::Mat(static_cast<int>(rows.size()), 64, CV_8U);
+  for (size_t r = 0; r < rows.size(); ++r) {
+    w.descriptors.row(rows[r]).copyTo(f.descriptors.row(static_cast<int>(r)));
+    for (int flip = 0; flip < 6; ++flip) {  // a few bits differ between views
+      const int bit = static_cast<int>(rng() % 512u);
+      f.descriptors.at<uchar>(static_cast<int>(r), bit / 8) ^= static_cast<uchar>(1u << (bit % 8));
+    }
+  }
+  return f;
+}
+
+Fix FixAt(const Rigid3d& cam_from_floor, const Eigen::Vector3d& error = Eigen::Vector3d::Zero()) {
+  Fix fix;
+  fix.ok = true;
+  const Eigen::Vector3d c = -(cam_from_floor.rotation.transpose() * cam_from_floor.translation);
+  fix.position_in_floor = c + error;
+  fix.cam_from_floor = CamFromFloor(cam_from_floor.rotation, fix.position_in_floor);
+  fix.position_covariance = Eigen::Matrix3d::Identity() * 0.05 * 0.05;
+  return fix;
+}
+
+const Eigen::Vector3d kDown(0.0, 0.0, -1.0);
+
+std::optional<Eigen::Vector3d> GravityIn(const Rigid3d& cam_from_floor) {
+  return Eigen::Vector3d(9.81 *
+                         (cam_from_floor.rotation * kDown));  // points down, as phones report
+}
+
+TEST(VoTracker, NotInitializedWithoutAFix) {
+  std::mt19937 rng(1);
+  const World w = Corridor(rng, 2500);
+  Tracker tracker(kPhone, TrackerOptions{});
+  const Rigid3d pose = Pose({0.0, 1.5, 1.4}, 0.0);
+  const TrackResult r = tracker.Track(See(w, pose, rng), 0.0, GravityIn(pose), nullptr);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.failure, "NOT_INITIALIZED");
+  EXPECT_FALSE(tracker.initialized());
+}
+
+// Fixes for the first metre, then 10 m on odometry alone, then a turn.
+TEST(VoTracker, TracksBetweenFixesWithLittleDrift) {
+  std::mt19937 rng(2);
+  const World w = Corridor(rng, 2500);
+  Tracker tracker(kPhone, TrackerOptions{});
+  double worst_after_fixes = 0.0, end_error = 0.0, walked = 0.0;
+  int tracked = 0;
+  for (int i = 0; i <= 100; ++i) {
+    const double t = i * 0.1;
+    const double x = 0.12 * i;
+    const Rigid3d pose = Pose({x, 1.5, 1.4}, 0.0);
+    const bool with_fix = x <= 1.0;
+    const Fix fix = FixAt(pose);
+    const TrackResult r =
+        tracker.Track(See(w, pose, rng), t, GravityIn(pose), with_fix ? &fix : nullptr);
+    tracker.Maintain();
+    if (i == 0) continue;
+    ASSERT_TRUE(r.ok) << "frame " << i << " " << r.failure;
+    const double e = (r.position_in_floor - Eigen::Vector3d(x, 1.5, 1.4)).norm();
+    if (!with_fix) {
+      ++tracked;
+      EXPECT_EQ(r.source, PoseSource::kTracked);
+      worst_after_fixes = std::max(worst_after_fixes, e);
+      walked = x - 1.0;
+      end_error = e;
+    }
+  }
+  EXPECT_GT(tracked, 80);
+  EXPECT_GT(tracker.points(), 200u);
+  EXPECT_LE(static_cast<int>(tracker.keyframes()), TrackerOptions{}.max_keyframes);
+  // Drift: at most 3 % of the distance walked since the last fix.
+  EXPECT_LT(end_error, 0.03 * walked) << "walked " << walked;
+  EXPECT_LT(worst_after_fixes, 0.3);
+}
+
+TEST(VoTracker, LostOnABlankFrameThenRelocalizedAgainstItsKeyframes) {
+  std::mt19937 rng(3);
+  const World w = Corridor(rng, 2500);
+  Tracker tracker(kPhone, TrackerOptions{});
+  int i = 0;
+  for (; i <= 30; ++i) {
+    const Rigid3d pose = Pose({0.1 * i, 1.5, 1.4}, 0.0);
+    const Fix fix = FixAt(pose);
+    tracker.Track(See(w, pose, rng), i * 0.1, GravityIn(pose), i <= 10 ? &fix : nullptr);
+    tracker.Maintain();
+  }
+  ASSERT_TRUE(tracker.initialized());
+  // The camera is covered for a second; the user stands still meanwhile.
+  for (int blank = 0; blank < 10; ++blank, ++i) {
+    const TrackResult r = tracker.Track(Features(), i * 0.1, std::nullopt, nullptr);
+    EXPECT_FALSE(r.ok);
+    EXPECT_EQ(r.failure, "TRACKING_LOST");
+  }
+  // Uncovered 0.5 m further on and turned by 20 degrees: far from the motion model's guess.
+  const Rigid3d pose = Pose({3.5, 1.3, 1.4}, 20.0);
+  const TrackResult r = tracker.Track(See(w, pose, rng), i * 0.1, GravityIn(pose), nullptr);
+  ASSERT_TRUE(r.ok) << r.failure;
+  EXPECT_LT((r.position_in_floor - Eigen::Vector3d(3.5, 1.3, 1.4)).norm(), 0.15);
+}
+
+TEST(VoTracker, OneStrayFixIsIgnoredTwoThatAgreeRestartTheMap) {
+  std::mt19937 rng(4);
+  const World w = Corridor(rng, 2500);
+  Tracker tracker(kPhone, TrackerOptions{});
+  int i = 0;
+  const auto pose_at = [](int k) { return Pose({0.1 * k, 1.5, 1.4}, 0.0); };
+  for (; i <= 20; ++i) {
+    const Fix fix = FixAt(pose_at(i));
+    tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)),
+                  i <= 10 ? &fix : nullptr);
+    tracker.Maintain();
+  }
+  // A fix 2 m off (a look-alike sign): ignored, the track goes on where it was.
+  Fix stray = FixAt(pose_at(i), Eigen::Vector3d(2.0, 0.0, 0.0));
+  TrackResult r = tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), &stray);
+  ASSERT_TRUE(r.ok);
+  EXPECT_EQ(r.source, PoseSource::kTracked);
+  EXPECT_FALSE(r.map_restarted);
+  EXPECT_LT((r.position_in_floor - Eigen::Vector3d(0.1 * i, 1.5, 1.4)).norm(), 0.15);
+  ++i;
+  // A fix that agrees (5 cm off) is fused.
+  Fix good = FixAt(pose_at(i), Eigen::Vector3d(0.05, 0.0, 0.0));
+  r = tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), &good);
+  EXPECT_EQ(r.source, PoseSource::kFix);
+  ++i;
+  // Two fixes in a row 1.5 m off that agree with each other: the track was wrong.
+  Fix a = FixAt(pose_at(i), Eigen::Vector3d(1.5, 0.0, 0.0));
+  r = tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), &a);
+  EXPECT_FALSE(r.map_restarted);
+  ++i;
+  Fix b = FixAt(pose_at(i), Eigen::Vector3d(1.5, 0.0, 0.0));
+  r = tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), &b);
+  EXPECT_TRUE(r.map_restarted);
+  EXPECT_EQ(r.source, PoseSource::kFix);
+  EXPECT_LT((r.position_in_floor - b.position_in_floor).norm(), 1e-9);
+  EXPECT_FALSE(tracker.initialized());  // waiting for a second fix to start a new map
+}
+
+TEST(VoTracker, MapIsBounded) {
+  std::mt19937 rng(5);
+  const World w = Corridor(rng, 2500);
+  TrackerOptions o;
+  o.max_keyframes = 12;
+  Tracker tracker(kPhone, o);
+  for (int i = 0; i <= 250; ++i) {
+    const Rigid3d pose = Pose({0.12 * i, 1.5, 1.4}, 0.0);
+    const Fix fix = FixAt(pose);
+    tracker.Track(See(w, pose, rng), i * 0.1, GravityIn(pose), i % 20 == 0 ? &fix : nullptr);
+    tracker.Maintain();
+    EXPECT_LE(static_cast<int>(tracker.keyframes()), o.max_keyframes);
+  }
+  EXPECT_TRUE(tracker.initialized());
+}
+
+TEST(VoTracker, OptionsAreChecked) {
+  EXPECT_FALSE(TrackerOptions{}.Check());
+  TrackerOptions o;
+  o.min_tracked = 2;
+  EXPECT_EQ(*o.Check(), "min_tracked must be >= 6");
+  o = TrackerOptions{};
+  o.max_keyframes = 3;
+  EXPECT_EQ(*o.Check(), "max_keyframes must be >= local_keyframes");
+}
+
+TEST(VoBundle, PullsAKeyframeToItsPriorAndRecoversPoints) {
+  // Two keyframes 1 m apart see 50 points; the second starts 20 cm off, its prior is right.
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Rigid3d a = Pose({0, 0, 1.4}, 0), b = Pose({1.0, 0, 1.4}, 0);
+  std::vector<Eigen::Vector3d> truth, points;
+  std::vector<BundleObservation> obs;
+  for (size_t i = 0; i < 50; ++i) {
+    const Eigen::Vector3d p(6.0 + 2 * u(rng), 3 * u(rng), 1.4 + u(rng));
+    truth.push_back(p);
+    points.push_back(p + Eigen::Vector3d(0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng)));
+    for (size_t k = 0; k < 2; ++k) {
+      const Eigen::Vector3d q = (k == 0 ? a : b) * p;
+      obs.push_back({k, i, q.head<2>() / q.z()});
+    }
+  }
+  std::vector<BundleKeyframe> kfs(2);
+  kfs[0].cam_from_floor = a;
+  kfs[0].fixed = true;
+  kfs[1].cam_from_floor = Pose({1.0, 0.2, 1.4}, 0);
+  BundlePrior prior;
+  prior.position_in_floor = {1.0, 0, 1.4};
+  prior.position_covariance = Eigen::Matrix3d::Identity() * 0.01;
+  prior.cam_from_floor_rotation = b.rotation;
+  kfs[1].prior = prior;
+  BundleOptions o;
+  o.max_iterations = 50;
+  const std::vector<double> errors = AdjustBundle(kfs, points, obs, o);
+  const Eigen::Vector3d c =
+      -(kfs[1].cam_from_floor.rotation.transpose() * kfs[1].cam_from_floor.translation);
+  EXPECT_LT((c - Eigen::Vector3d(1.0, 0, 1.4)).norm(), 0.01);
+  for (size_t i = 0; i < points.size(); ++i) EXPECT_LT((points[i] - truth[i]).norm(), 0.02);
+  for (double e : errors) EXPECT_LT(e, 0.5);
+}
+
+}  // namespace
+}  // namespace camnav

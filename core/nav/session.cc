@@ -66,7 +66,8 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
       u.locate_ms = located.locate_ms;
       u.fix = std::move(located.fix);
       features = std::move(located.features);
-    } else if (options_.odometry) {
+    } else if (options_.odometry && tracker_.initialized()) {
+      // Without cameras only a map can place the frame (no fix starts one).
       Lap lap;
       cv::Mat grey = frame.image;
       if (grey.channels() == 3) cv::cvtColor(frame.image, grey, cv::COLOR_BGR2GRAY);

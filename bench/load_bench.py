@@ -11,17 +11,7 @@ target with no errors.
 import argparse, json, os, subprocess, sys, threading, time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "integration"))
 from wsclient import WebSocket  # noqa: E402
-
-
-def start_daemon(camnavd, building):
-    proc = subprocess.Popen([camnavd, "--building", building, "--listen", "127.0.0.1:0"],
-                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-    for line in iter(proc.stdout.readline, ""):
-        entry = json.loads(line)
-        if entry.get("msg") == "listening":
-            threading.Thread(target=lambda: [None for _ in iter(proc.stdout.readline, "")], daemon=True).start()
-            return proc, entry["port"]
-    raise SystemExit("camnavd did not start")
+from daemon import start_camnavd  # noqa: E402
 
 
 def client(port, frames, intrinsics, fps, seconds, out, offset):
@@ -82,7 +72,8 @@ def main():
             s = json.loads(line)
             frames.append((s["gravity"], open(os.path.join(a.render, seq["frames"] % s["frame"]), "rb").read()))
     intrinsics = json.load(open(os.path.join(a.render, "phone", "intrinsics.json")))
-    proc, port = start_daemon(a.camnavd, os.path.join(a.render, "building.json"))
+    proc, port = start_camnavd(a.camnavd, "--building", os.path.join(a.render, "building.json"),
+                               stderr=subprocess.DEVNULL)
     time.sleep(3)  # cameras online
     best = 0
     print("%4s %10s %9s %9s %8s %7s" % ("N", "updates/s", "p50 ms", "p95 ms", "dropped", "errors"))

@@ -64,15 +64,6 @@ struct Attempt {
   double phone_ms = 0.0, pose_ms = 0.0;
 };
 
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(v.begin(), v.end());
-  const double idx = p * static_cast<double>(v.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(idx));
-  const size_t hi = std::min(v.size() - 1, lo + 1);
-  return v[lo] + (idx - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
-
 json Summarize(const std::vector<const Attempt*>& attempts) {
   std::vector<double> errors, headings, scales, phone_ms, pose_ms;
   int eligible = 0, fixed_eligible = 0, false_fixes = 0, fixes = 0, ranked = 0, ranked_right = 0;
@@ -385,6 +376,15 @@ int RunEval(const EvalArgs& args) {
 }
 
 }  // namespace
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(v.begin(), v.end());
+  const double idx = p * static_cast<double>(v.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(idx));
+  const size_t hi = std::min(v.size() - 1, lo + 1);
+  return v[lo] + (idx - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
 
 void AddEvalCommand(CLI::App& app, CommandContext& context) {
   auto* cmd = app.add_subcommand("eval", "Score localization on rendered scenarios");

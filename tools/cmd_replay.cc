@@ -4,6 +4,7 @@
 // One whole navigation session offline through the session code of the daemon (core/nav), one
 // JSON line per phone frame (docs/interfaces.md).
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -198,6 +199,7 @@ int RunReplay(const ReplayArgs& a) {
   std::ostream& out = a.out.empty() ? std::cout : file;
 
   std::map<std::string, int> states;
+  std::vector<double> track_ms, upkeep_ms;
   int fixes = 0;
   std::optional<int64_t> arrived_at;
   cv::Mat image;
@@ -242,7 +244,9 @@ int RunReplay(const ReplayArgs& a) {
     }
     const NavUpdate u = session.Process(frame, cameras);
     out << config::NavUpdateJson(*b, u).dump() << "\n";
-    session.Maintain();
+    if (u.source == "vo" || u.source == "relocalized") track_ms.push_back(u.track_ms);
+    const MaintenanceStats upkeep = session.Maintain();
+    if (upkeep.ms > 0) upkeep_ms.push_back(upkeep.ms);
     ++states[NavStateName(u.state)];
     if (u.fix && u.fix->ok) ++fixes;
     if (u.state == NavState::kArrived && !arrived_at) arrived_at = i;
@@ -257,6 +261,18 @@ int RunReplay(const ReplayArgs& a) {
     std::cerr << (arrived_at ? "; arrived at frame " + std::to_string(*arrived_at)
                              : std::string("; not arrived"));
   }
+  std::cerr << "\n";
+  // The odometry's time (one thread): per frame it placed, and the map upkeep after the frames
+  // that had some.
+  std::cerr << std::fixed << std::setprecision(1) << "replay: odometry ";
+  if (track_ms.empty()) {
+    std::cerr << "placed no frame by itself";
+  } else {
+    std::cerr << Percentile(track_ms, 0.5) << " ms median per frame it placed (p90 "
+              << Percentile(track_ms, 0.9) << ")";
+  }
+  std::cerr << "; map upkeep after " << upkeep_ms.size() << " frames";
+  if (!upkeep_ms.empty()) std::cerr << ", " << Percentile(upkeep_ms, 0.5) << " ms median";
   std::cerr << "\n";
   return out.good() ? kOk : Fail(kInternalError, "WRITE_FAILED", "cannot write the track");
 }

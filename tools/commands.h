@@ -5,6 +5,7 @@
 #include <optional>
 #include <ostream>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -30,6 +31,9 @@ int RunSim(const std::string& scenario_path, const std::string& out, std::option
 // and returns `exit_code`.
 int ReportFailure(const char* command, bool as_json, int exit_code, const std::string& error_code,
                   const std::string& message);
+
+// The p-quantile (0..1) of `values`, linearly interpolated; NaN when there are none.
+double Percentile(std::vector<double> values, double p);
 
 void AddCheckCommand(CLI::App& app, CommandContext& context);
 void AddFloorplanCommand(CLI::App& app, CommandContext& context);

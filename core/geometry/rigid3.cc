@@ -34,6 +34,10 @@ Rigid3d CamFromFloor(const Eigen::Matrix3d& cam_from_floor_rotation,
   return {cam_from_floor_rotation, -(cam_from_floor_rotation * center_in_floor)};
 }
 
+Eigen::Vector3d CentreInFloor(const Rigid3d& cam_from_floor) {
+  return -(cam_from_floor.rotation.transpose() * cam_from_floor.translation);
+}
+
 bool IsRotationMatrix(const Eigen::Matrix3d& m, double tolerance) {
   if (!m.allFinite()) return false;
   const double orthonormal_error = (m * m.transpose() - Eigen::Matrix3d::Identity()).norm();

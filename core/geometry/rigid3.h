@@ -27,6 +27,8 @@ Eigen::Matrix3d CamFromFloorRotation(double yaw_deg, double pitch_deg, double ro
 // The camera pose from its centre in the floor frame and its cam_from_floor rotation.
 Rigid3d CamFromFloor(const Eigen::Matrix3d& cam_from_floor_rotation,
                      const Eigen::Vector3d& center_in_floor);
+// Its inverse: the camera's centre in the floor frame.
+Eigen::Vector3d CentreInFloor(const Rigid3d& cam_from_floor);
 
 // True when `m` is a rotation within `tolerance` (orthonormal, determinant +1).
 bool IsRotationMatrix(const Eigen::Matrix3d& m, double tolerance = 1e-3);

@@ -10,7 +10,7 @@
 #include <ceres/rotation.h>
 #include <ceres/solver.h>
 
-#include "core/locate/gravity_cost.h"
+#include "core/locate/pose_costs.h"
 
 namespace camnav {
 namespace {
@@ -26,28 +26,15 @@ struct ReprojectionCost {
   template <typename T>
   bool operator()(const T* const pose, T* residual) const {
     const T p[3] = {T(point.x()), T(point.y()), T(point.z())};
-    T q[3];
-    ceres::AngleAxisRotatePoint(pose, p, q);
-    q[0] += pose[3];
-    q[1] += pose[4];
-    q[2] += pose[5];
-    if (q[2] <= T(1e-9)) q[2] = T(1e-9);
-    residual[0] = (q[0] / q[2] - T(observed.x())) * T(fx * *weight);
-    residual[1] = (q[1] / q[2] - T(observed.y())) * T(fy * *weight);
+    T xy[2];
+    ProjectNormalized(pose, p, xy);
+    residual[0] = (xy[0] - T(observed.x())) * T(fx * *weight);
+    residual[1] = (xy[1] - T(observed.y())) * T(fy * *weight);
     return true;
   }
 };
 
-Rigid3d FromParameters(const double* pose) {
-  Eigen::Matrix<double, 3, 3, Eigen::RowMajor> r;
-  ceres::AngleAxisToRotationMatrix(pose, ceres::RowMajorAdapter3x3(r.data()));
-  return {r, Eigen::Vector3d(pose[3], pose[4], pose[5])};
-}
-
-Eigen::Vector3d Centre(const double* pose) {
-  const Rigid3d c = FromParameters(pose);
-  return -(c.rotation.transpose() * c.translation);
-}
+Eigen::Vector3d Centre(const double* pose) { return CentreInFloor(FromPoseParameters(pose)); }
 
 }  // namespace
 
@@ -62,10 +49,8 @@ RefinedPose RefinePose(const std::vector<Eigen::Vector3d>& points,
                        const std::vector<Eigen::Vector2d>& pixels, const Intrinsics& k,
                        const Rigid3d& initial, const std::optional<Eigen::Vector3d>& gravity,
                        const PoseRefineOptions& options) {
-  double pose[6];
-  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> r0 = initial.rotation;
-  ceres::RotationMatrixToAngleAxis(ceres::RowMajorAdapter3x3(r0.data()), pose);
-  for (int i = 0; i < 3; ++i) pose[3 + i] = initial.translation[i];
+  PoseParameters parameters = ToPoseParameters(initial);
+  double* pose = parameters.data();
   double weight = 1.0;
   ceres::Problem::Options problem_options;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -94,7 +79,7 @@ RefinedPose RefinePose(const std::vector<Eigen::Vector3d>& points,
   for (int round = 0; round < 2; ++round) {
     ceres::Solver::Summary summary;
     ceres::Solve(solver, &problem, &summary);
-    out.cam_from_floor = FromParameters(pose);
+    out.cam_from_floor = FromPoseParameters(pose);
     out.errors_px.clear();
     double sum2 = 0;
     for (size_t i = 0; i < points.size(); ++i) {

@@ -2,8 +2,6 @@
 
 #include <cmath>
 
-#include <opencv2/imgproc.hpp>
-
 #include "core/locate/locate.h"
 
 namespace camnav {
@@ -67,16 +65,13 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
       u.fix = std::move(located.fix);
       features = std::move(located.features);
     } else if (options_.odometry && tracker_.initialized()) {
-      // Without cameras only a map can place the frame (no fix starts one).
+      // Without cameras only the map can place the frame (no fix starts one).
       Lap lap;
-      cv::Mat grey = frame.image;
-      if (grey.channels() == 3) cv::cvtColor(frame.image, grey, cv::COLOR_BGR2GRAY);
-      features = ExtractFeatures(grey, options_.locate.phone_features);
+      features = ExtractFeatures(frame.image, options_.locate.phone_features);
       u.features_ms = lap();
     }
     const Fix* fix = u.fix && u.fix->ok ? &*u.fix : nullptr;
     if (fix) last_fix_t_s_ = frame.t_s;
-    std::optional<Known> now;
     if (options_.odometry) {
       const std::optional<Eigen::Vector3d> gravity =
           CheckGravity(frame.gravity_in_phone) ? std::nullopt : frame.gravity_in_phone;
@@ -84,18 +79,15 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
       u.track_ms = tr.track_ms;
       u.tracked_points = tr.tracked;
       if (tr.ok) {
-        now = Known{fix      ? fix->floor
-                    : known_ ? known_->floor
-                             : 0,
-                    tr.cam_from_floor, tr.position_in_floor, tr.position_covariance, frame.t_s};
+        known_ = Known{tr.floor, tr.cam_from_floor, tr.position_in_floor, tr.position_covariance,
+                       frame.t_s};
         u.source = PoseSourceName(tr.source);
       }
     } else if (fix) {
-      now = Known{fix->floor, fix->cam_from_floor, fix->position_in_floor, fix->position_covariance,
-                  frame.t_s};
+      known_ = Known{fix->floor, fix->cam_from_floor, fix->position_in_floor,
+                     fix->position_covariance, frame.t_s};
       u.source = "fix";
     }
-    if (now) known_ = now;
   }
   if (known_ && frame.t_s - known_->t_s <= options_.hold_s) {
     if (u.source.empty()) u.source = "held";

@@ -9,26 +9,10 @@
 #include <ceres/rotation.h>
 #include <ceres/solver.h>
 
-#include "core/locate/gravity_cost.h"
+#include "core/locate/pose_costs.h"
 
 namespace camnav {
 namespace {
-
-using Pose = std::array<double, 6>;  // angle-axis of cam_from_floor, then its translation
-
-Pose ToParameters(const Rigid3d& cam_from_floor) {
-  Pose p{};
-  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> r = cam_from_floor.rotation;
-  ceres::RotationMatrixToAngleAxis(ceres::RowMajorAdapter3x3(r.data()), p.data());
-  for (int i = 0; i < 3; ++i) p[static_cast<size_t>(3 + i)] = cam_from_floor.translation[i];
-  return p;
-}
-
-Rigid3d FromParameters(const Pose& p) {
-  Eigen::Matrix<double, 3, 3, Eigen::RowMajor> r;
-  ceres::AngleAxisToRotationMatrix(p.data(), ceres::RowMajorAdapter3x3(r.data()));
-  return {r, Eigen::Vector3d(p[3], p[4], p[5])};
-}
 
 struct ReprojectionCost {
   Eigen::Vector2d observed;
@@ -36,14 +20,10 @@ struct ReprojectionCost {
 
   template <typename T>
   bool operator()(const T* const pose, const T* const point, T* residual) const {
-    T q[3];
-    ceres::AngleAxisRotatePoint(pose, point, q);
-    q[0] += pose[3];
-    q[1] += pose[4];
-    q[2] += pose[5];
-    if (q[2] <= T(1e-6)) q[2] = T(1e-6);
-    residual[0] = (q[0] / q[2] - T(observed.x())) * T(fx);
-    residual[1] = (q[1] / q[2] - T(observed.y())) * T(fy);
+    T xy[2];
+    ProjectNormalized(pose, point, xy);
+    residual[0] = (xy[0] - T(observed.x())) * T(fx);
+    residual[1] = (xy[1] - T(observed.y())) * T(fy);
     return true;
   }
 };
@@ -95,9 +75,9 @@ std::vector<double> AdjustBundle(std::vector<BundleKeyframe>& keyframes,
                                  std::vector<Eigen::Vector3d>& points,
                                  const std::vector<BundleObservation>& observations,
                                  const BundleOptions& options) {
-  std::vector<Pose> poses;
+  std::vector<PoseParameters> poses;
   poses.reserve(keyframes.size());
-  for (const BundleKeyframe& kf : keyframes) poses.push_back(ToParameters(kf.cam_from_floor));
+  for (const BundleKeyframe& kf : keyframes) poses.push_back(ToPoseParameters(kf.cam_from_floor));
   ceres::Problem::Options problem_options;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
@@ -151,7 +131,7 @@ std::vector<double> AdjustBundle(std::vector<BundleKeyframe>& keyframes,
   ceres::Solver::Summary summary;
   ceres::Solve(solver, &problem, &summary);
   for (size_t i = 0; i < keyframes.size(); ++i) {
-    if (!keyframes[i].fixed) keyframes[i].cam_from_floor = FromParameters(poses[i]);
+    if (!keyframes[i].fixed) keyframes[i].cam_from_floor = FromPoseParameters(poses[i].data());
   }
   std::vector<double> errors;
   errors.reserve(observations.size());

@@ -28,25 +28,16 @@ struct MapPoint {
 };
 
 struct Keyframe {
-  int64_t id = 0;
   double t_s = 0.0;
   Rigid3d cam_from_floor;
   Features features;
-  std::vector<Eigen::Vector2d> normalized;  // undistorted keypoints, z = 1
-  std::vector<int64_t> point_of;            // per keypoint: its map point, or -1
+  std::vector<Eigen::Vector3d> rays;  // of the keypoints, undistorted, z = 1
+  std::vector<int64_t> point_of;      // per keypoint: its map point, or -1
   std::optional<Eigen::Vector3d> down_in_cam;
   std::optional<BundlePrior> prior;
   bool grown = false;  // new points made with the keyframes before it
   int tracked = 0;     // map points it saw when it was made
 };
-
-Eigen::Vector3d Centre(const Rigid3d& cam_from_floor) {
-  return -(cam_from_floor.rotation.transpose() * cam_from_floor.translation);
-}
-
-Rigid3d FromCentre(const Eigen::Matrix3d& cam_from_floor_rotation, const Eigen::Vector3d& c) {
-  return {cam_from_floor_rotation, -(cam_from_floor_rotation * c)};
-}
 
 double AngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return Eigen::AngleAxisd(a * b.transpose()).angle() / kDeg;
@@ -168,15 +159,15 @@ struct Tracker::State {
 
   std::unordered_map<int64_t, MapPoint> points;
   std::deque<Keyframe> keyframes;
-  int64_t next_keyframe = 0;
   int64_t next_point = 0;
   size_t floor = 0;
   std::optional<Keyframe> pending;  // the first fixed frame, waiting for a second to start the map
 
-  // The previous frame's features and rays, for the turn fallback; how long it has been used.
+  // The previous frame's features and rays when it had a pose, for the turn fallback; since
+  // when the fallback has been placing frames.
   Features prev_features;
   std::vector<Eigen::Vector3d> prev_rays;
-  double turning_since = -1.0;
+  std::optional<double> turning_since;
   // Motion model: the last two tracked poses.
   std::optional<Rigid3d> last_pose, prev_pose;
   double last_t = 0.0, prev_t = 0.0;
@@ -184,7 +175,8 @@ struct Tracker::State {
   double last_fix_keyframe_t = -std::numeric_limits<double>::infinity();
   double distance_since_fix = 0.0;
   double fix_variance = 0.01;  // per axis, m^2: the last fix's, after fusing it with the track
-  std::optional<Fix> disagreeing;
+  // The last fix that disagreed with the track, and when.
+  std::optional<Eigen::Vector3d> disagreeing_in_floor;
   double disagreeing_t = 0.0;
 
   // Applies a correction of the floor frame (new_from_old, acting on points) to the map and the
@@ -203,25 +195,21 @@ struct Tracker::State {
     pending.reset();
     last_pose.reset();
     prev_pose.reset();
-    disagreeing.reset();
+    disagreeing_in_floor.reset();
     distance_since_fix = 0.0;
-    turning_since = -1.0;
+    turning_since.reset();
     prev_features = Features();
     prev_rays.clear();
     last_fix_keyframe_t = -std::numeric_limits<double>::infinity();
   }
 
-  Keyframe MakeKeyframe(const Features& f, double t, const Rigid3d& pose,
-                        const std::optional<Eigen::Vector3d>& gravity) {
+  Keyframe MakeKeyframe(const Features& f, const std::vector<Eigen::Vector3d>& rays, double t,
+                        const Rigid3d& pose, const std::optional<Eigen::Vector3d>& gravity) const {
     Keyframe kf;
-    kf.id = next_keyframe++;
     kf.t_s = t;
     kf.cam_from_floor = pose;
     kf.features = f;
-    kf.normalized.reserve(f.size());
-    for (const cv::KeyPoint& p : f.keypoints) {
-      kf.normalized.push_back(RayThroughPixel(k, Eigen::Vector2d(p.pt.x, p.pt.y)).head<2>());
-    }
+    kf.rays = rays;
     kf.point_of.assign(f.size(), -1);
     if (gravity && gravity->norm() > 0) kf.down_in_cam = gravity->normalized();
     return kf;
@@ -259,7 +247,7 @@ struct Tracker::State {
     const Eigen::Vector3d qa = pa * x, qb = pb * x;
     if (qa.z() < 0.2 || qb.z() < 0.2) return std::nullopt;
     if (qa.z() > o.max_point_depth_m || qb.z() > o.max_point_depth_m) return std::nullopt;
-    const Eigen::Vector3d ra = x - Centre(pa), rb = x - Centre(pb);
+    const Eigen::Vector3d ra = x - CentreInFloor(pa), rb = x - CentreInFloor(pb);
     const double parallax = std::acos(std::clamp(ra.normalized().dot(rb.normalized()), -1.0, 1.0));
     if (parallax < o.min_parallax_deg * kDeg) return std::nullopt;
     const double ea = ((qa.head<2>() / qa.z()) - a).norm() * k.fx;
@@ -286,8 +274,8 @@ struct Tracker::State {
     for (const Match& m : matches) {
       const size_t ia = ra[static_cast<size_t>(m.query)];
       const size_t ib = rb[static_cast<size_t>(m.train)];
-      const auto x =
-          Triangulate(a.cam_from_floor, a.normalized[ia], b.cam_from_floor, b.normalized[ib]);
+      const auto x = Triangulate(a.cam_from_floor, a.rays[ia].head<2>(), b.cam_from_floor,
+                                 b.rays[ib].head<2>());
       if (!x) continue;
       MapPoint p;
       p.position = *x;
@@ -306,15 +294,15 @@ struct Tracker::State {
     if (!prev_pose || !(last_t > prev_t)) return *last_pose;
     const double s = std::clamp((t - last_t) / (last_t - prev_t), 0.0, 3.0);
     // No faster than a person walks: a wrong last pose must not send the guess away.
-    const Eigen::Vector3d step = Centre(*last_pose) - Centre(*prev_pose);
+    const Eigen::Vector3d step = CentreInFloor(*last_pose) - CentreInFloor(*prev_pose);
     const double speed = step.norm() / (last_t - prev_t);
     const Eigen::Vector3d velocity_step =
         speed > o.max_speed_mps ? Eigen::Vector3d(step * (o.max_speed_mps / speed)) : step;
     const Eigen::AngleAxisd d(last_pose->rotation * prev_pose->rotation.transpose());
     const Eigen::Matrix3d r =
         Eigen::AngleAxisd(d.angle() * s, d.axis()).toRotationMatrix() * last_pose->rotation;
-    const Eigen::Vector3d c = Centre(*last_pose) + velocity_step * s;
-    return FromCentre(r, c);
+    const Eigen::Vector3d c = CentreInFloor(*last_pose) + velocity_step * s;
+    return CamFromFloor(r, c);
   }
 
   // Map points projected through `pose`, each matched to the best keypoint near its projection.
@@ -436,7 +424,7 @@ struct Tracker::State {
     std::vector<Eigen::Vector3d> rays;
     rays.reserve(f.size());
     for (const cv::KeyPoint& p : f.keypoints) {
-      rays.push_back(RayThroughPixel(k, Eigen::Vector2d(p.pt.x, p.pt.y)).normalized());
+      rays.push_back(RayThroughPixel(k, Eigen::Vector2d(p.pt.x, p.pt.y)));
     }
     return rays;
   }
@@ -451,12 +439,16 @@ struct Tracker::State {
     mo.max_hamming = o.max_hamming;
     const std::vector<Match> ms = MatchFeatures(prev_features, f, mo);
     if (static_cast<int>(ms.size()) < o.min_tracked) return std::nullopt;
+    // Unit directions of each match in the previous and in this frame.
+    std::vector<Eigen::Vector3d> before, now;
+    for (const Match& m : ms) {
+      before.push_back(prev_rays[static_cast<size_t>(m.query)].normalized());
+      now.push_back(rays[static_cast<size_t>(m.train)].normalized());
+    }
+    // The rotation now_from_before that fits the chosen matches best (Kabsch).
     const auto kabsch = [&](const std::vector<size_t>& use) {
       Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
-      for (size_t i : use) {
-        h += prev_rays[static_cast<size_t>(ms[i].query)] *
-             rays[static_cast<size_t>(ms[i].train)].transpose();
-      }
+      for (size_t i : use) h += before[i] * now[i].transpose();
       const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
       Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
       d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
@@ -466,8 +458,7 @@ struct Tracker::State {
     const auto inliers_of = [&](const Eigen::Matrix3d& r) {
       std::vector<size_t> in;
       for (size_t i = 0; i < ms.size(); ++i) {
-        const Eigen::Vector3d a = r * prev_rays[static_cast<size_t>(ms[i].query)];
-        if (a.dot(rays[static_cast<size_t>(ms[i].train)]) >= cos_thr) in.push_back(i);
+        if ((r * before[i]).dot(now[i]) >= cos_thr) in.push_back(i);
       }
       return in;
     };
@@ -484,8 +475,7 @@ struct Tracker::State {
     if (static_cast<int>(best.size()) < o.min_tracked) return std::nullopt;
     best = inliers_of(kabsch(best));
     if (static_cast<int>(best.size()) < o.min_tracked) return std::nullopt;
-    const Eigen::Matrix3d cur_from_prev = kabsch(best);
-    return FromCentre(cur_from_prev * last_pose->rotation, Centre(predicted));
+    return CamFromFloor(kabsch(best) * last_pose->rotation, CentreInFloor(predicted));
   }
 
   PoseEstimate Relocalize(const Features& f, const KeypointGrid& grid,
@@ -552,19 +542,9 @@ Tracker::~Tracker() = default;
 Tracker::Tracker(Tracker&&) noexcept = default;
 Tracker& Tracker::operator=(Tracker&&) noexcept = default;
 
-void Tracker::Reset() { s_->ClearMap(); }
 bool Tracker::initialized() const { return !s_->keyframes.empty(); }
 size_t Tracker::keyframes() const { return s_->keyframes.size(); }
 size_t Tracker::points() const { return s_->points.size(); }
-
-std::vector<MapPointView> Tracker::MapPoints() const {
-  std::vector<MapPointView> out;
-  out.reserve(s_->points.size());
-  for (const auto& [id, p] : s_->points) out.push_back({id, s_->floor, p.position, p.observations});
-  std::sort(out.begin(), out.end(),
-            [](const MapPointView& a, const MapPointView& b) { return a.id < b.id; });
-  return out;
-}
 
 TrackResult Tracker::Track(const Features& f, double t,
                            const std::optional<Eigen::Vector3d>& gravity, const Fix* fix) {
@@ -573,14 +553,17 @@ TrackResult Tracker::Track(const Features& f, double t,
   Lap lap;
   TrackResult r;
   const bool binary = f.binary() && f.descriptors.type() == CV_8U;
+  const std::vector<Eigen::Vector3d> rays = binary ? s.Rays(f) : std::vector<Eigen::Vector3d>{};
   const auto finish = [&](TrackResult& out) {
     // The turn fallback needs the previous frame with its pose.
     s.prev_features = out.ok && binary ? f : Features();
-    s.prev_rays = out.ok && binary ? s.Rays(f) : std::vector<Eigen::Vector3d>{};
+    s.prev_rays = out.ok && binary ? rays : std::vector<Eigen::Vector3d>{};
     if (out.ok) {
-      out.position_in_floor = Centre(out.cam_from_floor);
-      if (s.last_pose)
-        s.distance_since_fix += (out.position_in_floor - Centre(*s.last_pose)).norm();
+      out.floor = s.floor;
+      out.position_in_floor = CentreInFloor(out.cam_from_floor);
+      if (s.last_pose) {
+        s.distance_since_fix += (out.position_in_floor - CentreInFloor(*s.last_pose)).norm();
+      }
       if (out.source == PoseSource::kFix) s.distance_since_fix = 0.0;
       s.prev_pose = s.last_pose;
       s.prev_t = s.last_t;
@@ -591,6 +574,12 @@ TrackResult Tracker::Track(const Features& f, double t,
     out.track_ms = lap();
     return out;
   };
+  const auto restart = [&] {
+    s.ClearMap();
+    TrackResult restarted = Track(f, t, gravity, fix);
+    restarted.map_restarted = true;
+    return restarted;
+  };
   if (fix && !s.keyframes.empty() && fix->floor != s.floor) s.ClearMap();
 
   // Starting the map: two fixed frames far enough apart.
@@ -599,6 +588,11 @@ TrackResult Tracker::Track(const Features& f, double t,
       r.failure = "NOT_INITIALIZED";
       return finish(r);
     }
+    // A waiting first fix too old or of another floor cannot start the map with this one.
+    if (s.pending && (t - s.pending->t_s > o.init_window_s || s.floor != fix->floor)) {
+      s.pending.reset();
+    }
+    s.floor = fix->floor;
     r.ok = true;
     r.source = PoseSource::kFix;
     r.cam_from_floor = fix->cam_from_floor;
@@ -606,17 +600,14 @@ TrackResult Tracker::Track(const Features& f, double t,
     s.fix_variance =
         std::max(o.min_fix_sigma_m * o.min_fix_sigma_m, fix->position_covariance.trace() / 3.0);
     if (!binary) return finish(r);
-    Keyframe kf = s.MakeKeyframe(f, t, fix->cam_from_floor, gravity);
+    Keyframe kf = s.MakeKeyframe(f, rays, t, fix->cam_from_floor, gravity);
     kf.prior = s.PriorOf(*fix);
-    if (s.pending && (t - s.pending->t_s > o.init_window_s || s.floor != fix->floor)) {
-      s.pending.reset();
-    }
     if (!s.pending) {
-      s.floor = fix->floor;
       s.pending = std::move(kf);
       return finish(r);
     }
-    const double baseline = (Centre(s.pending->cam_from_floor) - fix->position_in_floor).norm();
+    const double baseline =
+        (CentreInFloor(s.pending->cam_from_floor) - fix->position_in_floor).norm();
     if (baseline < o.init_baseline_m) return finish(r);
     Keyframe first = std::move(*s.pending);
     s.pending.reset();
@@ -637,11 +628,13 @@ TrackResult Tracker::Track(const Features& f, double t,
     return finish(r);
   }
 
-  // Tracking against the map.
+  // Tracking against the map: near the predicted pose, then wider.
   const KeypointGrid grid(f, s.k.width, s.k.height, 32.0 * s.scale);
   const Rigid3d predicted = s.Predict(t);
   const double radius = o.search_radius_px * s.scale;
   PoseEstimate e;
+  bool turning = false;
+  r.source = PoseSource::kTracked;
   if (binary) {
     e = s.SolvePose(f, s.GuidedMatch(f, grid, predicted, radius, true), predicted, gravity, false,
                     o.min_tracked);
@@ -649,51 +642,36 @@ TrackResult Tracker::Track(const Features& f, double t,
       e = s.SolvePose(f, s.GuidedMatch(f, grid, predicted, radius * o.wide_search_factor, false),
                       predicted, gravity, true, o.min_tracked);
     }
-    if (!e.ok && fix) {
-      e = s.SolvePose(f, s.GuidedMatch(f, grid, fix->cam_from_floor, radius, false),
-                      fix->cam_from_floor, gravity, false, o.min_tracked);
-    }
-  }
-  // A tracked pose far from where the motion model expected it is a wrong one (too few or
-  // wrong matches), not a jump of the user.
-  if (e.ok && s.last_pose) {
-    const double dt = std::max(0.0, t - s.last_t);
-    if ((Centre(e.cam_from_floor) - Centre(predicted)).norm() >
-        o.max_prediction_error_m + o.max_acceleration_mps * dt) {
+    // A pose far from where the motion model expected it is a wrong one (too few or wrong
+    // matches), not a jump of the user.
+    const double max_error_m =
+        o.max_prediction_error_m + o.max_acceleration_mps * std::max(0.0, t - s.last_t);
+    if (e.ok && (CentreInFloor(e.cam_from_floor) - CentreInFloor(predicted)).norm() > max_error_m) {
       e = PoseEstimate();
     }
-  }
-  r.source = PoseSource::kTracked;
-  const std::vector<Eigen::Vector3d> rays = binary ? s.Rays(f) : std::vector<Eigen::Vector3d>{};
-  bool turning = false;
-  if (!e.ok && binary && !fix && s.turning_since >= 0 && t - s.turning_since > o.max_turn_s) {
-    // Turning for too long: the guess of the centre is no longer worth anything.
-  } else if (!e.ok && binary && !fix) {
-    if (auto turned = s.TurnFallback(f, rays, predicted)) {
-      e.ok = true;
-      e.cam_from_floor = *turned;
-      const double v = o.turn_position_sigma_m * o.turn_position_sigma_m;
-      e.position_covariance = Eigen::Matrix3d::Identity() * v;
-      turning = true;
+    if (!e.ok && !fix) {
+      // A quick turn (for at most max_turn_s: the centre is a guess), else the session's own
+      // keyframes.
+      const bool may_turn = !s.turning_since || t - *s.turning_since <= o.max_turn_s;
+      if (auto turned = may_turn ? s.TurnFallback(f, rays, predicted) : std::nullopt) {
+        e.ok = turning = true;
+        e.cam_from_floor = *turned;
+        e.position_covariance =
+            Eigen::Matrix3d::Identity() * o.turn_position_sigma_m * o.turn_position_sigma_m;
+      } else {
+        e = s.Relocalize(f, grid, gravity);
+        r.source = PoseSource::kRelocalized;
+      }
     }
-  }
-  if (!e.ok && binary && !fix) {
-    e = s.Relocalize(f, grid, gravity);
-    r.source = PoseSource::kRelocalized;
   }
   if (turning) {
-    if (s.turning_since < 0) s.turning_since = t;
+    if (!s.turning_since) s.turning_since = t;
   } else if (e.ok) {
-    s.turning_since = -1.0;
+    s.turning_since.reset();
   }
   if (!e.ok) {
-    if (fix) {
-      // The map is of no use here: start again from this fix.
-      s.ClearMap();
-      TrackResult restarted = Track(f, t, gravity, fix);
-      restarted.map_restarted = true;
-      return restarted;
-    }
+    // The map is of no use here: with a fix, start again from it.
+    if (fix) return restart();
     r.source = PoseSource::kNone;
     r.failure = "TRACKING_LOST";
     // The motion model restarts from the last pose when tracking comes back.
@@ -704,6 +682,7 @@ TrackResult Tracker::Track(const Features& f, double t,
   r.ok = true;
   r.tracked = static_cast<int>(e.inliers.size());
   r.cam_from_floor = e.cam_from_floor;
+
   // The track inherits the uncertainty of the fixes the map was built from, and drifts.
   const double drift = o.drift_per_m * s.distance_since_fix;
   r.position_covariance =
@@ -711,19 +690,19 @@ TrackResult Tracker::Track(const Features& f, double t,
 
   bool fixed_keyframe = false;
   if (fix) {
-    const Eigen::Vector3d tracked_c = Centre(e.cam_from_floor);
+    const Eigen::Vector3d tracked_c = CentreInFloor(e.cam_from_floor);
     const BundlePrior prior = s.PriorOf(*fix);
     const Eigen::Matrix3d sum = r.position_covariance + prior.position_covariance;
     const Eigen::Vector3d d = fix->position_in_floor - tracked_c;
     const bool agrees =
         d.norm() <= std::max(o.max_fix_disagreement_m, 3.0 * std::sqrt(sum.trace()));
     if (agrees) {
-      s.disagreeing.reset();
+      s.disagreeing_in_floor.reset();
       // Kalman update of the position; the rotation moves by the same share.
       const Eigen::Matrix3d gain = r.position_covariance * sum.inverse();
       const Eigen::Vector3d c = tracked_c + gain * d;
       const double w = r.position_covariance.trace() / sum.trace();
-      r.cam_from_floor = FromCentre(
+      r.cam_from_floor = CamFromFloor(
           Slerp(e.cam_from_floor.rotation, fix->cam_from_floor.rotation, std::clamp(w, 0.0, 1.0)),
           c);
       r.position_covariance = (Eigen::Matrix3d::Identity() - gain) * r.position_covariance;
@@ -733,23 +712,20 @@ TrackResult Tracker::Track(const Features& f, double t,
       // The whole map moves with the correction, so that the next frames track from it.
       s.MoveMap(r.cam_from_floor.Inverse() * e.cam_from_floor);
       if (t - s.last_fix_keyframe_t >= o.fix_keyframe_interval_s) {
-        Keyframe kf = s.MakeKeyframe(f, t, r.cam_from_floor, gravity);
+        Keyframe kf = s.MakeKeyframe(f, rays, t, r.cam_from_floor, gravity);
         kf.prior = prior;
         s.AddKeyframe(std::move(kf), e.inliers);
         s.last_fix_keyframe_t = t;
         fixed_keyframe = true;
         r.keyframe = true;
       }
-    } else if (s.disagreeing && t - s.disagreeing_t <= 2.0 &&
-               (s.disagreeing->position_in_floor - fix->position_in_floor).norm() <=
+    } else if (s.disagreeing_in_floor && t - s.disagreeing_t <= 2.0 &&
+               (*s.disagreeing_in_floor - fix->position_in_floor).norm() <=
                    o.max_fix_disagreement_m) {
       // Two fixes in a row agree with each other and not with the track: the track is wrong.
-      s.ClearMap();
-      TrackResult restarted = Track(f, t, gravity, fix);
-      restarted.map_restarted = true;
-      return restarted;
+      return restart();
     } else {
-      s.disagreeing = *fix;
+      s.disagreeing_in_floor = fix->position_in_floor;
       s.disagreeing_t = t;
     }
   }
@@ -757,11 +733,12 @@ TrackResult Tracker::Track(const Features& f, double t,
   // A turn's pose has a guessed centre: no keyframe (its points would be as wrong).
   if (!fixed_keyframe && !turning) {
     const Keyframe& last = s.keyframes.back();
-    const double moved = (Centre(r.cam_from_floor) - Centre(last.cam_from_floor)).norm();
+    const double moved =
+        (CentreInFloor(r.cam_from_floor) - CentreInFloor(last.cam_from_floor)).norm();
     const double turned = AngleDeg(r.cam_from_floor.rotation, last.cam_from_floor.rotation);
     if (moved >= o.keyframe_translation_m || turned >= o.keyframe_rotation_deg ||
         r.tracked < o.keyframe_tracked_share * last.tracked) {
-      s.AddKeyframe(s.MakeKeyframe(f, t, r.cam_from_floor, gravity), e.inliers);
+      s.AddKeyframe(s.MakeKeyframe(f, rays, t, r.cam_from_floor, gravity), e.inliers);
       r.keyframe = true;
     }
   }
@@ -830,7 +807,7 @@ MaintenanceStats Tracker::Maintain() {
     for (size_t j = 0; j < kf.point_of.size(); ++j) {
       auto it = kf.point_of[j] >= 0 ? point_index.find(kf.point_of[j]) : point_index.end();
       if (it == point_index.end()) continue;
-      obs.push_back({b, it->second, kf.normalized[j]});
+      obs.push_back({b, it->second, kf.rays[j].head<2>()});
       obs_where.emplace_back(i, j);
     }
     if (obs.size() == before) continue;

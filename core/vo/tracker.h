@@ -104,6 +104,7 @@ struct TrackResult {
   PoseSource source = PoseSource::kNone;
   // Why there is no pose (when !ok): NOT_INITIALIZED (no map yet and no fix), TRACKING_LOST.
   std::string failure;
+  size_t floor = 0;  // the floor of the fixes the map comes from
   Rigid3d cam_from_floor;
   Eigen::Vector3d position_in_floor = Eigen::Vector3d::Zero();
   Eigen::Matrix3d position_covariance = Eigen::Matrix3d::Zero();  // m^2
@@ -112,14 +113,6 @@ struct TrackResult {
   bool map_restarted = false;  // a fix restarted the map
   double distance_since_fix_m = 0.0;
   double track_ms = 0.0;
-};
-
-// One map point as others see it (the semantic map, tests).
-struct MapPointView {
-  int64_t id = 0;
-  size_t floor = 0;
-  Eigen::Vector3d position_in_floor = Eigen::Vector3d::Zero();
-  int observations = 0;  // keyframes that see it
 };
 
 struct MaintenanceStats {
@@ -147,13 +140,9 @@ class Tracker {
   bool NeedsMaintenance() const;
   MaintenanceStats Maintain();
 
-  // Drops the map (a new building version, a new floor).
-  void Reset();
-
   bool initialized() const;
   size_t keyframes() const;
   size_t points() const;
-  std::vector<MapPointView> MapPoints() const;
 
  private:
   struct State;

@@ -9,6 +9,7 @@ import json, os, random, signal, subprocess, sys, tempfile, threading, time, sql
 import urllib.request, urllib.error
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from checks import Checks  # noqa: E402
+from daemon import start_camnavd  # noqa: E402
 from wsclient import WebSocket  # noqa: E402
 from openapi_check import OpenApi  # noqa: E402
 API = OpenApi(json.load(open(os.path.join(sys.argv[2], "server", "api", "openapi.json"))))
@@ -30,15 +31,7 @@ for f in demo["floors"]:
 
 
 def start(*args):
-    proc = subprocess.Popen([CAMNAVD, "--listen", "127.0.0.1:0", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    for line in iter(proc.stdout.readline, ""):
-        entry = json.loads(line)
-        if entry.get("msg") == "listening":
-            threading.Thread(target=lambda: [None for _ in iter(proc.stdout.readline, "")],
-                             daemon=True).start()
-            return proc, entry["port"]
-    raise SystemExit("camnavd did not start: " + proc.stderr.read())
+    return start_camnavd(CAMNAVD, *args)
 
 
 def call(port, method, path, body=None, token=TOKEN, timeout=10):

@@ -5,6 +5,7 @@ at start with exit 2 and the problem's JSON path."""
 import json, os, signal, socket, subprocess, sys, tempfile, time, urllib.request, urllib.error
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from checks import Checks  # noqa: E402
+from daemon import start_camnavd  # noqa: E402
 
 CAMNAVD, SRC = sys.argv[1], sys.argv[2]
 DEMO = os.path.join(SRC, "floorplans", "demo", "building.json")
@@ -19,18 +20,7 @@ def get(base, path, method="GET"):
         return e.code, e.headers, e.read()
 
 def start(building, *extra):
-    proc = subprocess.Popen([CAMNAVD, "--building", building, "--listen", "127.0.0.1:0", *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 20
-    while time.time() < deadline:
-        line = proc.stdout.readline()
-        if not line:
-            break
-        entry = json.loads(line)
-        if entry.get("msg") == "listening":
-            return proc, entry["port"]
-    proc.kill()
-    raise SystemExit("camnavd did not start: " + proc.stderr.read())
+    return start_camnavd(CAMNAVD, "--building", building, *extra)
 
 proc, port = start(DEMO)
 base = "http://127.0.0.1:%d" % port
@@ -105,20 +95,17 @@ check(run.returncode == 2 and "--listen" in run.stderr, "a bad --listen: exit 2 
 conf_dir = tempfile.mkdtemp()
 conf = os.path.join(conf_dir, "daemon.json")
 json.dump({"building": os.path.relpath(DEMO, conf_dir), "listen": "127.0.0.1:1", "io_threads": 1}, open(conf, "w"))
-proc2 = subprocess.Popen([CAMNAVD, "--config", conf, "--listen", "127.0.0.1:0"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-port2 = None
-for line in iter(proc2.stdout.readline, ""):
-    entry = json.loads(line)
-    if entry.get("msg") == "listening":
-        port2 = entry["port"]
-        break
+try:
+    proc2, port2 = start_camnavd(CAMNAVD, "--config", conf)
+except SystemExit:
+    proc2, port2 = None, None
 check(port2 not in (None, 1), "--config with --listen on top starts (port %s)" % port2)
 if port2:
     status, _, body = get("http://127.0.0.1:%d" % port2, "/readyz")
     check(status == 200 and json.loads(body)["building"] == "demo-office", "--config: the building from the file")
-proc2.send_signal(signal.SIGTERM)
-proc2.wait(timeout=10)
+if proc2:
+    proc2.send_signal(signal.SIGTERM)
+    proc2.wait(timeout=10)
 for content, what in (({"bulding": "x"}, "/bulding"), ({"io_threads": "two"}, "/io_threads"), ("[1]", "object")):
     open(conf, "w").write(content if isinstance(content, str) else json.dumps(content))
     run = subprocess.run([CAMNAVD, "--config", conf], capture_output=True, text=True, timeout=20)

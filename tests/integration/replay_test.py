@@ -58,6 +58,15 @@ check(lines[0]["instruction"] is not None and lines[0]["instruction"]["text"].st
 check(lines[0]["route"] and lines[0]["route"][-1] == [14.0, 6.5], "the route ends at c1")
 check(lines[-1]["state"] == "arrived", "arrived at the end (%s)" % lines[-1]["state"])
 check(all(l["state"] != "locating" for l in lines[1:]), "located from the second frame on")
+# Between the fixes the odometry places the frames, as well as the fixes do.
+check(all(l["source"] in ("fix", "vo", "relocalized", "held") for l in lines if l["position"]),
+      "every position says where it comes from")
+tracked = [(l, t) for l, t in zip(lines, truth) if l["source"] == "vo"]
+check(sum(l["tracked_points"] >= 15 for l, _ in tracked) >= 2,
+      "frames placed by the odometry against its map (%s)" % [l["tracked_points"] for l, _ in tracked])
+for l, t in tracked:
+    e = ((l["position"][0] - t["position"][0]) ** 2 + (l["position"][1] - t["position"][1]) ** 2) ** 0.5
+    check(e < 0.6, "odometry frame %d within 0.6 m (%.2f m, %d points)" % (l["frame"], e, l["tracked_points"]))
 
 # A camera video of the wrong size (the phone's own frames): said once, its frames skipped,
 # and with no other camera nothing is located: the session says so, it does not guess.

@@ -8,6 +8,7 @@ import json, math, os, signal, socket, subprocess, sys, tempfile, threading, tim
 import urllib.request, urllib.error
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from checks import Checks  # noqa: E402
+from daemon import start_camnavd  # noqa: E402
 
 CAMNAVD, SRC, WORK = sys.argv[1], sys.argv[2], os.path.abspath(sys.argv[3])
 RTSP_SERVE = os.path.join(SRC, "scripts", "rtsp-serve")
@@ -58,18 +59,8 @@ path = os.path.join(scratch, "rtsp-building.json")
 json.dump(building, open(path, "w"))
 
 rtsp = start_rtsp()
-proc = subprocess.Popen([CAMNAVD, "--building", path, "--listen", "127.0.0.1:0"],
-                        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-port = None
-for line in iter(proc.stdout.readline, ""):
-    entry = json.loads(line)
-    if entry.get("msg") == "listening":
-        port = entry["port"]
-        break
-if port is None:
-    raise SystemExit("camnavd did not start: " + proc.stderr.read())
 logs = []
-threading.Thread(target=lambda: logs.extend(iter(proc.stdout.readline, "")), daemon=True).start()
+proc, port = start_camnavd(CAMNAVD, "--building", path, logs=logs)
 errs = []
 threading.Thread(target=lambda: errs.extend(iter(proc.stderr.readline, "")), daemon=True).start()
 

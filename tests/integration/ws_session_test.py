@@ -9,6 +9,7 @@ import json, os, random, signal, struct, subprocess, sys, tempfile, time, urllib
 import urllib.request, urllib.error
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from checks import Checks  # noqa: E402
+from daemon import start_camnavd  # noqa: E402
 from wsclient import WebSocket, Closed  # noqa: E402
 from openapi_check import OpenApi  # noqa: E402
 
@@ -67,24 +68,8 @@ r = subprocess.run([CAMNAV, "replay", "--building", still_building,
 check(r.returncode == 0, "replay exits 0: " + r.stderr[-300:])
 replayed = [json.loads(l) for l in open(track)]
 
-proc = subprocess.Popen([CAMNAVD, "--building", still_building, "--listen", "127.0.0.1:0"],
-                        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-port = None
-deadline = time.time() + 20
-while time.time() < deadline and port is None:
-    line = proc.stdout.readline()
-    if not line:
-        break
-    entry = json.loads(line)
-    if entry.get("msg") == "listening":
-        port = entry["port"]
-if port is None:
-    proc.kill()
-    raise SystemExit("camnavd did not start: " + proc.stderr.read())
-# Keep reading the daemon's log so that it never blocks on a full pipe.
-import threading  # noqa: E402
 log_lines = []
-threading.Thread(target=lambda: log_lines.extend(iter(proc.stdout.readline, "")), daemon=True).start()
+proc, port = start_camnavd(CAMNAVD, "--building", still_building, logs=log_lines)
 
 try:
     status, body = get(port, "/openapi.json")

@@ -85,8 +85,7 @@ TEST(RefinePose, ConvergesToTheExactPoseWithoutNoise) {
       Eigen::AngleAxisd(0.02, Eigen::Vector3d(0.3, 1, 0.2).normalized()) * start.rotation;
   start.translation += Eigen::Vector3d(0.2, -0.1, 0.3);
   const RefinedPose r = RefinePose(s.points, s.pixels, s.k, start, std::nullopt);
-  const Eigen::Vector3d centre =
-      -(s.cam_from_floor.rotation.transpose() * s.cam_from_floor.translation);
+  const Eigen::Vector3d centre = CentreInFloor(s.cam_from_floor);
   EXPECT_NEAR((r.position_in_floor - centre).norm(), 0.0, 1e-6);
   EXPECT_LT(r.errors_px[0], 1e-6);
 }

@@ -73,8 +73,7 @@ Features See(const World& w, const Rigid3d& cam_from_floor, std::mt19937& rng) {
 Fix FixAt(const Rigid3d& cam_from_floor, const Eigen::Vector3d& error = Eigen::Vector3d::Zero()) {
   Fix fix;
   fix.ok = true;
-  const Eigen::Vector3d c = -(cam_from_floor.rotation.transpose() * cam_from_floor.translation);
-  fix.position_in_floor = c + error;
+  fix.position_in_floor = CentreInFloor(cam_from_floor) + error;
   fix.cam_from_floor = CamFromFloor(cam_from_floor.rotation, fix.position_in_floor);
   fix.position_covariance = Eigen::Matrix3d::Identity() * 0.05 * 0.05;
   return fix;
@@ -85,6 +84,21 @@ const Eigen::Vector3d kDown(0.0, 0.0, -1.0);
 std::optional<Eigen::Vector3d> GravityIn(const Rigid3d& cam_from_floor) {
   return Eigen::Vector3d(9.81 *
                          (cam_from_floor.rotation * kDown));  // points down, as phones report
+}
+
+// Down the corridor's middle at 1 m/s (10 frames a second): frame k at x = 0.1 k.
+Rigid3d CorridorPose(int k) { return Pose({0.1 * k, 1.5, 1.4}, 0.0); }
+
+// Frames 0..last of that walk, with a fix up to frame fixed_until; returns the next frame.
+int WalkDownTheCorridor(Tracker& tracker, const World& w, std::mt19937& rng, int last,
+                        int fixed_until) {
+  for (int i = 0; i <= last; ++i) {
+    const Rigid3d pose = CorridorPose(i);
+    const Fix fix = FixAt(pose);
+    tracker.Track(See(w, pose, rng), i * 0.1, GravityIn(pose), i <= fixed_until ? &fix : nullptr);
+    tracker.Maintain();
+  }
+  return last + 1;
 }
 
 TEST(VoTracker, NotInitializedWithoutAFix) {
@@ -137,13 +151,7 @@ TEST(VoTracker, LostOnABlankFrameThenRelocalizedAgainstItsKeyframes) {
   std::mt19937 rng(3);
   const World w = Corridor(rng, 2500);
   Tracker tracker(kPhone, TrackerOptions{});
-  int i = 0;
-  for (; i <= 30; ++i) {
-    const Rigid3d pose = Pose({0.1 * i, 1.5, 1.4}, 0.0);
-    const Fix fix = FixAt(pose);
-    tracker.Track(See(w, pose, rng), i * 0.1, GravityIn(pose), i <= 10 ? &fix : nullptr);
-    tracker.Maintain();
-  }
+  int i = WalkDownTheCorridor(tracker, w, rng, 30, 10);
   ASSERT_TRUE(tracker.initialized());
   // The camera is covered for a second; the user stands still meanwhile.
   for (int blank = 0; blank < 10; ++blank, ++i) {
@@ -162,14 +170,8 @@ TEST(VoTracker, OneStrayFixIsIgnoredTwoThatAgreeRestartTheMap) {
   std::mt19937 rng(4);
   const World w = Corridor(rng, 2500);
   Tracker tracker(kPhone, TrackerOptions{});
-  int i = 0;
-  const auto pose_at = [](int k) { return Pose({0.1 * k, 1.5, 1.4}, 0.0); };
-  for (; i <= 20; ++i) {
-    const Fix fix = FixAt(pose_at(i));
-    tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)),
-                  i <= 10 ? &fix : nullptr);
-    tracker.Maintain();
-  }
+  int i = WalkDownTheCorridor(tracker, w, rng, 20, 10);
+  const auto pose_at = CorridorPose;
   // A fix 2 m off (a look-alike sign): ignored, the track goes on where it was.
   Fix stray = FixAt(pose_at(i), Eigen::Vector3d(2.0, 0.0, 0.0));
   TrackResult r = tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), &stray);
@@ -194,6 +196,92 @@ TEST(VoTracker, OneStrayFixIsIgnoredTwoThatAgreeRestartTheMap) {
   EXPECT_EQ(r.source, PoseSource::kFix);
   EXPECT_LT((r.position_in_floor - b.position_in_floor).norm(), 1e-9);
   EXPECT_FALSE(tracker.initialized());  // waiting for a second fix to start a new map
+}
+
+// Points all around the camera, 4 to 6 m away: what a turn shows.
+World Surroundings(std::mt19937& rng) {
+  World w;
+  std::uniform_real_distribution<double> angle(-M_PI, M_PI), range(4.0, 6.0), up(0.0, 3.0);
+  const int n = 1500;
+  w.descriptors = cv::Mat(n, 64, CV_8U);
+  for (int i = 0; i < n; ++i) {
+    const double a = angle(rng), r = range(rng);
+    w.points.emplace_back(1.0 + r * std::cos(a), r * std::sin(a), up(rng));
+    for (int b = 0; b < 64; ++b) w.descriptors.at<uchar>(i, b) = static_cast<uchar>(rng() & 255u);
+  }
+  return w;
+}
+
+Features Both(const Features& a, const Features& b) {
+  Features f = a;
+  f.keypoints.insert(f.keypoints.end(), b.keypoints.begin(), b.keypoints.end());
+  f.descriptors = a.descriptors.clone();
+  f.descriptors.push_back(b.descriptors);
+  return f;
+}
+
+// The map is built walking down the corridor; the user stops, then turns left by 10 degrees a
+// frame while the mapped corridor is hidden (a crowd in front of it): only points the map does
+// not have are seen, and none can be triangulated standing still. The rotation between frames
+// follows the turn for at most max_turn_s; then the user is lost.
+TEST(VoTracker, AQuickTurnIsFollowedForMaxTurnSecondsThenLost) {
+  std::mt19937 rng(7);
+  const World corridor = Corridor(rng, 2500);
+  const World around = Surroundings(rng);
+  const TrackerOptions o;
+  Tracker tracker(kPhone, o);
+  double t = 0.0;
+  // Fixes while walking 1 m, then standing still (the surroundings also seen, not yet mapped).
+  for (int i = 0; i <= 15; ++i, t += 0.1) {
+    const Rigid3d pose = Pose({0.1 * std::min(i, 10), 1.5, 1.4}, 0.0);
+    const Fix fix = FixAt(pose);
+    const Features seen =
+        i <= 10 ? See(corridor, pose, rng) : Both(See(corridor, pose, rng), See(around, pose, rng));
+    const TrackResult r = tracker.Track(seen, t, GravityIn(pose), i <= 10 ? &fix : nullptr);
+    tracker.Maintain();
+    if (i > 10) {
+      ASSERT_TRUE(r.ok && r.tracked > 0) << "standing, frame " << i;
+    }
+  }
+  int followed = 0;
+  bool lost = false;
+  for (int step = 1; step <= 10 && !lost; ++step, t += 0.1) {
+    const Rigid3d pose = Pose({1.0, 1.5, 1.4}, 10.0 * step);
+    const TrackResult r = tracker.Track(See(around, pose, rng), t, GravityIn(pose), nullptr);
+    tracker.Maintain();
+    if (!r.ok) {
+      EXPECT_EQ(r.failure, "TRACKING_LOST");
+      lost = true;
+      continue;
+    }
+    EXPECT_EQ(r.source, PoseSource::kTracked);
+    EXPECT_EQ(r.tracked, 0);  // placed by the rotation alone
+    EXPECT_NEAR(HeadingDeg(r.cam_from_floor), 10.0 * step, 1.0) << "step " << step;
+    EXPECT_LT((r.position_in_floor - Eigen::Vector3d(1.0, 1.5, 1.4)).norm(), 0.1);
+    ++followed;
+  }
+  EXPECT_GE(followed, 3);
+  EXPECT_LE(followed, static_cast<int>(o.max_turn_s / 0.1) + 1);
+  EXPECT_TRUE(lost);
+}
+
+// A frame that shows the corridor from 1 m aside of where the user can be (a bad match in a
+// repetitive place, here made exact): the tracker does not jump there.
+TEST(VoTracker, APoseFarFromTheMotionModelIsNotBelieved) {
+  std::mt19937 rng(8);
+  const World w = Corridor(rng, 2500);
+  Tracker tracker(kPhone, TrackerOptions{});
+  int i = WalkDownTheCorridor(tracker, w, rng, 20, 10);
+  const auto pose_at = CorridorPose;
+  const Rigid3d aside = Pose({0.1 * i, 0.5, 1.4}, 0.0);
+  const TrackResult r = tracker.Track(See(w, aside, rng), i * 0.1, GravityIn(aside), nullptr);
+  EXPECT_TRUE(!r.ok || (r.position_in_floor - CentreInFloor(aside)).norm() > 0.5);
+  // The next true frame is tracked again.
+  ++i;
+  const TrackResult next =
+      tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), nullptr);
+  ASSERT_TRUE(next.ok) << next.failure;
+  EXPECT_LT((next.position_in_floor - CentreInFloor(pose_at(i))).norm(), 0.15);
 }
 
 TEST(VoTracker, MapIsBounded) {
@@ -250,8 +338,7 @@ TEST(VoBundle, PullsAKeyframeToItsPriorAndRecoversPoints) {
   BundleOptions o;
   o.max_iterations = 50;
   const std::vector<double> errors = AdjustBundle(kfs, points, obs, o);
-  const Eigen::Vector3d c =
-      -(kfs[1].cam_from_floor.rotation.transpose() * kfs[1].cam_from_floor.translation);
+  const Eigen::Vector3d c = CentreInFloor(kfs[1].cam_from_floor);
   EXPECT_LT((c - Eigen::Vector3d(1.0, 0, 1.4)).norm(), 0.01);
   for (size_t i = 0; i < points.size(); ++i) EXPECT_LT((points[i] - truth[i]).norm(), 0.02);
   for (double e : errors) EXPECT_LT(e, 0.5);

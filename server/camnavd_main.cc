@@ -26,6 +26,7 @@
 #include "server/admin.h"
 #include "server/camera_ingest.h"
 #include "server/daemon_options.h"
+#include "server/demo_walks.h"
 #include "server/http_router.h"
 #include "server/http_server.h"
 #include "server/log.h"
@@ -102,6 +103,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--admin-token-file", options.admin_token_file,
                  "file whose first line is the admin bearer token (16+ characters)");
+  app.add_option("--demo-walks", options.demo_walks_dir,
+                 "a camnav sim output folder whose walks the web client offers to play");
   app.add_flag("--healthcheck", healthcheck,
                "probe a running camnavd's /readyz at --listen and exit 0 when ready");
   try {
@@ -129,6 +132,7 @@ int main(int argc, char** argv) {
     if (given("--data")) from_file.data_dir = options.data_dir;
     if (given("--admin-token-file")) from_file.admin_token_file = options.admin_token_file;
     if (given("--trajectory-hours")) from_file.trajectory_hours = options.trajectory_hours;
+    if (given("--demo-walks")) from_file.demo_walks_dir = options.demo_walks_dir;
     options = from_file;
   }
   if (healthcheck) return Healthcheck(options.listen);
@@ -242,6 +246,15 @@ int main(int argc, char** argv) {
   std::vector<std::shared_ptr<const camnav::server::AppState>> retired;
   auto base = std::make_shared<camnav::server::AppState>();
   base->web_root = options.web_root;
+  if (!options.demo_walks_dir.empty()) {
+    auto demo = camnav::server::LoadDemoWalks(options.demo_walks_dir);
+    if (const auto* bad = std::get_if<std::string>(&demo)) {
+      std::cerr << "camnavd: --demo-walks: " << *bad << "\n";
+      return kExitBadInput;
+    }
+    base->demo = std::make_shared<const camnav::server::DemoWalks>(
+        std::move(std::get<camnav::server::DemoWalks>(demo)));
+  }
   base->metrics = std::make_shared<camnav::server::Metrics>();
   base->sessions = std::make_shared<camnav::server::SessionRegistry>();
   base->locate = std::make_shared<const camnav::LocateOptions>(ws_options.session.locate);

@@ -26,7 +26,7 @@ std::optional<std::string> LoadDaemonConfig(const std::string& path, DaemonOptio
   for (const auto& [key, value] : j.items()) {
     const std::string where = path + ": /" + key;
     const bool is_path = key == "building" || key == "web_root" || key == "data" ||
-                         key == "admin_token_file" || key == "vocabulary";
+                         key == "admin_token_file" || key == "vocabulary" || key == "demo_walks";
     if (is_path || key == "listen") {
       if (!value.is_string()) return where + " must be a string";
       if (key == "listen") options.listen = value.get<std::string>();
@@ -34,6 +34,7 @@ std::optional<std::string> LoadDaemonConfig(const std::string& path, DaemonOptio
       if (key == "web_root") options.web_root = file(value);
       if (key == "data") options.data_dir = file(value);
       if (key == "admin_token_file") options.admin_token_file = file(value);
+      if (key == "demo_walks") options.demo_walks_dir = file(value);
       if (key == "vocabulary") {
         options.vocabulary_path = value == "none" ? std::string("none") : file(value);
       }
@@ -46,7 +47,7 @@ std::optional<std::string> LoadDaemonConfig(const std::string& path, DaemonOptio
     } else {
       return where +
              ": unknown setting (building, listen, web_root, io_threads, vision_threads, "
-             "vocabulary, data, admin_token_file, trajectory_hours)";
+             "vocabulary, data, admin_token_file, trajectory_hours, demo_walks)";
     }
   }
   return std::nullopt;

@@ -14,11 +14,11 @@ struct DaemonOptions {
   std::string web_root;                   // static files of the web client
   int io_threads = 2;
   int vision_threads = 2;
-  std::string vocabulary_path;
+  std::string vocabulary_path;   // empty: the shipped vocabulary; "none": no camera selection
   std::string data_dir;          // empty: no storage (no building versions, no trajectories)
   int trajectory_hours = 24;     // session trajectories older than this are deleted
-  std::string admin_token_file;  // empty: admin routes answer 401  // empty: the shipped
-                                 // vocabulary; "none": no camera selection
+  std::string admin_token_file;  // empty: admin routes answer 401
+  std::string demo_walks_dir;    // a camnav sim output whose walks the web client can play
   size_t max_request_body_bytes = size_t{8} << 20;
   std::chrono::seconds request_timeout{30};
   std::chrono::seconds shutdown_grace{4};
@@ -32,9 +32,9 @@ struct HostPort {
 };
 
 // Reads a daemon.json (the command line's settings under the same names: building, listen,
-// web_root, io_threads, vision_threads, vocabulary, data, admin_token_file, trajectory_hours)
-// into `options`; relative paths are relative to the file's folder. The problem, naming the
-// key, when the file is not valid.
+// web_root, io_threads, vision_threads, vocabulary, data, admin_token_file, trajectory_hours,
+// demo_walks) into `options`; relative paths are relative to the file's folder. The problem,
+// naming the key, when the file is not valid.
 std::optional<std::string> LoadDaemonConfig(const std::string& path, DaemonOptions& options);
 
 // "127.0.0.1:8080", "[::1]:8080", ":8080" (all interfaces) or "8080".

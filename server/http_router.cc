@@ -1,5 +1,6 @@
 #include "server/http_router.h"
 
+#include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -15,6 +16,7 @@
 #include "media/camera_source.h"
 #include "server/admin.h"
 #include "server/camera_ingest.h"
+#include "server/demo_walks.h"
 #include "server/metrics.h"
 #include "server/openapi.h"
 #include "server/session_registry.h"
@@ -89,6 +91,41 @@ std::optional<fs::path> StaticPath(const std::string& root, std::string_view tar
   if (path.back() == '/') path += "index.html";
   if (path == "/admin") path = "/admin/index.html";
   return fs::path(root) / path.substr(1);
+}
+
+// GET /api/v1/demo/walks and /api/v1/demo/walks/ID/frames/N (a JPEG).
+Response DemoResponse(const Request& request, const AppState& state, std::string_view path) {
+  if (!state.demo) {
+    return ErrorResponse(request, http::status::not_found, "NO_DEMO",
+                         "this camnavd serves no demo walks (--demo-walks)");
+  }
+  constexpr std::string_view kWalks = "/api/v1/demo/walks";
+  if (path == kWalks) return JsonResponse(request, http::status::ok, DemoWalksJson(*state.demo));
+  std::string_view rest = path.substr(std::min(path.size(), kWalks.size() + 1));
+  const size_t slash = rest.find('/');
+  constexpr std::string_view kFrames = "/frames/";
+  if (path.rfind(std::string(kWalks) + "/", 0) != 0 || slash == std::string_view::npos ||
+      rest.substr(slash, kFrames.size()) != kFrames) {
+    return ErrorResponse(request, http::status::not_found, "NOT_FOUND",
+                         "no API route " + std::string(path));
+  }
+  const DemoWalk* walk = state.demo->Find(rest.substr(0, slash));
+  if (!walk) {
+    return ErrorResponse(request, http::status::not_found, "UNKNOWN_WALK",
+                         "no demo walk \"" + std::string(rest.substr(0, slash)) + "\"");
+  }
+  const std::string_view number = rest.substr(slash + kFrames.size());
+  int index = -1;
+  const auto [end, ec] = std::from_chars(number.data(), number.data() + number.size(), index);
+  if (ec != std::errc() || end != number.data() + number.size() || number.empty() || index < 0 ||
+      index >= walk->count) {
+    return ErrorResponse(
+        request, http::status::not_found, "UNKNOWN_FRAME",
+        "walk \"" + walk->id + "\" has frames 0.." + std::to_string(walk->count - 1));
+  }
+  Response res = FileResponse(request, state.demo->FramePath(*walk, index));
+  if (res.result() == http::status::ok) res.set(http::field::content_type, "image/jpeg");
+  return res;
 }
 
 Response FloorImage(const Request& request, const AppState& state, std::string_view floor_id) {
@@ -447,6 +484,7 @@ Response HandleRequest(const Request& request, const AppState& state) {
                           {{"destinations", DestinationsJson(*state.building, q.value_or(""))}});
     }
     if (path == "/api/v1/route") return RouteResponse(request, state);
+    if (path.rfind("/api/v1/demo/", 0) == 0) return DemoResponse(request, state, path);
     if (path == "/api/v1/sessions") {
       return JsonResponse(request, http::status::ok, {{"sessions", SessionsJson(state)}});
     }

@@ -26,6 +26,7 @@ using Response = boost::beast::http::response<boost::beast::http::string_body>;
 class Admin;
 class StorageWriter;
 class CameraSet;
+struct DemoWalks;
 class SessionRegistry;
 struct Metrics;
 
@@ -41,7 +42,8 @@ struct AppState {
   std::shared_ptr<StorageWriter> writer;  // null without --data: nothing is recorded
   // What the cameras' frames were prepared with; POST locate matches phone images with it.
   std::shared_ptr<const LocateOptions> locate;
-  int64_t building_version = 0;  // the stored version served (0 without storage)
+  std::shared_ptr<const DemoWalks> demo;  // null without --demo-walks
+  int64_t building_version = 0;           // the stored version served (0 without storage)
   std::string web_root;
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
 };

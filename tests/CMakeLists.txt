@@ -17,6 +17,7 @@ camnav_executable(camnav_unit_tests
     config/vocabulary_file_test.cc
     server/http_router_test.cc
     server/storage_test.cc
+    server/demo_walks_test.cc
   LIBS camnav_config camnav_server camnav_core_sim camnav_core_locate camnav_core_place camnav_core_route camnav_core_vo camnav_core_nav
     GTest::gtest_main
     GTest::gmock)
@@ -96,13 +97,20 @@ add_test(NAME camnav_eval_smoke
                  $<TARGET_FILE:camnav> ${PROJECT_SOURCE_DIR})
 set_tests_properties(camnav_eval_smoke PROPERTIES LABELS integration TIMEOUT 900)
 
+# Renders tests/sim/NAME.scenario.json once into build/test-renders/NAME, as the test fixture
+# NAME (dashes as underscores) for the tests that play it.
+function(camnav_test_render name)
+  string(REPLACE "-" "_" fixture ${name})
+  add_test(NAME render_${fixture}
+           COMMAND $<TARGET_FILE:camnav> sim --scenario ${PROJECT_SOURCE_DIR}/tests/sim/${name}.scenario.json
+                   --out ${CMAKE_BINARY_DIR}/test-renders/${name})
+  set_tests_properties(render_${fixture} PROPERTIES LABELS integration TIMEOUT 600
+                       FIXTURES_SETUP ${fixture})
+endfunction()
+
 # A short walk in the demo building, rendered once for the tests that replay it.
 set(SMOKE_WALK ${CMAKE_BINARY_DIR}/test-renders/smoke-walk)
-add_test(NAME render_smoke_walk
-         COMMAND $<TARGET_FILE:camnav> sim --scenario ${PROJECT_SOURCE_DIR}/tests/sim/smoke-walk.scenario.json
-                 --out ${SMOKE_WALK})
-set_tests_properties(render_smoke_walk PROPERTIES LABELS integration TIMEOUT 600
-                     FIXTURES_SETUP smoke_walk)
+camnav_test_render(smoke-walk)
 
 # An end-to-end test script on the rendered smoke walk (given as its last argument).
 function(camnav_walk_test name script)
@@ -116,3 +124,13 @@ camnav_walk_test(camnav_replay replay_test.py $<TARGET_FILE:camnav>)
 camnav_walk_test(camnavd_websocket ws_session_test.py $<TARGET_FILE:camnav> $<TARGET_FILE:camnavd>)
 camnav_walk_test(camnavd_admin admin_test.py $<TARGET_FILE:camnavd>)
 camnav_walk_test(camnavd_rtsp_ingest rtsp_ingest_test.py $<TARGET_FILE:camnavd>)
+
+# ---- the web pages in headless Chromium (tests/web, Node.js + playwright-core + axe-core) --------
+find_program(NODE_EXECUTABLE node REQUIRED)
+set(BROWSER_WALK ${CMAKE_BINARY_DIR}/test-renders/browser-walk)
+camnav_test_render(browser-walk)
+add_test(NAME web_phone_page
+         COMMAND ${NODE_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/web/phone_test.mjs
+                 $<TARGET_FILE:camnavd> ${BROWSER_WALK})
+set_tests_properties(web_phone_page PROPERTIES LABELS "integration;browser" TIMEOUT 600
+                     FIXTURES_REQUIRED browser_walk)

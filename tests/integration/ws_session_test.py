@@ -69,7 +69,8 @@ check(r.returncode == 0, "replay exits 0: " + r.stderr[-300:])
 replayed = [json.loads(l) for l in open(track)]
 
 log_lines = []
-proc, port = start_camnavd(CAMNAVD, "--building", still_building, logs=log_lines)
+proc, port = start_camnavd(CAMNAVD, "--building", still_building, "--demo-walks", work,
+                           logs=log_lines)
 
 try:
     status, body = get(port, "/openapi.json")
@@ -132,6 +133,15 @@ try:
     check(status == 404 and err["code"] == "UNKNOWN_PLACE", "unknown place: 404 %s" % err)
     status, body = get(port, "/api/v1/route?from=entrance")
     check(status == 400, "route without to: 400")
+    status, body = get(port, "/api/v1/demo/walks")
+    walks = json.loads(body)["walks"] if status == 200 else []
+    check(status == 200 and [w["id"] for w in walks] == [SEQ] and len(walks[0]["gravity"]) ==
+          walks[0]["frames"], "the rendered walk is offered as a demo walk")
+    status, body = get(port, "/api/v1/demo/walks/%s/frames/0" % SEQ)
+    check(status == 200 and body[:2] == b"\xff\xd8", "a demo walk frame is its JPEG")
+    status, body = get(port, "/api/v1/demo/walks/%s/frames/9999" % SEQ)
+    check(status == 404 and json.loads(body)["error"]["code"] == "UNKNOWN_FRAME",
+          "a frame past the walk's end: 404")
     status, body = get(port, "/metrics")
     text = body.decode()
     check(status == 200 and "camnav_frames_processed_total %d" % len(sensors) in text,

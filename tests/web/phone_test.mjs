@@ -1,0 +1,158 @@
+// The phone page in headless Chromium, end to end with real parts: camnavd serves a rendered
+// building (its cameras as file: sources) and the page's camera is Chromium's fake capture
+// device fed from a rendered walk (--use-file-for-fake-video-capture). The phone's accelerometer
+// cannot run here: the walk's simulated readings are played to the page as devicemotion events
+// (named a stand-in below). The page must locate, draw the route, update the instruction,
+// speak each new one and reach "arrived"; the demo-walk mode must do the same through the same
+// WebSocket path; no console errors; axe-core finds no WCAG A/AA problem.
+//   node phone_test.mjs CAMNAVD RENDER_DIR [SCREENSHOT_DIR]
+import { mkdtempSync, readFileSync, readdirSync, writeFileSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { join } from "node:path";
+import {
+  Checks,
+  accessibilityProblems,
+  launchChromium,
+  startCamnavd,
+  stopCamnavd,
+  waitFor,
+  watchConsole,
+} from "./lib.mjs";
+
+const [camnavd, render, shots] = process.argv.slice(2);
+const checks = new Checks("phone page");
+const check = checks.check.bind(checks);
+const manifest = JSON.parse(readFileSync(join(render, "manifest.json"), "utf8"));
+const walk = manifest.sequences.find((s) => s.kind === "walk");
+const intrinsics = JSON.parse(readFileSync(join(render, walk.intrinsics), "utf8"));
+const gravity = readFileSync(join(render, walk.sensors), "utf8")
+  .split("\n")
+  .filter(Boolean)
+  .map((l) => JSON.parse(l).gravity);
+
+// Chromium plays an MJPEG file at 30 frames per second: each frame of the walk is repeated so
+// that the walk plays at its own rate, and it loops at the end.
+const scratch = mkdtempSync(join(tmpdir(), "camnav-phone-"));
+const repeat = Math.max(1, Math.round(30 / walk.fps));
+const frameDir = join(render, walk.frames, "..");
+const frames = readdirSync(frameDir).filter((f) => f.endsWith(".jpg")).sort();
+const mjpeg = join(scratch, "walk.mjpeg");
+writeFileSync(mjpeg, Buffer.concat(frames.flatMap((f) => Array(repeat).fill(readFileSync(join(frameDir, f))))));
+
+const { proc, port } = await startCamnavd(camnavd, ["--building", join(render, "building.json"), "--demo-walks", render]);
+const base = "http://127.0.0.1:" + port;
+const browser = await launchChromium([
+  "--use-fake-ui-for-media-stream",
+  "--use-fake-device-for-media-stream",
+  "--use-file-for-fake-video-capture=" + mjpeg,
+]);
+
+// What the page asks the speech synthesiser to say (headless Chromium has no voices to hear).
+const recordSpeech = () => {
+  window.__spoken = [];
+  const speak = speechSynthesis.speak.bind(speechSynthesis);
+  speechSynthesis.speak = (u) => {
+    if (u.text) window.__spoken.push(u.text);
+    speak(u);
+  };
+};
+
+/** Runs one navigation on a fresh page; `start` clicks what starts it. Returns the updates. */
+async function navigate(name, start, { viewport = { width: 390, height: 844 } } = {}) {
+  const page = await browser.newPage({ viewport, deviceScaleFactor: 2 });
+  const errors = watchConsole(page);
+  await page.addInitScript(recordSpeech);
+  const updates = [];
+  page.on("websocket", (ws) =>
+    ws.on("framereceived", (f) => {
+      if (typeof f.payload !== "string") return;
+      const m = JSON.parse(f.payload);
+      if (m.type === "update") updates.push(m);
+    }),
+  );
+  await page.goto(base + "/");
+  await page.waitForFunction(() => document.getElementById("title").textContent !== "camnav");
+  const a11y = await accessibilityProblems(page);
+  check(a11y.length === 0, name + ": no accessibility problems before starting: " + a11y.join("; "));
+  await start(page);
+  const state = () => page.textContent("#state");
+  const located = await waitFor(async () => (await state()) === "Tracking" || (await state()) === "Arrived", 60000);
+  check(located, name + ": the page locates the phone (state Tracking)");
+  const routeShown = await waitFor(() => updates.some((u) => u.state === "tracking" && u.route.length > 1), 20000);
+  check(routeShown, name + ": a route comes with the position");
+  const label = await page.getAttribute("#plan", "aria-label");
+  check(/you are in/.test(label) && /route/.test(label), name + ": the plan says where the user is and shows the route: " + label);
+  const shownInstruction = await page.textContent("#instruction");
+  check(/^(In \d+ m, .+\.|You have arrived\.)$/.test(shownInstruction), name + ": an instruction is shown: " + shownInstruction);
+  const arrived = await waitFor(async () => (await state()) === "Arrived", 90000);
+  check(arrived, name + ": the page reaches Arrived (last state " + (await state()) + ")");
+  check((await page.textContent("#instruction")) === "You have arrived.", name + ": the instruction says so");
+  check(/^You are in: /.test(await page.textContent("#area")), name + ": the current area is shown");
+  if (shots) await page.screenshot({ path: join(shots, name.replace(/\W+/g, "-") + ".png") });
+
+  const texts = [...new Set(updates.filter((u) => u.instruction && u.state === "tracking").map((u) => u.instruction.text))];
+  check(texts.length >= 2, name + ": the instruction is updated along the walk (" + texts.length + " texts: " + texts.join(" / ") + ")");
+  const spoken = await page.evaluate(() => window.__spoken);
+  const keys = [];
+  for (const u of updates) {
+    if (u.state !== "tracking" || !u.instruction) continue;
+    const key = u.instruction.action + "@" + u.instruction.landmark;
+    if (keys[keys.length - 1] !== key) keys.push(key);
+  }
+  check(spoken.length >= keys.length + 1 && spoken[spoken.length - 1] === "You have arrived.",
+    name + ": speech is requested for each new instruction (" + keys.length + ") and for the arrival: " + spoken.join(" / "));
+  const a11yAfter = await accessibilityProblems(page);
+  check(a11yAfter.length === 0, name + ": no accessibility problems while navigating: " + a11yAfter.join("; "));
+  check(errors.length === 0, name + ": no console errors: " + errors.join("; "));
+  await page.close();
+  return updates;
+}
+
+try {
+  // 1. The camera: the fake capture device, the walk's intrinsics entered as this phone's
+  // profile, the destination found by typing part of its name.
+  const cameraUpdates = await navigate("camera", async (page) => {
+    await page.fill("#search", walk.to.slice(0, 5).toLowerCase());
+    const option = page.locator("#results button", { hasText: walk.to });
+    await option.first().waitFor({ timeout: 5000 });
+    await option.first().click();
+    check((await page.textContent("#chosen")).includes(walk.to), "camera: the destination is chosen from the search");
+    await page.click("#settings summary");
+    for (const k of ["width", "height", "fx", "fy", "cx", "cy"]) await page.fill("#k-" + k, String(intrinsics[k]));
+    await page.click("#k-save");
+    check(/saved camera profile/.test(await page.textContent("#profile-status")), "camera: the camera profile is saved");
+    await page.click("#settings summary");
+    // Stand-in for the accelerometer (none here): the walk's simulated gravity readings as
+    // devicemotion events, 10 a second from the start, in the W3C device axes.
+    await page.evaluate((g) => {
+      const t0 = performance.now();
+      setInterval(() => {
+        const i = Math.min(g.length - 1, Math.floor(((performance.now() - t0) / 1000) * 10) % g.length);
+        const [x, y, z] = g[i];
+        window.dispatchEvent(new DeviceMotionEvent("devicemotion", { accelerationIncludingGravity: { x: -x, y, z }, interval: 100 }));
+      }, 100);
+    }, gravity);
+    await page.click("#start");
+  });
+  check(cameraUpdates.some((u) => u.fix && u.fix.ok), "camera: fixes from the cameras");
+  check(cameraUpdates.every((u) => !u.fix || u.fix.ok || u.fix.error.code), "camera: every refused fix says why");
+
+  // 2. The demo walk: served by camnavd, played through the same WebSocket path.
+  const demoUpdates = await navigate("demo walk", async (page) => {
+    await page.locator("#demo").waitFor({ state: "visible", timeout: 5000 });
+    await page.click("#demo");
+  });
+  check(demoUpdates.length > 10, "demo walk: updates come (" + demoUpdates.length + ")");
+  // The page sends a frame only when the last one's update is back: the server never has to
+  // drop one.
+  for (const [name, ups] of [["camera", cameraUpdates], ["demo walk", demoUpdates]]) {
+    const dropped = ups.reduce((n, u) => n + u.dropped, 0);
+    check(dropped === 0, name + ": no frame dropped by the server (" + dropped + ")");
+  }
+} catch (err) {
+  check(false, "the test ran to its end: " + err.stack);
+} finally {
+  await browser.close();
+  check((await stopCamnavd(proc)) === 0, "camnavd stops cleanly");
+}
+checks.done();

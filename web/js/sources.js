@@ -1,0 +1,221 @@
+// Where phone frames come from: the rear camera (getUserMedia) or a rendered demo walk served by
+// camnavd. Both give the same thing to the session loop: a JPEG, its capture time, the gravity
+// reading, and the intrinsics of the images they give.
+
+const PROFILE_KEY = "camnav.intrinsics";
+// A typical phone main camera (about 26 mm equivalent): 65 degrees across the longer side.
+export const DEFAULT_HFOV_DEG = 65;
+// Frames are sent at most this large on their longer side (JPEG size and server time).
+const MAX_SEND_SIDE = 960;
+const JPEG_QUALITY = 0.8;
+
+/** Intrinsics for an image of width x height from a horizontal field of view on its longer side. */
+export function defaultIntrinsics(width, height, hfovDeg = DEFAULT_HFOV_DEG) {
+  const f = Math.max(width, height) / 2 / Math.tan((hfovDeg * Math.PI) / 360);
+  return { width, height, fx: f, fy: f, cx: width / 2, cy: height / 2, distortion: [0, 0, 0, 0, 0] };
+}
+
+/** The same camera's intrinsics for images scaled to width x height (same aspect ratio). */
+export function scaleIntrinsics(k, width, height) {
+  const sx = width / k.width;
+  const sy = height / k.height;
+  return {
+    width,
+    height,
+    fx: k.fx * sx,
+    fy: k.fy * sy,
+    cx: k.cx * sx,
+    cy: k.cy * sy,
+    distortion: k.distortion || [0, 0, 0, 0, 0],
+  };
+}
+
+/** Checks intrinsics a person typed; the problem as text, or null. */
+export function intrinsicsProblem(k) {
+  for (const key of ["width", "height", "fx", "fy", "cx", "cy"]) {
+    if (!Number.isFinite(k[key]) || k[key] <= 0) return key + " must be a positive number";
+  }
+  if (k.cx >= k.width || k.cy >= k.height) return "the centre (cx, cy) must lie inside the image";
+  if (k.fx > 20 * k.width) return "fx is implausibly large for this width";
+  return null;
+}
+
+/** This device's saved camera profile, or null. */
+export function loadProfile(storage = window.localStorage) {
+  try {
+    const k = JSON.parse(storage.getItem(PROFILE_KEY) || "null");
+    return k && !intrinsicsProblem(k) ? k : null;
+  } catch {
+    return null;
+  }
+}
+
+export function saveProfile(k, storage = window.localStorage) {
+  storage.setItem(PROFILE_KEY, JSON.stringify(k));
+}
+
+export function clearProfile(storage = window.localStorage) {
+  storage.removeItem(PROFILE_KEY);
+}
+
+/**
+ * The intrinsics to send for images of width x height: the saved profile scaled to them when its
+ * aspect ratio matches (within 1 %), else the default.
+ */
+export function intrinsicsFor(width, height, profile) {
+  if (profile && Math.abs(profile.width / profile.height - width / height) < 0.01 * (width / height)) {
+    return { intrinsics: scaleIntrinsics(profile, width, height), fromProfile: true };
+  }
+  return { intrinsics: defaultIntrinsics(width, height), fromProfile: false };
+}
+
+/**
+ * The accelerometer's reading, as the direction gravity pulls in the phone camera's axes
+ * (OpenCV: x right, y down, z out of the back camera), m/s². The W3C device frame is x right,
+ * y up the screen, z out of the screen, and accelerationIncludingGravity points up at rest, so
+ * in portrait: gravity_cam = (-a.x, a.y, a.z); other screen orientations rotate x and y.
+ */
+export class GravitySensor {
+  constructor() {
+    this.reading = null;
+    this.onMotion = (ev) => {
+      const a = ev.accelerationIncludingGravity;
+      if (!a || a.x == null || a.y == null || a.z == null) return;
+      const angle = (screen.orientation && screen.orientation.angle) || window.orientation || 0;
+      // The reading along the image's right and up: the screen (and the image) is turned by
+      // `angle` degrees against the device.
+      const r = (angle * Math.PI) / 180;
+      const dx = a.x * Math.cos(r) - a.y * Math.sin(r);
+      const dy = a.x * Math.sin(r) + a.y * Math.cos(r);
+      this.reading = [-dx, dy, a.z];
+      this.at = performance.now();
+    };
+  }
+
+  /** Asks for the motion sensor where the browser requires it (iOS); call from a tap. */
+  async start() {
+    if (typeof DeviceMotionEvent === "undefined") return false;
+    if (typeof DeviceMotionEvent.requestPermission === "function") {
+      try {
+        if ((await DeviceMotionEvent.requestPermission()) !== "granted") return false;
+      } catch {
+        return false;
+      }
+    }
+    window.addEventListener("devicemotion", this.onMotion);
+    return true;
+  }
+
+  stop() {
+    window.removeEventListener("devicemotion", this.onMotion);
+    this.reading = null;
+  }
+
+  /** The latest reading when it is under half a second old. */
+  current() {
+    return this.reading && performance.now() - this.at < 500 ? this.reading : null;
+  }
+}
+
+/** The rear camera, shown in `video`; frames encoded through an offscreen canvas. */
+export class CameraSource {
+  constructor(video) {
+    this.video = video;
+    this.canvas = document.createElement("canvas");
+    this.gravity = new GravitySensor();
+    this.label = "camera";
+  }
+
+  async start() {
+    if (!navigator.mediaDevices || !navigator.mediaDevices.getUserMedia) {
+      throw new Error(
+        window.isSecureContext
+          ? "this browser cannot use the camera"
+          : "the camera needs a secure page: open camnav over https://",
+      );
+    }
+    this.stream = await navigator.mediaDevices.getUserMedia({
+      audio: false,
+      video: { facingMode: { ideal: "environment" }, width: { ideal: 1280 }, height: { ideal: 720 } },
+    });
+    this.video.srcObject = this.stream;
+    this.video.muted = true;
+    this.video.setAttribute("playsinline", "");
+    await this.video.play();
+    await this.gravity.start();
+    const w = this.video.videoWidth;
+    const h = this.video.videoHeight;
+    const s = Math.min(1, MAX_SEND_SIDE / Math.max(w, h));
+    this.canvas.width = Math.round(w * s);
+    this.canvas.height = Math.round(h * s);
+  }
+
+  get size() {
+    return { width: this.canvas.width, height: this.canvas.height };
+  }
+
+  /** The current camera image as a JPEG, or null when the video has no frame yet. */
+  async grab() {
+    if (this.video.readyState < 2) return null;
+    const ctx = this.canvas.getContext("2d");
+    ctx.drawImage(this.video, 0, 0, this.canvas.width, this.canvas.height);
+    const blob = await new Promise((resolve) => this.canvas.toBlob(resolve, "image/jpeg", JPEG_QUALITY));
+    if (!blob) return null;
+    return { jpeg: await blob.arrayBuffer(), t: Math.round(performance.timeOrigin + performance.now()), gravity: this.gravity.current() };
+  }
+
+  stop() {
+    this.gravity.stop();
+    if (this.stream) this.stream.getTracks().forEach((t) => t.stop());
+    this.video.srcObject = null;
+  }
+}
+
+/**
+ * A rendered walk from camnavd (GET /api/v1/demo/walks): played in real time from start(), the
+ * frame of the current moment fetched and shown in `img`, with the walk's gravity readings.
+ */
+export class DemoSource {
+  constructor(walk, img) {
+    this.walk = walk;
+    this.img = img;
+    this.label = "demo walk";
+    this.intrinsics = walk.intrinsics;
+  }
+
+  async start() {
+    this.started = performance.now();
+  }
+
+  get size() {
+    return { width: this.walk.intrinsics.width, height: this.walk.intrinsics.height };
+  }
+
+  /** True once the walk's last frame has been played. */
+  get finished() {
+    return this.index() >= this.walk.frames;
+  }
+
+  index() {
+    return Math.floor(((performance.now() - this.started) / 1000) * this.walk.fps);
+  }
+
+  async grab() {
+    const i = Math.min(this.index(), this.walk.frames - 1);
+    if (i === this.last) return null;
+    this.last = i;
+    const res = await fetch("/api/v1/demo/walks/" + encodeURIComponent(this.walk.id) + "/frames/" + i);
+    if (!res.ok) throw new Error("demo frame " + i + ": the server answered " + res.status);
+    const jpeg = await res.arrayBuffer();
+    if (this.url) URL.revokeObjectURL(this.url);
+    this.url = URL.createObjectURL(new Blob([jpeg], { type: "image/jpeg" }));
+    this.img.src = this.url;
+    const gravity = this.walk.gravity ? this.walk.gravity[i] : null;
+    return { jpeg, t: Math.round((i / this.walk.fps) * 1000), gravity };
+  }
+
+  stop() {
+    if (this.url) URL.revokeObjectURL(this.url);
+    this.url = null;
+  }
+}

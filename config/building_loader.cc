@@ -165,7 +165,11 @@ void ReadAreas(Reader& r, const json& root, IdTable& floors, IdTable& ids, Build
     const auto floor = floors.Resolve(r.Id(a, path, "floor", true), Child(path, "floor"));
     const json* poly = r.Member(a, path, "polygon", true);
     const auto polygon = poly ? r.SimplePolygon(*poly, Child(path, "polygon")) : std::nullopt;
-    if (!id || !floor || !polygon) continue;
+    if (!id) continue;
+    if (!floor || !polygon) {
+      ids.AddBroken(*id, path);
+      continue;
+    }
     Area area{*id, name.value_or(*id), category.value_or(""), *floor, *polygon};
     if (ids.Add(*id, out.areas.size(), path)) out.areas.push_back(std::move(area));
   }
@@ -189,13 +193,18 @@ void ReadLandmarks(Reader& r, const json& root, IdTable& floors, IdTable& areas,
     const auto floor = floors.Resolve(r.Id(l, path, "floor", true), Child(path, "floor"));
     const auto position = r.VectorMember<2>(l, path, "position", true);
     const auto area = areas.Resolve(r.Id(l, path, "area", false), Child(path, "area"));
-    if (!id || !floor || !position) continue;
+    if (!id) continue;
+    if (!floor || !position) {
+      ids.AddBroken(*id, path);
+      continue;
+    }
     if (name && name->empty()) r.Warn(Child(path, "name"), "empty name: not a destination");
     if (area) {
       const Area& a = out.areas[*area];
       if (a.floor != *floor) {
         r.Error(Child(path, "area"), "area \"" + a.id + "\" is on floor \"" +
                                          out.floors[a.floor].id + "\", not on the landmark's");
+        ids.AddBroken(*id, path);
         continue;
       }
       if (!PolygonContains(a.polygon, *position) &&
@@ -390,7 +399,11 @@ void ReadCameras(Reader& r, const json& root, IdTable& floors, IdTable& ids, Bui
     const auto intrinsics = kj ? ReadIntrinsics(r, *kj, Child(path, "intrinsics")) : std::nullopt;
     const auto position = r.VectorMember<3>(c, path, "position", true);
     const auto rotation = ReadRotation(r, c, path);
-    if (!id || !floor || !source || !intrinsics || !position) continue;
+    if (!id) continue;
+    if (!floor || !source || !intrinsics || !position) {
+      ids.AddBroken(*id, path);
+      continue;
+    }
     camera.id = *id;
     camera.name = name.value_or(*id);
     camera.floor = *floor;
@@ -518,7 +531,10 @@ void ReadPois(Reader& r, const json& root, IdTable& floors, IdTable& landmarks, 
         if (position) CheckViewAgainstPose(r, poi, poi.views.back(), cam, cpath);
       }
     }
-    if (!ok) continue;
+    if (!ok) {
+      if (id) ids.AddBroken(*id, path);
+      continue;
+    }
     poi.id = *id;
     poi.name = name.value_or(*id);
     poi.floor = *floor;

@@ -263,15 +263,14 @@ class IdTable {
 
   // Registers `id` for the element at `path` (its "id" member); false on a duplicate.
   bool Add(const std::string& id, size_t index, const std::string& path) {
-    const auto [it, inserted] = ids_.emplace(id, Entry{index, path});
-    if (!inserted) {
-      reader_.Error(Child(path, "id"),
-                    "duplicate " + kind_ + " id \"" + id + "\" (also at " + it->second.path + ")");
-    }
-    return inserted;
+    return Insert(id, index, path);
   }
+  // Registers the id of an element that has problems of its own (already reported): references
+  // to it resolve to nothing without a second, misleading "unknown" error.
+  void AddBroken(const std::string& id, const std::string& path) { Insert(id, std::nullopt, path); }
 
-  // Resolves the reference read from `path`; an error when unknown.
+  // Resolves the reference read from `path`; an error when unknown, nothing (and no error)
+  // when it names a broken element.
   std::optional<size_t> Resolve(const std::optional<std::string>& id, const std::string& path) {
     if (!id) return std::nullopt;
     const auto it = ids_.find(*id);
@@ -284,9 +283,17 @@ class IdTable {
 
  private:
   struct Entry {
-    size_t index;
+    std::optional<size_t> index;  // none: the element is broken
     std::string path;
   };
+  bool Insert(const std::string& id, std::optional<size_t> index, const std::string& path) {
+    const auto [it, inserted] = ids_.emplace(id, Entry{index, path});
+    if (!inserted) {
+      reader_.Error(Child(path, "id"),
+                    "duplicate " + kind_ + " id \"" + id + "\" (also at " + it->second.path + ")");
+    }
+    return inserted;
+  }
   JsonReader& reader_;
   std::string kind_;
   std::map<std::string, Entry> ids_;

@@ -9,6 +9,8 @@
 #include <random>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
 #include "media/camera_source.h"
@@ -398,6 +400,19 @@ std::vector<std::shared_ptr<const CameraFrameFeatures>> CameraSet::Prepared() {
     if (auto p = i->Prepared()) out.push_back(std::move(p));
   }
   return out;
+}
+
+std::string CameraSet::Thumbnail(size_t camera, int max_width) const {
+  if (camera >= ingests_.size()) return {};
+  cv::Mat frame = ingests_[camera]->LatestFrame();
+  if (frame.empty()) return {};
+  if (frame.cols > max_width) {
+    cv::resize(frame, frame, {}, max_width / static_cast<double>(frame.cols),
+               max_width / static_cast<double>(frame.cols), cv::INTER_AREA);
+  }
+  std::vector<uchar> jpeg;
+  if (!cv::imencode(".jpg", frame, jpeg, {cv::IMWRITE_JPEG_QUALITY, 80})) return {};
+  return std::string(jpeg.begin(), jpeg.end());
 }
 
 }  // namespace camnav::server

@@ -103,6 +103,9 @@ class CameraSet {
   std::vector<CameraStatus> Status() const;
   // The prepared latest frames of the cameras that have a fresh one.
   std::vector<std::shared_ptr<const CameraFrameFeatures>> Prepared();
+  // Camera `camera`'s latest frame as a JPEG at most `max_width` pixels wide (an admin's
+  // thumbnail: made on request, never stored); empty before its first frame.
+  std::string Thumbnail(size_t camera, int max_width = 480) const;
   const Building& building() const { return *building_; }
 
  private:

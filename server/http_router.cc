@@ -346,13 +346,39 @@ Response LocateResponse(const Request& request, const AppState& state) {
 }
 
 // The admin routes (bearer token): PUT building, GET building/versions, POST building/rollback.
+// GET /api/v1/cameras/ID/snapshot (admin): the camera's latest frame, a JPEG thumbnail.
+Response SnapshotResponse(const Request& request, const AppState& state, std::string_view id) {
+  const auto camera = state.building ? state.building->FindCamera(id) : std::nullopt;
+  if (!camera) {
+    return ErrorResponse(request, http::status::not_found, "UNKNOWN_CAMERA",
+                         "no camera \"" + std::string(id) + "\"");
+  }
+  const std::string jpeg = state.cameras ? state.cameras->Thumbnail(*camera) : std::string();
+  if (jpeg.empty()) {
+    return ErrorResponse(request, http::status::service_unavailable, "NO_FRAME",
+                         "camera \"" + std::string(id) + "\" has no frame yet");
+  }
+  Response res{http::status::ok, request.version()};
+  res.set(http::field::content_type, "image/jpeg");
+  res.set(http::field::cache_control, "no-store");
+  res.keep_alive(request.keep_alive());
+  res.body() = jpeg;
+  res.prepare_payload();
+  return res;
+}
+
 std::optional<Response> AdminResponse(const Request& request, const AppState& state,
                                       std::string_view path) {
   const auto method = request.method();
   const bool put_building = method == http::verb::put && path == "/api/v1/building";
   const bool versions = method == http::verb::get && path == "/api/v1/building/versions";
   const bool rollback = method == http::verb::post && path == "/api/v1/building/rollback";
-  if (!put_building && !versions && !rollback) return std::nullopt;
+  constexpr std::string_view kCameras = "/api/v1/cameras/";
+  constexpr std::string_view kSnapshot = "/snapshot";
+  const bool snapshot = method == http::verb::get && path.rfind(kCameras, 0) == 0 &&
+                        path.size() > kCameras.size() + kSnapshot.size() &&
+                        path.substr(path.size() - kSnapshot.size()) == kSnapshot;
+  if (!put_building && !versions && !rollback && !snapshot) return std::nullopt;
   const auto header = request.find(http::field::authorization);
   const std::string_view authorization =
       header == request.end() ? std::string_view() : std::string_view(header->value());
@@ -370,6 +396,11 @@ std::optional<Response> AdminResponse(const Request& request, const AppState& st
                                         : "the admin token is wrong");
     res.set(http::field::www_authenticate, "Bearer");
     return res;
+  }
+  if (snapshot) {
+    return SnapshotResponse(
+        request, state,
+        path.substr(kCameras.size(), path.size() - kCameras.size() - kSnapshot.size()));
   }
   const auto [status, body] = put_building ? state.admin->PutBuilding(request.body())
                               : versions   ? state.admin->Versions()

@@ -134,3 +134,8 @@ add_test(NAME web_phone_page
                  $<TARGET_FILE:camnavd> ${BROWSER_WALK})
 set_tests_properties(web_phone_page PROPERTIES LABELS "integration;browser" TIMEOUT 600
                      FIXTURES_REQUIRED browser_walk)
+add_test(NAME web_admin_page
+         COMMAND ${NODE_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/web/admin_test.mjs
+                 $<TARGET_FILE:camnavd> ${BROWSER_WALK})
+set_tests_properties(web_admin_page PROPERTIES LABELS "integration;browser" TIMEOUT 600
+                     FIXTURES_REQUIRED browser_walk)

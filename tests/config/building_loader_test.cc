@@ -136,6 +136,23 @@ TEST(BuildingLoader, ListsEveryProblemNotJustTheFirst) {
   EXPECT_TRUE(paths.count("/pois/0/landmark")) << Describe(result);
 }
 
+TEST(BuildingLoader, ABrokenElementIsReportedOnceNotAtEveryReference) {
+  // The demo building: its lobby area is named by landmarks, its lobby camera by POI views.
+  std::ifstream in(testing::SourcePath("floorplans/demo/building.json"));
+  json doc = json::parse(in);
+  doc["areas"][0]["polygon"] = {{0, 0}, {1, 1}};
+  doc["cameras"][0]["intrinsics"]["fx"] = -1;
+  doc["landmarks"][2]["position"] = "here";  // lobby-j, the end of several links
+  auto options = testing::FixedEnvOptions();
+  options.base_dir = testing::SourcePath("floorplans/demo");
+  const auto result = config::LoadBuildingText(doc.dump(), options);
+  std::vector<std::string> paths;
+  for (const auto& p : result.errors) paths.push_back(p.path);
+  EXPECT_EQ(paths, (std::vector<std::string>{"/areas/0/polygon", "/landmarks/2/position",
+                                             "/cameras/0/intrinsics/fx"}))
+      << Describe(result);
+}
+
 TEST(BuildingLoader, EscapesJsonPointerSegments) {
   json doc = Base();
   doc["pois"][0]["views"] = {{"cam/a~b", {{1, 1}, {20, 1}, {20, 20}}}};

@@ -45,13 +45,14 @@ def call(port, method, path, body=None, token=TOKEN, timeout=10):
     except urllib.error.HTTPError as e:
         status, headers, raw = e.code, e.headers, e.read()
     api_problems.extend(API.check(method, path, status, headers.get("Content-Type", ""), raw))
-    return status, headers, json.loads(raw)
+    return status, headers, json.loads(raw) if "json" in headers.get("Content-Type", "") else raw
 
 
 data = os.path.join(work, "data")
 proc, port = start("--building", DEMO, "--data", data, "--admin-token-file", token_file)
 ADMIN = [("PUT", "/api/v1/building", demo), ("GET", "/api/v1/building/versions", None),
-         ("POST", "/api/v1/building/rollback", {"version": 1})]
+         ("POST", "/api/v1/building/rollback", {"version": 1}),
+         ("GET", "/api/v1/cameras/cam-lobby/snapshot", None)]
 try:
     for method, path, body in ADMIN:
         status, headers, err = call(port, method, path, body, token=None)
@@ -61,6 +62,11 @@ try:
         check(status == 401, "%s %s with a wrong token: 401" % (method, path))
     status, _, v = call(port, "GET", "/api/v1/building/versions")
     check(status == 200 and len(v["versions"]) == 1 and v["versions"][0]["active"], "one stored version: %s" % v)
+    # The demo building's cameras are RTSP sources nobody serves here: no frame to show.
+    status, _, err = call(port, "GET", "/api/v1/cameras/cam-lobby/snapshot")
+    check(status == 503 and err["error"]["code"] == "NO_FRAME", "a snapshot before any frame: 503")
+    status, _, err = call(port, "GET", "/api/v1/cameras/cam-nope/snapshot")
+    check(status == 404 and err["error"]["code"] == "UNKNOWN_CAMERA", "a snapshot of no camera: 404")
 
     bad = json.loads(json.dumps(demo))
     bad["links"][0]["from"] = "nowhere"

@@ -80,6 +80,7 @@ async function navigate(name, start, { viewport = { width: 390, height: 844 } } 
   check(located, name + ": the page locates the phone (state Tracking)");
   const routeShown = await waitFor(() => updates.some((u) => u.state === "tracking" && u.route.length > 1), 20000);
   check(routeShown, name + ": a route comes with the position");
+  if (shots) await page.screenshot({ path: join(shots, name.replace(/\W+/g, "-") + ".png") });
   const label = await page.getAttribute("#plan", "aria-label");
   check(/you are in/.test(label) && /route/.test(label), name + ": the plan says where the user is and shows the route: " + label);
   const shownInstruction = await page.textContent("#instruction");
@@ -88,7 +89,6 @@ async function navigate(name, start, { viewport = { width: 390, height: 844 } } 
   check(arrived, name + ": the page reaches Arrived (last state " + (await state()) + ")");
   check((await page.textContent("#instruction")) === "You have arrived.", name + ": the instruction says so");
   check(/^You are in: /.test(await page.textContent("#area")), name + ": the current area is shown");
-  if (shots) await page.screenshot({ path: join(shots, name.replace(/\W+/g, "-") + ".png") });
 
   const texts = [...new Set(updates.filter((u) => u.instruction && u.state === "tracking").map((u) => u.instruction.text))];
   check(texts.length >= 2, name + ": the instruction is updated along the walk (" + texts.length + " texts: " + texts.join(" / ") + ")");

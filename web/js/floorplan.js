@@ -149,7 +149,7 @@ export class Floorplan {
         const a = (-s.heading_deg * Math.PI) / 180;
         ctx.fillStyle = color;
         ctx.beginPath();
-        ctx.moveTo(x + Math.cos(a) * 18 * dpr, y + Math.sin(a) * 18 * dpr);
+        ctx.moveTo(x + Math.cos(a) * 22 * dpr, y + Math.sin(a) * 22 * dpr);
         ctx.lineTo(x + Math.cos(a + 2.5) * 9 * dpr, y + Math.sin(a + 2.5) * 9 * dpr);
         ctx.lineTo(x + Math.cos(a - 2.5) * 9 * dpr, y + Math.sin(a - 2.5) * 9 * dpr);
         ctx.closePath();

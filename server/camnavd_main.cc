@@ -17,6 +17,7 @@
 #include <boost/beast/core/flat_buffer.hpp>
 #include <boost/beast/core/tcp_stream.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
 #include <nlohmann/json.hpp>
 
 #include "config/building_loader.h"
@@ -46,8 +47,22 @@ using camnav::server::LogLevel;
 
 constexpr int kExitBadInput = 2;
 
-// GET /readyz on a running daemon; 0 when it answers 200 within the timeout.
-int Healthcheck(const std::string& listen) {
+// GET /readyz over `stream` (connected); 0 when it answers 200.
+template <class Stream>
+int ReadyzOver(Stream& stream, const std::string& host) {
+  http::request<http::empty_body> req{http::verb::get, "/readyz", 11};
+  req.set(http::field::host, host);
+  http::write(stream, req);
+  beast::flat_buffer buffer;
+  http::response<http::string_body> res;
+  http::read(stream, buffer, res);
+  std::cout << res.body();
+  return res.result() == http::status::ok ? 0 : 1;
+}
+
+// GET /readyz on a running daemon (over TLS when it serves TLS: a local probe, so its
+// certificate is not checked); 0 when it answers 200 within the timeout.
+int Healthcheck(const std::string& listen, bool tls) {
   const auto at = camnav::server::ParseListen(listen);
   if (!at) {
     std::cerr << "camnavd: --listen must be host:port\n";
@@ -59,14 +74,12 @@ int Healthcheck(const std::string& listen) {
     beast::tcp_stream stream(io);
     stream.expires_after(std::chrono::seconds(3));
     stream.connect(asio::ip::tcp::endpoint(asio::ip::make_address(host), at->port));
-    http::request<http::empty_body> req{http::verb::get, "/readyz", 11};
-    req.set(http::field::host, host);
-    http::write(stream, req);
-    beast::flat_buffer buffer;
-    http::response<http::string_body> res;
-    http::read(stream, buffer, res);
-    std::cout << res.body();
-    return res.result() == http::status::ok ? 0 : 1;
+    if (!tls) return ReadyzOver(stream, host);
+    asio::ssl::context ctx(asio::ssl::context::tls_client);
+    ctx.set_verify_mode(asio::ssl::verify_none);
+    camnav::server::TlsStream secure(std::move(stream), ctx);
+    secure.handshake(asio::ssl::stream_base::client);
+    return ReadyzOver(secure, host);
   } catch (const std::exception& e) {
     std::cerr << "camnavd: healthcheck failed: " << e.what() << "\n";
     return 1;
@@ -105,6 +118,9 @@ int main(int argc, char** argv) {
                  "file whose first line is the admin bearer token (16+ characters)");
   app.add_option("--demo-walks", options.demo_walks_dir,
                  "a camnav sim output folder whose walks the web client offers to play");
+  app.add_option("--tls-cert", options.tls_cert,
+                 "PEM certificate (chain) for HTTPS and WSS on the port (with --tls-key)");
+  app.add_option("--tls-key", options.tls_key, "PEM private key of --tls-cert");
   app.add_flag("--healthcheck", healthcheck,
                "probe a running camnavd's /readyz at --listen and exit 0 when ready");
   try {
@@ -133,9 +149,11 @@ int main(int argc, char** argv) {
     if (given("--admin-token-file")) from_file.admin_token_file = options.admin_token_file;
     if (given("--trajectory-hours")) from_file.trajectory_hours = options.trajectory_hours;
     if (given("--demo-walks")) from_file.demo_walks_dir = options.demo_walks_dir;
+    if (given("--tls-cert")) from_file.tls_cert = options.tls_cert;
+    if (given("--tls-key")) from_file.tls_key = options.tls_key;
     options = from_file;
   }
-  if (healthcheck) return Healthcheck(options.listen);
+  if (healthcheck) return Healthcheck(options.listen, !options.tls_cert.empty());
   if (const auto bad = options.Check()) {
     std::cerr << "camnavd: " << *bad << "\n";
     return kExitBadInput;
@@ -294,7 +312,8 @@ int main(int argc, char** argv) {
   }
   const auto at = camnav::server::ParseListen(options.listen);
   const std::string shown_host = at->host == "0.0.0.0" ? "127.0.0.1" : at->host;
-  const std::string url = "http://" + shown_host + ":" + std::to_string(server.port()) + "/";
+  const std::string url = (options.tls_cert.empty() ? "http://" : "https://") + shown_host + ":" +
+                          std::to_string(server.port()) + "/";
   Log(LogLevel::kInfo, "listening",
       {{"url", url},
        {"building", loaded.building->id()},

@@ -35,6 +35,8 @@ std::optional<std::string> LoadDaemonConfig(const std::string& path, DaemonOptio
       if (key == "data") options.data_dir = file(value);
       if (key == "admin_token_file") options.admin_token_file = file(value);
       if (key == "demo_walks") options.demo_walks_dir = file(value);
+      if (key == "tls_cert") options.tls_cert = file(value);
+      if (key == "tls_key") options.tls_key = file(value);
       if (key == "vocabulary") {
         options.vocabulary_path = value == "none" ? std::string("none") : file(value);
       }
@@ -47,7 +49,7 @@ std::optional<std::string> LoadDaemonConfig(const std::string& path, DaemonOptio
     } else {
       return where +
              ": unknown setting (building, listen, web_root, io_threads, vision_threads, "
-             "vocabulary, data, admin_token_file, trajectory_hours, demo_walks)";
+             "vocabulary, data, admin_token_file, trajectory_hours, demo_walks, tls_cert, tls_key)";
     }
   }
   return std::nullopt;
@@ -89,6 +91,7 @@ std::optional<std::string> DaemonOptions::Check() const {
   }
   if (max_request_body_bytes < 1024) return "max_request_body_bytes must be >= 1024";
   if (request_timeout.count() < 1) return "request_timeout must be >= 1 s";
+  if (tls_cert.empty() != tls_key.empty()) return "--tls-cert and --tls-key go together";
   return std::nullopt;
 }
 

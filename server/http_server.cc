@@ -10,6 +10,7 @@
 #include <boost/asio/thread_pool.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
 #include <boost/beast/websocket/rfc6455.hpp>
 #include <nlohmann/json.hpp>
 
@@ -27,9 +28,29 @@ using tcp = asio::ip::tcp;
 
 constexpr uint32_t kMaxHeaderBytes = 16 * 1024;
 
-}  // namespace
+// The server's TLS settings from a PEM certificate chain and private key; the problem, naming
+// the file, when they cannot be used.
+std::optional<std::string> LoadTls(asio::ssl::context& ctx, const std::string& cert,
+                                   const std::string& key) {
+  beast::error_code ec;
+  ctx.set_options(asio::ssl::context::default_workarounds | asio::ssl::context::no_sslv2 |
+                      asio::ssl::context::no_sslv3 | asio::ssl::context::no_tlsv1 |
+                      asio::ssl::context::no_tlsv1_1 | asio::ssl::context::single_dh_use,
+                  ec);
+  if (ec) return "TLS: " + ec.message();
+  if (ctx.use_certificate_chain_file(cert, ec); ec) {
+    return "--tls-cert " + cert + ": not a readable PEM certificate (" + ec.message() + ")";
+  }
+  if (ctx.use_private_key_file(key, asio::ssl::context::pem, ec); ec) {
+    return "--tls-key " + key + ": not a readable PEM private key (" + ec.message() + ")";
+  }
+  if (SSL_CTX_check_private_key(ctx.native_handle()) != 1) {
+    return "--tls-key " + key + " does not belong to the certificate in " + cert;
+  }
+  return std::nullopt;
+}
 
-class Connection;
+}  // namespace
 
 struct HttpServer::Impl : std::enable_shared_from_this<HttpServer::Impl> {
   Impl(asio::io_context& io_context, DaemonOptions opts, StateProvider provider,
@@ -49,16 +70,20 @@ struct HttpServer::Impl : std::enable_shared_from_this<HttpServer::Impl> {
   asio::thread_pool& vision;
   WsOptions ws_options;
   tcp::acceptor acceptor;
+  std::optional<asio::ssl::context> tls;  // set: every connection speaks TLS
   std::atomic<bool> stopping{false};
   mutable std::mutex mutex;
   // Open connections and WebSocket sessions, guarded by mutex; each removes itself when it ends.
   std::map<const void*, std::weak_ptr<Closable>> connections;
 };
 
-class Connection : public Closable, public std::enable_shared_from_this<Connection> {
+// One HTTP connection over a plain TCP stream or a TLS one (Stream).
+template <class Stream>
+class Connection : public Closable, public std::enable_shared_from_this<Connection<Stream>> {
  public:
-  Connection(tcp::socket socket, std::shared_ptr<HttpServer::Impl> server)
-      : stream_(std::move(socket)), server_(std::move(server)) {}
+  template <class... TlsContext>
+  Connection(tcp::socket socket, std::shared_ptr<HttpServer::Impl> server, TlsContext&... tls)
+      : stream_(std::move(socket), tls...), server_(std::move(server)) {}
   ~Connection() override {
     const std::lock_guard lock(server_->mutex);
     server_->connections.erase(this);
@@ -67,14 +92,27 @@ class Connection : public Closable, public std::enable_shared_from_this<Connecti
   void Start() {
     {
       const std::lock_guard lock(server_->mutex);
-      server_->connections[this] = weak_from_this();
+      server_->connections[this] = this->weak_from_this();
     }
-    asio::dispatch(stream_.get_executor(), [self = shared_from_this()] { self->Read(); });
+    asio::dispatch(stream_.get_executor(), [self = this->shared_from_this()] {
+      if constexpr (kTls) {
+        self->busy_ = true;
+        beast::get_lowest_layer(self->stream_)
+            .expires_after(self->server_->options.request_timeout);
+        self->stream_.async_handshake(asio::ssl::stream_base::server, [self](beast::error_code ec) {
+          self->busy_ = false;
+          if (ec) return self->Close();  // not TLS, or refused
+          self->Read();
+        });
+      } else {
+        self->Read();
+      }
+    });
   }
 
   // Closes the connection once the request in progress (if any) is answered.
   void Shutdown() override {
-    asio::post(stream_.get_executor(), [self = shared_from_this()] {
+    asio::post(stream_.get_executor(), [self = this->shared_from_this()] {
       self->closing_ = true;
       if (!self->busy_) self->Close();
     });
@@ -86,10 +124,10 @@ class Connection : public Closable, public std::enable_shared_from_this<Connecti
     parser_.emplace();
     parser_->body_limit(server_->options.max_request_body_bytes);
     parser_->header_limit(kMaxHeaderBytes);
-    stream_.expires_after(server_->options.request_timeout);
+    beast::get_lowest_layer(stream_).expires_after(server_->options.request_timeout);
     http::async_read(
         stream_, buffer_, *parser_,
-        [self = shared_from_this()](beast::error_code ec, size_t) { self->OnRead(ec); });
+        [self = this->shared_from_this()](beast::error_code ec, size_t) { self->OnRead(ec); });
   }
 
   void OnRead(beast::error_code ec) {
@@ -130,7 +168,7 @@ class Connection : public Closable, public std::enable_shared_from_this<Connecti
   // connection's strand.
   void RunOnVisionPool(Request request, std::shared_ptr<const AppState> state) {
     busy_ = true;
-    asio::post(server_->vision, [self = shared_from_this(), request = std::move(request),
+    asio::post(server_->vision, [self = this->shared_from_this(), request = std::move(request),
                                  state = std::move(state)]() mutable {
       Response response = HandleVisionRequest(request, *state);
       asio::post(self->stream_.get_executor(),
@@ -148,7 +186,7 @@ class Connection : public Closable, public std::enable_shared_from_this<Connecti
     const std::string target(request.target());
     http::async_write(
         stream_, *res,
-        [self = shared_from_this(), res, method, target](beast::error_code wec, size_t) {
+        [self = this->shared_from_this(), res, method, target](beast::error_code wec, size_t) {
           self->busy_ = false;
           Log(LogLevel::kDebug, "http",
               {{"method", method},
@@ -168,7 +206,7 @@ class Connection : public Closable, public std::enable_shared_from_this<Connecti
           request, http::status::not_found, "NOT_FOUND", "WebSocket is served at /api/v1/ws"));
       res->keep_alive(false);
       busy_ = true;
-      return http::async_write(stream_, *res, [self = shared_from_this(), res](auto, size_t) {
+      return http::async_write(stream_, *res, [self = this->shared_from_this(), res](auto, size_t) {
         self->busy_ = false;
         self->Close();
       });
@@ -193,11 +231,13 @@ class Connection : public Closable, public std::enable_shared_from_this<Connecti
 
   void Close() {
     beast::error_code ignored;
-    stream_.socket().shutdown(tcp::socket::shutdown_both, ignored);
-    stream_.socket().close(ignored);
+    auto& socket = beast::get_lowest_layer(stream_).socket();
+    socket.shutdown(tcp::socket::shutdown_both, ignored);
+    socket.close(ignored);
   }
 
-  beast::tcp_stream stream_;
+  static constexpr bool kTls = !std::is_same_v<Stream, beast::tcp_stream>;
+  Stream stream_;
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
   std::shared_ptr<HttpServer::Impl> server_;
@@ -206,16 +246,18 @@ class Connection : public Closable, public std::enable_shared_from_this<Connecti
 };
 
 void HttpServer::Impl::Accept() {
-  acceptor.async_accept(asio::make_strand(io),
-                        [self = shared_from_this()](beast::error_code ec, tcp::socket socket) {
-                          if (self->stopping) return;
-                          if (!ec) {
-                            std::make_shared<Connection>(std::move(socket), self)->Start();
-                          } else if (ec != asio::error::operation_aborted) {
-                            Log(LogLevel::kWarn, "accept failed", {{"error", ec.message()}});
-                          }
-                          self->Accept();
-                        });
+  acceptor.async_accept(
+      asio::make_strand(io), [self = shared_from_this()](beast::error_code ec, tcp::socket socket) {
+        if (self->stopping) return;
+        if (!ec && self->tls) {
+          std::make_shared<Connection<TlsStream>>(std::move(socket), self, *self->tls)->Start();
+        } else if (!ec) {
+          std::make_shared<Connection<beast::tcp_stream>>(std::move(socket), self)->Start();
+        } else if (ec != asio::error::operation_aborted) {
+          Log(LogLevel::kWarn, "accept failed", {{"error", ec.message()}});
+        }
+        self->Accept();
+      });
 }
 
 HttpServer::HttpServer(asio::io_context& io, DaemonOptions options, StateProvider state,
@@ -225,6 +267,13 @@ HttpServer::HttpServer(asio::io_context& io, DaemonOptions options, StateProvide
 HttpServer::~HttpServer() { Stop(); }
 
 std::optional<std::string> HttpServer::Start() {
+  if (!impl_->options.tls_cert.empty()) {
+    impl_->tls.emplace(asio::ssl::context::tls_server);
+    if (auto bad = LoadTls(*impl_->tls, impl_->options.tls_cert, impl_->options.tls_key)) {
+      impl_->tls.reset();
+      return bad;
+    }
+  }
   const auto at = ParseListen(impl_->options.listen);
   if (!at) return "invalid listen address " + impl_->options.listen;
   beast::error_code ec;

@@ -10,6 +10,7 @@
 #include <boost/beast/core/buffers_to_string.hpp>
 #include <boost/beast/core/flat_buffer.hpp>
 #include <boost/beast/websocket.hpp>
+#include <boost/beast/websocket/ssl.hpp>
 #include <nlohmann/json.hpp>
 
 #include "config/building_json.h"
@@ -68,9 +69,11 @@ struct FrameMessage {
   Clock::time_point received;
 };
 
-class WsSession : public Closable, public std::enable_shared_from_this<WsSession> {
+// Over a plain TCP stream or a TLS one (Stream).
+template <class Stream>
+class WsSession : public Closable, public std::enable_shared_from_this<WsSession<Stream>> {
  public:
-  WsSession(beast::tcp_stream stream, std::function<std::shared_ptr<const AppState>()> provider,
+  WsSession(Stream stream, std::function<std::shared_ptr<const AppState>()> provider,
             asio::thread_pool& vision, const WsOptions& options, std::function<void()> on_end)
       : ws_(std::move(stream)),
         provider_(std::move(provider)),
@@ -97,14 +100,14 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
     ws_.set_option(websocket::stream_base::decorator(
         [](websocket::response_type& res) { res.set(beast::http::field::server, "camnavd"); }));
     auto request = std::make_shared<Request>(std::move(upgrade));
-    ws_.async_accept(*request, [self = shared_from_this(), request](beast::error_code ec) {
+    ws_.async_accept(*request, [self = this->shared_from_this(), request](beast::error_code ec) {
       if (ec) return;  // the handshake failed: nothing to close
       self->Read();
     });
   }
 
   void Shutdown() override {
-    asio::post(ws_.get_executor(), [self = shared_from_this()] {
+    asio::post(ws_.get_executor(), [self = this->shared_from_this()] {
       self->closing_ = true;
       if (!self->busy_) self->Close(websocket::close_code::going_away, "the server is stopping");
     });
@@ -112,8 +115,9 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
 
  private:
   void Read() {
-    ws_.async_read(buffer_,
-                   [self = shared_from_this()](beast::error_code ec, size_t) { self->OnRead(ec); });
+    ws_.async_read(buffer_, [self = this->shared_from_this()](beast::error_code ec, size_t) {
+      self->OnRead(ec);
+    });
   }
 
   void OnRead(beast::error_code ec) {
@@ -269,7 +273,7 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
     }
     auto to = std::move(pending_to_);
     pending_to_.reset();
-    asio::post(vision_, [self = shared_from_this(), frame = std::move(frame), to]() mutable {
+    asio::post(vision_, [self = this->shared_from_this(), frame = std::move(frame), to]() mutable {
       json out;
       std::string code, message;
       cv::Mat image;
@@ -395,7 +399,7 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
     writing_ = true;
     ws_.text(true);
     ws_.async_write(asio::buffer(outbox_.front()),
-                    [self = shared_from_this()](beast::error_code ec, size_t) {
+                    [self = this->shared_from_this()](beast::error_code ec, size_t) {
                       self->outbox_.pop_front();
                       if (ec) {
                         self->closed_ = true;
@@ -417,10 +421,10 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
   void DoClose() {
     if (closed_) return;
     closed_ = true;
-    ws_.async_close(close_reason_, [self = shared_from_this()](beast::error_code) {});
+    ws_.async_close(close_reason_, [self = this->shared_from_this()](beast::error_code) {});
   }
 
-  websocket::stream<beast::tcp_stream> ws_;
+  websocket::stream<Stream> ws_;
   beast::flat_buffer buffer_;
   std::function<std::shared_ptr<const AppState>()> provider_;
   std::shared_ptr<const AppState> state_;  // as of the last frame
@@ -465,15 +469,35 @@ std::optional<std::string> WsOptions::Check() const {
   return session.Check();
 }
 
+namespace {
+
+template <class Stream>
+std::shared_ptr<Closable> Start(Stream stream, Request upgrade,
+                                std::function<std::shared_ptr<const AppState>()> state,
+                                asio::thread_pool& vision, const WsOptions& options,
+                                std::function<void()> on_end) {
+  beast::get_lowest_layer(stream).expires_never();  // the WebSocket has its own timeouts
+  auto session = std::make_shared<WsSession<Stream>>(std::move(stream), std::move(state), vision,
+                                                     options, std::move(on_end));
+  session->Start(std::move(upgrade));
+  return session;
+}
+
+}  // namespace
+
 std::shared_ptr<Closable> StartWebSocketSession(
     beast::tcp_stream stream, Request upgrade,
     std::function<std::shared_ptr<const AppState>()> state, asio::thread_pool& vision,
     const WsOptions& options, std::function<void()> on_end) {
-  stream.expires_never();  // the WebSocket stream has its own timeouts
-  auto session = std::make_shared<WsSession>(std::move(stream), std::move(state), vision, options,
-                                             std::move(on_end));
-  session->Start(std::move(upgrade));
-  return session;
+  return Start(std::move(stream), std::move(upgrade), std::move(state), vision, options,
+               std::move(on_end));
+}
+
+std::shared_ptr<Closable> StartWebSocketSession(
+    TlsStream stream, Request upgrade, std::function<std::shared_ptr<const AppState>()> state,
+    asio::thread_pool& vision, const WsOptions& options, std::function<void()> on_end) {
+  return Start(std::move(stream), std::move(upgrade), std::move(state), vision, options,
+               std::move(on_end));
 }
 
 }  // namespace camnav::server

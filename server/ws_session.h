@@ -11,11 +11,14 @@
 
 #include <boost/asio/thread_pool.hpp>
 #include <boost/beast/core/tcp_stream.hpp>
+#include <boost/beast/ssl/ssl_stream.hpp>
 
 #include "core/nav/session.h"
 #include "server/http_router.h"
 
 namespace camnav::server {
+
+using TlsStream = boost::beast::ssl_stream<boost::beast::tcp_stream>;
 
 struct WsOptions {
   size_t max_message_bytes = size_t{4} << 20;  // larger: closed with 1009
@@ -38,12 +41,16 @@ class Closable {
   virtual void Shutdown() = 0;
 };
 
-// Takes over `stream` after the HTTP upgrade request `upgrade` to /api/v1/ws. `state` gives the
-// served state for each frame: when its building changes, the session goes on with the new one
-// (locating again, same destination). `on_end` runs when the session is gone.
+// Takes over `stream` (plain TCP, or TLS after its handshake) after the HTTP upgrade request
+// `upgrade` to /api/v1/ws. `state` gives the served state for each frame: when its building
+// changes, the session goes on with the new one (locating again, same destination). `on_end` runs
+// when the session is gone.
 std::shared_ptr<Closable> StartWebSocketSession(
     boost::beast::tcp_stream stream, Request upgrade,
     std::function<std::shared_ptr<const AppState>()> state, boost::asio::thread_pool& vision,
     const WsOptions& options, std::function<void()> on_end);
+std::shared_ptr<Closable> StartWebSocketSession(
+    TlsStream stream, Request upgrade, std::function<std::shared_ptr<const AppState>()> state,
+    boost::asio::thread_pool& vision, const WsOptions& options, std::function<void()> on_end);
 
 }  // namespace camnav::server

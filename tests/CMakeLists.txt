@@ -124,6 +124,7 @@ camnav_walk_test(camnav_replay replay_test.py $<TARGET_FILE:camnav>)
 camnav_walk_test(camnavd_websocket ws_session_test.py $<TARGET_FILE:camnav> $<TARGET_FILE:camnavd>)
 camnav_walk_test(camnavd_admin admin_test.py $<TARGET_FILE:camnavd>)
 camnav_walk_test(camnavd_rtsp_ingest rtsp_ingest_test.py $<TARGET_FILE:camnavd>)
+camnav_walk_test(camnavd_tls tls_test.py $<TARGET_FILE:camnavd>)
 
 # ---- the web pages in headless Chromium (tests/web, Node.js + playwright-core + axe-core) --------
 find_program(NODE_EXECUTABLE node REQUIRED)

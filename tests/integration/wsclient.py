@@ -1,4 +1,4 @@
-"""A small WebSocket client (RFC 6455) over a plain socket, for the end-to-end tests: the
+"""A small WebSocket client (RFC 6455) over a plain or TLS socket, for the end-to-end tests: the
 handshake, masked text and binary messages, pings answered, close codes read."""
 import base64, hashlib, json, os, socket, struct
 
@@ -10,11 +10,13 @@ class Closed(Exception):
 
 
 class WebSocket:
-    def __init__(self, host, port, path="/api/v1/ws", timeout=30, zero_mask=False):
+    def __init__(self, host, port, path="/api/v1/ws", timeout=30, zero_mask=False, tls=None):
         # zero_mask: a load generator's shortcut; the all-zero masking key leaves the payload as
         # it is (valid framing, but not the unpredictable key RFC 6455 asks browsers for).
         self.zero_mask = zero_mask
         self.sock = socket.create_connection((host, port), timeout=timeout)
+        if tls is not None:  # an ssl.SSLContext: WebSocket over TLS (wss:)
+            self.sock = tls.wrap_socket(self.sock, server_hostname=host)
         key = base64.b64encode(os.urandom(16)).decode()
         self.sock.sendall(("GET %s HTTP/1.1\r\nHost: %s:%d\r\nUpgrade: websocket\r\n"
                            "Connection: Upgrade\r\nSec-WebSocket-Key: %s\r\n"

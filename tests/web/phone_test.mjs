@@ -6,6 +6,7 @@
 // speak each new one and reach "arrived"; the demo-walk mode must do the same through the same
 // WebSocket path; no console errors; axe-core finds no WCAG A/AA problem.
 //   node phone_test.mjs CAMNAVD RENDER_DIR [SCREENSHOT_DIR]
+import { execFileSync } from "node:child_process";
 import { mkdtempSync, readFileSync, readdirSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
@@ -39,8 +40,16 @@ const frames = readdirSync(frameDir).filter((f) => f.endsWith(".jpg")).sort();
 const mjpeg = join(scratch, "walk.mjpeg");
 writeFileSync(mjpeg, Buffer.concat(frames.flatMap((f) => Array(repeat).fill(readFileSync(join(frameDir, f))))));
 
-const { proc, port } = await startCamnavd(camnavd, ["--building", join(render, "building.json"), "--demo-walks", render]);
+const served = ["--building", join(render, "building.json"), "--demo-walks", render];
+const { proc, port } = await startCamnavd(camnavd, served);
 const base = "http://127.0.0.1:" + port;
+// The same over HTTPS, as phones need it, with a certificate made here.
+const cert = join(scratch, "camnavd.crt");
+const key = join(scratch, "camnavd.key");
+execFileSync("openssl", ["req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", key, "-out", cert, "-days", "2",
+  "-subj", "/CN=localhost", "-addext", "subjectAltName=IP:127.0.0.1,DNS:localhost"], { stdio: "ignore" });
+const secure = await startCamnavd(camnavd, [...served, "--tls-cert", cert, "--tls-key", key]);
+const secureBase = "https://127.0.0.1:" + secure.port;
 const browser = await launchChromium([
   "--use-fake-ui-for-media-stream",
   "--use-fake-device-for-media-stream",
@@ -58,19 +67,22 @@ const recordSpeech = () => {
 };
 
 /** Runs one navigation on a fresh page; `start` clicks what starts it. Returns the updates. */
-async function navigate(name, start, { viewport = { width: 390, height: 844 } } = {}) {
-  const page = await browser.newPage({ viewport, deviceScaleFactor: 2 });
+async function navigate(name, start, { viewport = { width: 390, height: 844 }, at = base } = {}) {
+  // The certificate is this test's own: Chromium is told to accept it.
+  const page = await browser.newPage({ viewport, deviceScaleFactor: 2, ignoreHTTPSErrors: true });
   const errors = watchConsole(page);
   await page.addInitScript(recordSpeech);
   const updates = [];
-  page.on("websocket", (ws) =>
+  const sockets = [];
+  page.on("websocket", (ws) => {
+    sockets.push(ws.url());
     ws.on("framereceived", (f) => {
       if (typeof f.payload !== "string") return;
       const m = JSON.parse(f.payload);
       if (m.type === "update") updates.push(m);
-    }),
-  );
-  await page.goto(base + "/");
+    });
+  });
+  await page.goto(at + "/");
   await page.waitForFunction(() => document.getElementById("title").textContent !== "camnav");
   const a11y = await accessibilityProblems(page);
   check(a11y.length === 0, name + ": no accessibility problems before starting: " + a11y.join("; "));
@@ -104,6 +116,9 @@ async function navigate(name, start, { viewport = { width: 390, height: 844 } } 
   const a11yAfter = await accessibilityProblems(page);
   check(a11yAfter.length === 0, name + ": no accessibility problems while navigating: " + a11yAfter.join("; "));
   check(errors.length === 0, name + ": no console errors: " + errors.join("; "));
+  const wanted = at.startsWith("https:") ? "wss:" : "ws:";
+  check(sockets.length === 1 && sockets[0].startsWith(wanted + "//"), name + ": one " + wanted + " session (" + sockets.join(", ") + ")");
+  check((await page.evaluate(() => window.isSecureContext)) === true, name + ": a secure context (the camera is allowed)");
   await page.close();
   return updates;
 }
@@ -137,11 +152,12 @@ try {
   check(cameraUpdates.some((u) => u.fix && u.fix.ok), "camera: fixes from the cameras");
   check(cameraUpdates.every((u) => !u.fix || u.fix.ok || u.fix.error.code), "camera: every refused fix says why");
 
-  // 2. The demo walk: served by camnavd, played through the same WebSocket path.
+  // 2. The demo walk: served by camnavd, played through the same WebSocket path, here over
+  // HTTPS and WSS.
   const demoUpdates = await navigate("demo walk", async (page) => {
     await page.locator("#demo").waitFor({ state: "visible", timeout: 5000 });
     await page.click("#demo");
-  });
+  }, { at: secureBase });
   check(demoUpdates.length > 10, "demo walk: updates come (" + demoUpdates.length + ")");
   // The page sends a frame only when the last one's update is back: the server never has to
   // drop one.
@@ -154,5 +170,6 @@ try {
 } finally {
   await browser.close();
   check((await stopCamnavd(proc)) === 0, "camnavd stops cleanly");
+  check((await stopCamnavd(secure.proc)) === 0, "camnavd with TLS stops cleanly");
 }
 checks.done();

@@ -140,3 +140,9 @@ add_test(NAME web_admin_page
                  $<TARGET_FILE:camnavd> ${BROWSER_WALK})
 set_tests_properties(web_admin_page PROPERTIES LABELS "integration;browser" TIMEOUT 600
                      FIXTURES_REQUIRED browser_walk)
+
+# ---- the container files against the project (Docker cannot run here) -----------------------------
+add_test(NAME docker_files
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/docker_test.py ${PROJECT_SOURCE_DIR}
+                 $<TARGET_FILE:camnavd> $<TARGET_FILE:camnav>)
+set_tests_properties(docker_files PROPERTIES LABELS structure TIMEOUT 300)

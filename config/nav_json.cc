@@ -106,4 +106,40 @@ json NavUpdateJson(const Building& b, const NavUpdate& u) {
   return out;
 }
 
+json SemanticMapJson(const Building& b, const SemanticMap& map, std::optional<size_t> floor,
+                     std::optional<size_t> area, size_t max_points) {
+  json floors = json::array();
+  for (size_t f = 0; f < b.floors().size(); ++f) {
+    if (floor && f != *floor) continue;
+    json areas = json::array();
+    size_t total = 0;
+    for (const AreaCount& c : map.Counts(f)) {
+      total += c.points;
+      areas.push_back({{"area", c.area ? json(b.areas()[*c.area].id) : json(nullptr)},
+                       {"name", c.area ? json(b.areas()[*c.area].name) : json(nullptr)},
+                       {"points", c.points}});
+    }
+    floors.push_back({{"floor", b.floors()[f].id}, {"points", total}, {"areas", areas}});
+  }
+  json points = json::array();
+  bool truncated = false;
+  for (const auto& [id, p] : map.points()) {
+    if ((floor && p.floor != *floor) || (area && p.area != area)) continue;
+    if (points.size() == max_points) {
+      truncated = true;
+      break;
+    }
+    const Eigen::Vector3d& x = p.position_in_floor;
+    const Eigen::Vector3d& c = p.seen_from_in_floor;
+    points.push_back(
+        {{"floor", b.floors()[p.floor].id},
+         {"position", {Round(x.x(), 0.001), Round(x.y(), 0.001), Round(x.z(), 0.001)}},
+         {"area", p.area ? json(b.areas()[*p.area].id) : json(nullptr)},
+         {"seen_from", {Round(c.x(), 0.001), Round(c.y(), 0.001), Round(c.z(), 0.001)}},
+         {"t", p.seen_t_s},
+         {"pixel", {Round(p.seen_pixel.x(), 0.01), Round(p.seen_pixel.y(), 0.01)}}});
+  }
+  return {{"building", b.id()}, {"floors", floors}, {"points", points}, {"truncated", truncated}};
+}
+
 }  // namespace camnav::config

@@ -27,4 +27,13 @@ nlohmann::json RouteJson(const Building& building, const Route& route);
 // stages_ms. Unknown values are null.
 nlohmann::json NavUpdateJson(const Building& building, const NavUpdate& update);
 
+// The semantic map (camnav replay --semantic-out, GET /api/v1/semantic-map): {"building",
+// "floors": [{"floor", "points", "areas": [{"area", "name", "points"}]}] (the unlabelled last,
+// area null), "points": [{"floor", "position", "area", "seen_from", "t", "pixel"}]}; points only
+// on `floor` and in `area` when given, at most `max_points` of them ("truncated": true then).
+nlohmann::json SemanticMapJson(const Building& building, const SemanticMap& map,
+                               std::optional<size_t> floor = std::nullopt,
+                               std::optional<size_t> area = std::nullopt,
+                               size_t max_points = 20000);
+
 }  // namespace camnav::config

@@ -43,8 +43,13 @@ camnav_core_layer(vo
   DEPS locate
   LIBS opencv_calib3d Ceres::ceres)
 
+# The semantic map: map points on the floorplan, labelled by area.
+camnav_core_layer(semantic
+  SOURCES semantic/semantic_map.cc
+  DEPS building)
+
 # One navigation session: frames in, updates out (the daemon's sessions and camnav replay).
 camnav_core_layer(nav
   SOURCES nav/session.cc
-  DEPS vo route
+  DEPS vo route semantic
   LIBS opencv_imgproc)

@@ -32,6 +32,7 @@
 #include "server/http_server.h"
 #include "server/log.h"
 #include "server/metrics.h"
+#include "server/semantic_store.h"
 #include "server/session_registry.h"
 #include "server/sha256.h"
 #include "server/storage.h"
@@ -282,6 +283,15 @@ int main(int argc, char** argv) {
     next->building = building;
     next->graph = std::make_shared<const camnav::RouteGraph>(*building);
     next->building_version = v;
+    // The version's semantic map, as stored so far.
+    next->semantic = std::make_shared<camnav::server::SemanticStore>(building);
+    if (storage && v > 0) {
+      std::string error;
+      next->semantic->Load(storage->SemanticPoints(v, 200000, error));
+      if (!error.empty()) {
+        Log(LogLevel::kWarn, "cannot read the semantic map", {{"version", v}, {"error", error}});
+      }
+    }
     next->cameras = std::make_shared<camnav::server::CameraSet>(
         building, ingest_options, ws_options.session.locate,
         std::vector<camnav::LocateMethod>{ws_options.session.method});

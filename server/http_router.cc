@@ -19,6 +19,7 @@
 #include "server/demo_walks.h"
 #include "server/metrics.h"
 #include "server/openapi.h"
+#include "server/semantic_store.h"
 #include "server/session_registry.h"
 
 namespace camnav::server {
@@ -91,6 +92,33 @@ std::optional<fs::path> StaticPath(const std::string& root, std::string_view tar
   if (path.back() == '/') path += "index.html";
   if (path == "/admin") path = "/admin/index.html";
   return fs::path(root) / path.substr(1);
+}
+
+// GET /api/v1/semantic-map?floor=&area=: the building version's labelled points and counts.
+Response SemanticMapResponse(const Request& request, const AppState& state) {
+  const std::string_view target = request.target();
+  std::optional<size_t> floor, area;
+  if (const auto f = QueryParam(target, "floor"); f && !f->empty()) {
+    floor = state.building->FindFloor(*f);
+    if (!floor) {
+      return ErrorResponse(request, http::status::not_found, "UNKNOWN_FLOOR",
+                           "no floor \"" + *f + "\"");
+    }
+  }
+  if (const auto a = QueryParam(target, "area"); a && !a->empty()) {
+    area = state.building->FindArea(*a);
+    if (!area) {
+      return ErrorResponse(request, http::status::not_found, "UNKNOWN_AREA",
+                           "no area \"" + *a + "\"");
+    }
+  }
+  constexpr size_t kMaxPoints = 20000;
+  if (state.semantic) {
+    return JsonResponse(request, http::status::ok, state.semantic->Json(floor, area, kMaxPoints));
+  }
+  const SemanticMap none(*state.building);
+  return JsonResponse(request, http::status::ok,
+                      config::SemanticMapJson(*state.building, none, floor, area, kMaxPoints));
 }
 
 // GET /api/v1/demo/walks and /api/v1/demo/walks/ID/frames/N (a JPEG).
@@ -516,6 +544,7 @@ Response HandleRequest(const Request& request, const AppState& state) {
     }
     if (path == "/api/v1/route") return RouteResponse(request, state);
     if (path.rfind("/api/v1/demo/", 0) == 0) return DemoResponse(request, state, path);
+    if (path == "/api/v1/semantic-map") return SemanticMapResponse(request, state);
     if (path == "/api/v1/sessions") {
       return JsonResponse(request, http::status::ok, {{"sessions", SessionsJson(state)}});
     }

@@ -27,6 +27,7 @@ class Admin;
 class StorageWriter;
 class CameraSet;
 struct DemoWalks;
+class SemanticStore;
 class SessionRegistry;
 struct Metrics;
 
@@ -42,8 +43,9 @@ struct AppState {
   std::shared_ptr<StorageWriter> writer;  // null without --data: nothing is recorded
   // What the cameras' frames were prepared with; POST locate matches phone images with it.
   std::shared_ptr<const LocateOptions> locate;
-  std::shared_ptr<const DemoWalks> demo;  // null without --demo-walks
-  int64_t building_version = 0;           // the stored version served (0 without storage)
+  std::shared_ptr<const DemoWalks> demo;    // null without --demo-walks
+  std::shared_ptr<SemanticStore> semantic;  // the building version's semantic map
+  int64_t building_version = 0;             // the stored version served (0 without storage)
   std::string web_root;
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
 };

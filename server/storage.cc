@@ -61,6 +61,13 @@ CREATE TABLE IF NOT EXISTS trajectory_points (
   y REAL
 );
 CREATE INDEX IF NOT EXISTS trajectory_points_session ON trajectory_points(session);
+CREATE TABLE IF NOT EXISTS semantic_points (
+  building_version INTEGER NOT NULL,
+  floor TEXT NOT NULL,
+  x REAL NOT NULL, y REAL NOT NULL, z REAL NOT NULL,
+  seen_x REAL NOT NULL, seen_y REAL NOT NULL, seen_z REAL NOT NULL
+);
+CREATE INDEX IF NOT EXISTS semantic_points_version ON semantic_points(building_version);
 )sql";
 
 int64_t NowUnix() {
@@ -245,6 +252,52 @@ bool Storage::RecordSession(const std::string& id, int64_t building_version,
   }
   if (!ok) return Rollback(error);
   return Exec("COMMIT", error);
+}
+
+bool Storage::AddSemanticPoints(int64_t building_version, const std::vector<StoredPoint>& points,
+                                std::string& error) {
+  const std::lock_guard lock(mutex_);
+  if (!Exec("BEGIN IMMEDIATE", error)) return false;
+  Statement insert(db_,
+                   "INSERT INTO semantic_points (building_version, floor, x, y, z, seen_x, "
+                   "seen_y, seen_z) VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+  bool ok = insert.ok();
+  for (size_t i = 0; ok && i < points.size(); ++i) {
+    const StoredPoint& p = points[i];
+    sqlite3_reset(insert.get());
+    insert.Bind(1, building_version);
+    insert.Bind(2, p.floor);
+    for (int k = 0; k < 3; ++k) {
+      sqlite3_bind_double(insert.get(), 3 + k, p.position[static_cast<size_t>(k)]);
+      sqlite3_bind_double(insert.get(), 6 + k, p.seen_from[static_cast<size_t>(k)]);
+    }
+    ok = insert.Step() == SQLITE_DONE;
+  }
+  if (!ok) return Rollback(error);
+  return Exec("COMMIT", error);
+}
+
+std::vector<StoredPoint> Storage::SemanticPoints(int64_t building_version, size_t max_points,
+                                                 std::string& error) {
+  const std::lock_guard lock(mutex_);
+  Statement q(db_,
+              "SELECT floor, x, y, z, seen_x, seen_y, seen_z FROM semantic_points WHERE "
+              "building_version = ? ORDER BY rowid LIMIT ?");
+  q.Bind(1, building_version);
+  q.Bind(2, static_cast<int64_t>(max_points));
+  std::vector<StoredPoint> out;
+  int rc = SQLITE_ROW;
+  while (q.ok() && (rc = q.Step()) == SQLITE_ROW) {
+    StoredPoint p;
+    p.floor = q.Text(0);
+    for (int k = 0; k < 3; ++k) {
+      p.position[static_cast<size_t>(k)] = sqlite3_column_double(q.get(), 1 + k);
+      p.seen_from[static_cast<size_t>(k)] = sqlite3_column_double(q.get(), 4 + k);
+    }
+    out.push_back(std::move(p));
+  }
+  if (!q.ok() || rc != SQLITE_DONE) error = sqlite3_errmsg(db_);
+  return out;
 }
 
 int64_t Storage::ExpireSessions(int64_t before_unix, std::string& error) {

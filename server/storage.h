@@ -3,6 +3,7 @@
 // mutex: the storage is its only owner. No camera or phone frame is ever written.
 #pragma once
 
+#include <array>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -35,6 +36,13 @@ struct TrackPoint {
   double x = 0.0, y = 0.0;
 };
 
+// One point of a building version's semantic map (its area is found again on loading).
+struct StoredPoint {
+  std::string floor;
+  std::array<double, 3> position{};   // floor frame, metres
+  std::array<double, 3> seen_from{};  // a camera centre that saw it
+};
+
 class Storage {
  public:
   // Opens (creating) the database at `path`; null with `error` set when it cannot.
@@ -60,6 +68,13 @@ class Storage {
   // Deletes sessions (and their trajectories) last updated before `before_unix`; how many.
   int64_t ExpireSessions(int64_t before_unix, std::string& error);
   int64_t SessionCount(std::string& error);
+
+  // The semantic map's points of a building version: more of them (one transaction), and the
+  // first `max_points` stored.
+  bool AddSemanticPoints(int64_t building_version, const std::vector<StoredPoint>& points,
+                         std::string& error);
+  std::vector<StoredPoint> SemanticPoints(int64_t building_version, size_t max_points,
+                                          std::string& error);
 
  private:
   explicit Storage(sqlite3* db) : db_(db) {}

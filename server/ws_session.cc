@@ -19,6 +19,7 @@
 #include "server/camera_ingest.h"
 #include "server/log.h"
 #include "server/metrics.h"
+#include "server/semantic_store.h"
 #include "server/session_registry.h"
 #include "server/storage.h"
 
@@ -88,6 +89,7 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
 
   ~WsSession() override {
     Record(true);
+    MergeSemanticMap();
     if (state_->sessions && session_) state_->sessions->Remove(summary_.id);
     if (state_->metrics && session_) state_->metrics->sessions_active.fetch_sub(1);
     if (on_end_) on_end_();
@@ -264,6 +266,7 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
     // A new building version: go on with it (locating again, the same destination).
     if (auto now = provider_(); now && now != state_ && now->building) {
       const bool same_building = now->building == state_->building;
+      if (!same_building) MergeSemanticMap();  // into the version it was made in
       state_ = std::move(now);
       if (!same_building) {
         session_ = std::make_shared<Session>(state_->building, state_->graph, intrinsics_,
@@ -303,6 +306,11 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
         const MaintenanceStats m = self->session_->Maintain();
         if (self->state_->metrics && m.ms > 0)
           self->state_->metrics->maintain_latency.Observe(m.ms);
+        // The session's map points into the building's semantic map, every 10 s (here, where
+        // no other work of the session runs) and when the session ends.
+        if (Clock::now() - self->last_semantic_merge_ > std::chrono::seconds(10)) {
+          self->MergeSemanticMap();
+        }
       }
       asio::post(self->ws_.get_executor(), [self] { self->OnIdle(); });
     });
@@ -367,6 +375,23 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
       std::string error;
       if (!storage.RecordSession(id, version, state, frames, *points, error)) {
         Log(LogLevel::kWarn, "cannot record a session", {{"session", id}, {"error", error}});
+      }
+    });
+  }
+
+  // Adds this session's semantic map to its building version's; the new points to storage.
+  void MergeSemanticMap() {
+    last_semantic_merge_ = Clock::now();
+    if (!session_ || !state_->semantic) return;
+    // The session's building may be older than the served one: its map goes to its own.
+    if (&session_->building() != state_->building.get()) return;
+    auto added = std::make_shared<std::vector<StoredPoint>>(
+        state_->semantic->Merge(session_->semantic_map()));
+    if (added->empty() || !state_->writer || state_->building_version <= 0) return;
+    state_->writer->Post([version = state_->building_version, added](Storage& storage) {
+      std::string error;
+      if (!storage.AddSemanticPoints(version, *added, error)) {
+        Log(LogLevel::kWarn, "cannot store semantic points", {{"error", error}});
       }
     });
   }
@@ -449,6 +474,7 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
 
   std::vector<TrackPoint> track_;    // not yet recorded
   Clock::time_point last_record_{};  // the first update is recorded at once
+  Clock::time_point last_semantic_merge_ = Clock::now();
 
   std::deque<std::string> outbox_;
   bool writing_ = false;

@@ -12,13 +12,14 @@ camnav_executable(camnav_unit_tests
     unit/route_test.cc
     unit/nav_session_test.cc
     unit/vo_tracker_test.cc
+    unit/semantic_map_test.cc
     config/building_loader_test.cc
     config/bad_buildings_test.cc
     config/vocabulary_file_test.cc
     server/http_router_test.cc
     server/storage_test.cc
     server/demo_walks_test.cc
-  LIBS camnav_config camnav_server camnav_core_sim camnav_core_locate camnav_core_place camnav_core_route camnav_core_vo camnav_core_nav
+  LIBS camnav_config camnav_server camnav_core_sim camnav_core_locate camnav_core_place camnav_core_route camnav_core_vo camnav_core_nav camnav_core_semantic
     GTest::gtest_main
     GTest::gmock)
 target_compile_definitions(camnav_unit_tests PRIVATE

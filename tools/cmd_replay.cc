@@ -36,6 +36,7 @@ struct ReplayArgs {
   std::string out;
   std::string method = "auto";
   std::string vocabulary;
+  std::string semantic_out;
   double fps = 10.0;
   double camera_start_s = 0.0;
   bool accessible = false;
@@ -274,6 +275,21 @@ int RunReplay(const ReplayArgs& a) {
   std::cerr << "; map upkeep after " << upkeep_ms.size() << " frames";
   if (!upkeep_ms.empty()) std::cerr << ", " << Percentile(upkeep_ms, 0.5) << " ms median";
   std::cerr << "\n";
+  // The semantic map: points per area.
+  const SemanticMap& semantic = session.semantic_map();
+  std::cerr << "replay: semantic map " << semantic.points().size() << " points";
+  for (size_t f = 0; f < b->floors().size(); ++f) {
+    for (const AreaCount& c : semantic.Counts(f)) {
+      std::cerr << ", " << (c.area ? b->areas()[*c.area].id : std::string("(no area)")) << " "
+                << c.points;
+    }
+  }
+  std::cerr << "\n";
+  if (!a.semantic_out.empty()) {
+    std::ofstream sem(a.semantic_out);
+    sem << config::SemanticMapJson(*b, semantic).dump() << "\n";
+    if (!sem.good()) return Fail(kInternalError, "WRITE_FAILED", "cannot write --semantic-out");
+  }
   return out.good() ? kOk : Fail(kInternalError, "WRITE_FAILED", "cannot write the track");
 }
 
@@ -302,6 +318,8 @@ void AddReplayCommand(CLI::App& app, CommandContext& context) {
   cmd->add_option("--method", a->method, "anchor, isat or auto")->capture_default_str();
   cmd->add_option("--vocabulary", a->vocabulary,
                   "Vocabulary file for camera selection (default: the shipped one; none: off)");
+  cmd->add_option("--semantic-out", a->semantic_out,
+                  "Write the session's semantic map (labelled map points) here, as JSON");
   cmd->callback([&context, a] { context.exit_code = RunReplay(*a); });
 }
 

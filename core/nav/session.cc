@@ -25,6 +25,8 @@ std::optional<std::string> SessionOptions::Check() const {
   if (auto e = guidance.Check()) return "guidance: " + *e;
   if (auto e = tracker.Check()) return "tracker: " + *e;
   if (!(hold_s >= 0 && std::isfinite(hold_s))) return "hold_s must be >= 0";
+  if (auto e = semantic.Check()) return "semantic: " + *e;
+  if (semantic_min_observations < 2) return "semantic_min_observations must be >= 2";
   return std::nullopt;
 }
 
@@ -34,7 +36,8 @@ Session::Session(std::shared_ptr<const Building> building, std::shared_ptr<const
       graph_(std::move(graph)),
       phone_(phone),
       options_(std::move(options)),
-      tracker_(phone_, options_.tracker) {}
+      tracker_(phone_, options_.tracker),
+      semantic_(*building_, options_.semantic) {}
 
 std::optional<std::string> Session::SetDestination(std::string_view query) {
   const Destination d = FindDestination(*building_, query);
@@ -108,7 +111,16 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
 }
 
 MaintenanceStats Session::Maintain() {
-  return options_.odometry ? tracker_.Maintain() : MaintenanceStats{};
+  if (!options_.odometry) return MaintenanceStats{};
+  const bool needed = tracker_.NeedsMaintenance();
+  MaintenanceStats stats = tracker_.Maintain();
+  if (needed && known_) {
+    for (const MapPointView& p : tracker_.MaturePoints(options_.semantic_min_observations)) {
+      semantic_.Upsert(p.id, {known_->floor, p.position_in_floor, p.seen_from_in_floor,
+                              std::nullopt, p.seen_t_s, p.seen_pixel});
+    }
+  }
+  return stats;
 }
 
 void Session::AddGuidance(NavUpdate& u) {

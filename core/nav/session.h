@@ -22,6 +22,7 @@
 #include "core/locate/fix.h"
 #include "core/route/guide.h"
 #include "core/route/route.h"
+#include "core/semantic/semantic_map.h"
 #include "core/vo/tracker.h"
 
 namespace camnav {
@@ -40,6 +41,9 @@ struct SessionOptions {
   // When neither a fix nor the odometry places a frame, the last position is held this long;
   // then the user is lost.
   double hold_s = 1.0;
+  // The semantic map: the odometry's points seen by this many keyframes, labelled by area.
+  SemanticMapOptions semantic;
+  int semantic_min_observations = 3;
 
   std::optional<std::string> Check() const;
 };
@@ -94,9 +98,12 @@ class Session {
   NavUpdate Process(const PhoneFrame& frame, const FrameRefs& cameras);
 
   // The odometry's heavier work (new map points, local bundle adjustment), to run after each
-  // update is out, before the next frame; cheap when there is nothing to do.
+  // update is out, before the next frame; cheap when there is nothing to do. The semantic map
+  // takes the refined points.
   MaintenanceStats Maintain();
   const Tracker& tracker() const { return tracker_; }
+  // Every point this session's odometry mapped (kept after the tracker forgets them), labelled.
+  const SemanticMap& semantic_map() const { return semantic_; }
 
   const Building& building() const { return *building_; }
   const Intrinsics& intrinsics() const { return phone_; }
@@ -114,6 +121,7 @@ class Session {
   int64_t frames_ = 0;
   bool arrived_ = false;
   Tracker tracker_;
+  SemanticMap semantic_;
   // The last known pose, where it came from, and the last fix's time.
   struct Known {
     size_t floor = 0;

@@ -21,6 +21,10 @@ constexpr double kDeg = M_PI / 180.0;
 
 struct MapPoint {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  // The keyframe it was made in: its camera centre, capture time and the point's pixel there.
+  Eigen::Vector3d seen_from = Eigen::Vector3d::Zero();
+  double seen_t_s = 0.0;
+  Eigen::Vector2d seen_pixel = Eigen::Vector2d::Zero();
   cv::Mat descriptor;  // one row: the latest keyframe's observation
   int observations = 0;
   int projected = 0;  // times it fell inside a tracked frame
@@ -183,7 +187,10 @@ struct Tracker::State {
   // motion model.
   void MoveMap(const Rigid3d& new_from_old) {
     const Rigid3d old_from_new = new_from_old.Inverse();
-    for (auto& [id, p] : points) p.position = new_from_old * p.position;
+    for (auto& [id, p] : points) {
+      p.position = new_from_old * p.position;
+      p.seen_from = new_from_old * p.seen_from;
+    }
     for (Keyframe& kf : keyframes) kf.cam_from_floor = kf.cam_from_floor * old_from_new;
     if (last_pose) last_pose = *last_pose * old_from_new;
     if (prev_pose) prev_pose = *prev_pose * old_from_new;
@@ -279,6 +286,10 @@ struct Tracker::State {
       if (!x) continue;
       MapPoint p;
       p.position = *x;
+      p.seen_from = CentreInFloor(b.cam_from_floor);
+      p.seen_t_s = b.t_s;
+      const cv::Point2f& pixel = b.features.keypoints[ib].pt;
+      p.seen_pixel = {pixel.x, pixel.y};
       p.descriptor = b.features.descriptors.row(static_cast<int>(ib)).clone();
       p.observations = 2;
       const int64_t id = next_point++;
@@ -545,6 +556,15 @@ Tracker& Tracker::operator=(Tracker&&) noexcept = default;
 bool Tracker::initialized() const { return !s_->keyframes.empty(); }
 size_t Tracker::keyframes() const { return s_->keyframes.size(); }
 size_t Tracker::points() const { return s_->points.size(); }
+
+std::vector<MapPointView> Tracker::MaturePoints(int min_observations) const {
+  std::vector<MapPointView> out;
+  for (const auto& [id, p] : s_->points) {
+    if (p.observations < min_observations) continue;
+    out.push_back({id, p.position, p.seen_from, p.seen_t_s, p.seen_pixel, p.observations});
+  }
+  return out;
+}
 
 TrackResult Tracker::Track(const Features& f, double t,
                            const std::optional<Eigen::Vector3d>& gravity, const Fix* fix) {

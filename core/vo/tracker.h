@@ -115,6 +115,17 @@ struct TrackResult {
   double track_ms = 0.0;
 };
 
+// A map point for the semantic map: where it is, and the keyframe it was made in (its camera
+// centre, capture time, and the point's pixel there).
+struct MapPointView {
+  int64_t id = 0;  // unique within the tracker's life, also across map restarts
+  Eigen::Vector3d position_in_floor = Eigen::Vector3d::Zero();
+  Eigen::Vector3d seen_from_in_floor = Eigen::Vector3d::Zero();
+  double seen_t_s = 0.0;
+  Eigen::Vector2d seen_pixel = Eigen::Vector2d::Zero();
+  int observations = 0;  // keyframes that see it
+};
+
 struct MaintenanceStats {
   int new_points = 0;
   int culled_points = 0;
@@ -143,6 +154,9 @@ class Tracker {
   bool initialized() const;
   size_t keyframes() const;
   size_t points() const;
+  // The map's points seen by at least `min_observations` keyframes (in the floor of the last
+  // TrackResult).
+  std::vector<MapPointView> MaturePoints(int min_observations = 3) const;
 
  private:
   struct State;

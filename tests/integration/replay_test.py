@@ -6,6 +6,7 @@ user does not arrive, or when bad input is not refused with exit 2 and a message
 import json, os, subprocess, sys, tempfile
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from checks import Checks  # noqa: E402
+import semantic_score  # noqa: E402
 
 CAMNAV, SRC = sys.argv[1], sys.argv[2]
 # The rendered walk: given (rendered once for several tests) or rendered here.
@@ -34,8 +35,20 @@ start = "%.6f" % seq["start_t"]
 
 # Towards the corridor crossing c1 (a landmark id): the walk ends 1.7 m from it.
 out = os.path.join(tempfile.mkdtemp(), "track.jsonl")
-r = replay("--sensors", sensors, "--camera-start", start, "--to", "c1", "--out", out)
+semantic_out = out + ".semantic.json"
+r = replay("--sensors", sensors, "--camera-start", start, "--to", "c1", "--out", out,
+           "--semantic-out", semantic_out)
 check(r.returncode == 0, "replay exits 0: " + r.stderr[-400:])
+
+# The semantic map against the truth: each point's true surface point by ray casting from the
+# phone's true pose (semantic_score.py). Measured on this walk: 230 points, 87 % right.
+semantic = json.load(open(semantic_out))
+scored = semantic_score.score(work, SEQ, semantic)
+check(scored["points"] >= 50, "the semantic map has the odometry's points (%d)" % scored["points"])
+check(scored["accuracy"] is not None and scored["accuracy"] >= 0.8,
+      "semantic labels: %.1f %% right (at least 80 %%)" % (100 * (scored["accuracy"] or 0)))
+check("replay: semantic map %d points" % len(semantic["points"]) in r.stderr,
+      "replay names the semantic map's size")
 lines = [json.loads(l) for l in open(out)]
 check(len(lines) == len(truth), "one line per phone frame (%d of %d)" % (len(lines), len(truth)))
 for field in ("frame", "t", "state", "floor", "position", "heading_deg", "area", "remaining_m",

@@ -63,7 +63,8 @@ track = os.path.join(scratch, "track.jsonl")
 r = subprocess.run([CAMNAV, "replay", "--building", still_building,
                     "--phone-video", os.path.join(work, "phone", SEQ, "%05d.jpg"),
                     "--phone-intrinsics", os.path.join(work, "phone", "intrinsics.json"),
-                    "--sensors", os.path.join(work, seq["sensors"]), "--to", "c1", "--out", track],
+                    "--sensors", os.path.join(work, seq["sensors"]), "--to", "c1", "--out", track,
+                    "--semantic-out", os.path.join(scratch, "semantic.json")],
                    capture_output=True, text=True, timeout=300)
 check(r.returncode == 0, "replay exits 0: " + r.stderr[-300:])
 replayed = [json.loads(l) for l in open(track)]
@@ -118,6 +119,33 @@ try:
             check(u["position"] == l["position"], "frame %d: both without a position" % l["frame"])
     check(updates[-1]["state"] == "arrived", "the client arrives")
     check(updates[0]["instruction"] and updates[0]["route"], "instruction and route in updates")
+
+    # The session's map points join the building's semantic map when it ends.
+    ws.close()
+    replay_map = json.load(open(os.path.join(scratch, "semantic.json")))
+    semantic = {"points": []}
+    for _ in range(50):
+        status, body = get(port, "/api/v1/semantic-map")
+        semantic = json.loads(body)
+        if semantic["points"]:
+            break
+        time.sleep(0.1)
+    n, n_replay = len(semantic["points"]), len(replay_map["points"])
+    # (Points within 5 cm of each other are one in the building's map.)
+    check(status == 200 and n_replay > 20 and 0.75 * n_replay <= n <= n_replay,
+          "the semantic map holds the session's points (%d; replay's map %d)" % (n, n_replay))
+    floors = {f["floor"]: f for f in semantic["floors"]}
+    counts = {a["area"]: a["points"] for a in floors["L2"]["areas"]}
+    check(floors["L2"]["points"] == n and counts.get("corridor", 0) > 0.5 * n,
+          "per-area counts, mostly the corridor the walk went along: %s" % counts)
+    status, body = get(port, "/api/v1/semantic-map?floor=L2&area=corridor")
+    only = json.loads(body)["points"]
+    check(status == 200 and len(only) == counts["corridor"] and all(p["area"] == "corridor" for p in only),
+          "filtered by area")
+    status, body = get(port, "/api/v1/semantic-map?floor=L9")
+    check(status == 404 and json.loads(body)["error"]["code"] == "UNKNOWN_FLOOR", "an unknown floor: 404")
+    status, body = get(port, "/api/v1/semantic-map?area=nowhere")
+    check(status == 404 and json.loads(body)["error"]["code"] == "UNKNOWN_AREA", "an unknown area: 404")
 
     # REST for the client.
     status, body = get(port, "/api/v1/destinations?q=kitch")

@@ -67,6 +67,33 @@ TEST(Storage, VersionsOnARealFile) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(Storage, SemanticPointsPerVersion) {
+  char templ[] = "/tmp/camnav-semantic-XXXXXX";
+  ASSERT_NE(::mkdtemp(templ), nullptr);
+  const std::filesystem::path dir(templ);
+  std::string error;
+  {
+    auto storage = Storage::Open((dir / "camnav.db").string(), error);
+    ASSERT_TRUE(storage) << error;
+    ASSERT_TRUE(storage->AddSemanticPoints(
+        1, {{"L2", {1, 2, 3}, {4, 5, 6}}, {"L2", {7, 8, 9}, {1, 1, 1}}}, error))
+        << error;
+    ASSERT_TRUE(storage->AddSemanticPoints(2, {{"L1", {0, 0, 0}, {1, 0, 0}}}, error)) << error;
+  }
+  auto storage = Storage::Open((dir / "camnav.db").string(), error);  // again, from the file
+  ASSERT_TRUE(storage) << error;
+  const auto one = storage->SemanticPoints(1, 100, error);
+  EXPECT_TRUE(error.empty()) << error;
+  ASSERT_EQ(one.size(), 2u);
+  EXPECT_EQ(one[1].floor, "L2");
+  EXPECT_EQ(one[1].position[2], 9.0);
+  EXPECT_EQ(one[0].seen_from[1], 5.0);
+  EXPECT_EQ(storage->SemanticPoints(1, 1, error).size(), 1u);  // at most max_points
+  EXPECT_EQ(storage->SemanticPoints(2, 100, error).size(), 1u);
+  EXPECT_TRUE(storage->SemanticPoints(3, 100, error).empty());
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Storage, RefusesAFileThatIsNotADatabase) {
   const auto path = std::filesystem::temp_directory_path() / "camnav-not-a-db.db";
   {

@@ -21,6 +21,7 @@ const building = JSON.parse(readFileSync(buildingPath, "utf8"));
 
 const { proc, port } = await startCamnavd(camnavd, [
   "--building", buildingPath, "--data", join(scratch, "data"), "--admin-token-file", join(scratch, "token"),
+  "--demo-walks", render,
 ]);
 const base = "http://127.0.0.1:" + port;
 const browser = await launchChromium();
@@ -75,7 +76,6 @@ try {
   }
   check(/not stored/.test(await page.textContent("#upload-result")), "it says the file was not stored");
   check((await page.locator("#versions tbody tr").count()) === 1, "still one version");
-  if (shots) await page.screenshot({ path: join(shots, "admin.png"), fullPage: true });
 
   // A good one: version 2, served; then rollback to 1.
   const renamed = { ...building, name: building.name + ", version 2" };
@@ -92,16 +92,47 @@ try {
   const served = await (await fetch(base + "/api/v1/building")).json();
   check(served.name === building.name, "version 1 is what camnavd serves");
 
-  // An open session is listed (a real WebSocket client: this page's browser).
-  const intrinsics = JSON.parse(readFileSync(join(render, "phone", "intrinsics.json"), "utf8"));
-  await page.evaluate((k) => {
+  // An open session is listed (a real WebSocket client: this page's browser, sending the
+  // rendered walk's frames one by one); when it ends, its map points are in the semantic map.
+  check(/^0 points/.test(await page.textContent("#semantic-summary")), "the semantic map starts empty");
+  await page.evaluate(async () => {
+    const walk = (await (await fetch("/api/v1/demo/walks")).json()).walks[0];
     const ws = new WebSocket("ws://" + location.host + "/api/v1/ws");
-    ws.onopen = () => ws.send(JSON.stringify({ type: "hello", intrinsics: k, to: "Reception" }));
-    window.__ws = ws;
-  }, intrinsics);
+    ws.binaryType = "arraybuffer";
+    const next = () => new Promise((resolve) => (ws.onmessage = (e) => resolve(JSON.parse(e.data))));
+    await new Promise((resolve) => (ws.onopen = resolve));
+    ws.send(JSON.stringify({ type: "hello", intrinsics: walk.intrinsics, to: walk.to }));
+    await next();
+    window.__walked = 0;
+    window.__walk = (async () => {
+      for (let i = 0; i < walk.frames; i++) {
+        const jpeg = new Uint8Array(await (await fetch("/api/v1/demo/walks/" + walk.id + "/frames/" + i)).arrayBuffer());
+        const head = new TextEncoder().encode(JSON.stringify({ t: (i * 1000) / walk.fps, gravity: walk.gravity[i] }));
+        const msg = new Uint8Array(4 + head.length + jpeg.length);
+        new DataView(msg.buffer).setUint32(0, head.length);
+        msg.set(head, 4);
+        msg.set(jpeg, 4 + head.length);
+        ws.send(msg.buffer);
+        await next();
+        window.__walked = i + 1;
+      }
+      ws.close();
+    })();
+  });
   const listed = await waitFor(async () => (await page.locator("#sessions tbody tr").count()) === 1, 8000);
   check(listed, "the open session is listed");
   check(/reception/i.test(await page.textContent("#sessions tbody tr")), "with its destination");
+  await page.evaluate(() => window.__walk);
+  const mapped = await waitFor(async () => {
+    await page.click("#semantic-refresh");
+    await page.waitForTimeout(300);
+    return /^[1-9]\d* points/.test(await page.textContent("#semantic-summary"));
+  }, 10000, 500);
+  check(mapped, "after the session the semantic map has its points: " + (await page.textContent("#semantic-summary")));
+  const rows = await page.locator("#semantic-counts tbody tr").allTextContents();
+  check(rows.some((r) => /^Lobby\d+$/.test(r)), "points per area, the lobby among them: " + rows.join(" | "));
+  check(/Semantic map of floor L2: \d+ points/.test(await page.getAttribute("#semantic-plan", "aria-label")), "the plan says what it shows");
+  if (shots) await page.screenshot({ path: join(shots, "admin.png"), fullPage: true });
 
   const a11yAfter = await accessibilityProblems(page);
   check(a11yAfter.length === 0, "no accessibility problems after use: " + a11yAfter.join("; "));

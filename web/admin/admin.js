@@ -230,11 +230,88 @@ async function refreshSessions() {
   );
 }
 
+// --- semantic map ---
+const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf", "#ff7f0e"];
+let building = null;
+
+function areaColor(areaId) {
+  if (!areaId) return "#000000";
+  const i = building.areas.findIndex((a) => a.id === areaId);
+  return PALETTE[(i < 0 ? 0 : i) % PALETTE.length];
+}
+
+async function refreshSemanticMap() {
+  const floor = $("semantic-floor").value;
+  const r = await api("GET", "/api/v1/semantic-map?floor=" + encodeURIComponent(floor));
+  if (r.status !== 200) {
+    $("semantic-summary").textContent = "The semantic map is not available: " + errorText(r) + ".";
+    return;
+  }
+  const map = r.body;
+  const f = map.floors.find((x) => x.floor === floor) || { points: 0, areas: [] };
+  $("semantic-summary").textContent =
+    f.points + " points on this floor" + (map.truncated ? " (the first " + map.points.length + " drawn)" : "") + ".";
+  $("semantic-counts").tBodies[0].replaceChildren(
+    ...f.areas.map((a) => {
+      const tr = document.createElement("tr");
+      const name = document.createElement("td");
+      const swatch = document.createElement("span");
+      swatch.className = "swatch";
+      swatch.style.background = areaColor(a.area);
+      name.append(swatch, document.createTextNode(a.name || "(outside every area)"));
+      tr.append(name, cell(String(a.points)));
+      return tr;
+    }),
+  );
+  // The plan: areas outlined, points from above.
+  const canvas = $("semantic-plan");
+  const ctx = canvas.getContext("2d");
+  const areas = building.areas.filter((a) => a.floor === floor);
+  const xs = areas.flatMap((a) => a.polygon.map((p) => p[0]));
+  const ys = areas.flatMap((a) => a.polygon.map((p) => p[1]));
+  ctx.fillStyle = "#ffffff";
+  ctx.fillRect(0, 0, canvas.width, canvas.height);
+  if (!xs.length) return;
+  const x0 = Math.min(...xs) - 1, x1 = Math.max(...xs) + 1, y0 = Math.min(...ys) - 1, y1 = Math.max(...ys) + 1;
+  const s = Math.min(canvas.width / (x1 - x0), canvas.height / (y1 - y0));
+  const px = (p) => [(p[0] - x0) * s, canvas.height - (p[1] - y0) * s];
+  ctx.lineWidth = 1;
+  for (const a of areas) {
+    ctx.beginPath();
+    a.polygon.map(px).forEach(([x, y], i) => (i ? ctx.lineTo(x, y) : ctx.moveTo(x, y)));
+    ctx.closePath();
+    ctx.strokeStyle = "#4a5360";
+    ctx.stroke();
+    const [cx, cy] = px([a.polygon.reduce((t, p) => t + p[0], 0) / a.polygon.length, a.polygon.reduce((t, p) => t + p[1], 0) / a.polygon.length]);
+    ctx.fillStyle = "#4a5360";
+    ctx.font = "13px system-ui, sans-serif";
+    ctx.fillText(a.name, cx - ctx.measureText(a.name).width / 2, cy);
+  }
+  for (const p of map.points) {
+    const [x, y] = px(p.position);
+    ctx.fillStyle = areaColor(p.area);
+    ctx.fillRect(x - 1.5, y - 1.5, 3, 3);
+  }
+  canvas.setAttribute("aria-label", "Semantic map of floor " + floor + ": " + f.points + " points in " + f.areas.length + " areas");
+}
+
 async function init() {
   const b = await api("GET", "/api/v1/building");
   if (b.status === 200) {
+    building = b.body;
     $("title").textContent = b.body.name + " · camnav admin";
     document.title = b.body.name + " · camnav admin";
+    $("semantic-floor").replaceChildren(
+      ...building.floors.map((f) => {
+        const o = document.createElement("option");
+        o.value = f.id;
+        o.textContent = f.name;
+        return o;
+      }),
+    );
+    $("semantic-floor").addEventListener("change", refreshSemanticMap);
+    $("semantic-refresh").addEventListener("click", refreshSemanticMap);
+    refreshSemanticMap();
   }
   setSignedIn(false);
   if (token) await signIn(token);

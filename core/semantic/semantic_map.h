@@ -1,0 +1,71 @@
+// The semantic map (iSAT section 5.3): the tracker's map points on the floorplan, each labelled
+// with the area under it. iSAT's eq. 14 maps a point from its SLAM frame to the floorplan
+// (p = r R_f M_p P + t_OA); camnav's map points are already metric and in the floor frame, so
+// their floor position is their (x, y). A point on a wall lies on the boundary between two
+// areas: it is labelled with the area it was seen from (the point moved a little towards the
+// camera that saw it), and a point that its triangulation's errors put behind a wall is taken
+// back to that wall (no camera sees through one).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/building/building.h"
+
+namespace camnav {
+
+struct SemanticMapOptions {
+  double view_side_m = 0.10;  // how far towards its camera a point is moved before labelling
+  size_t max_points = 20000;  // per map; more are not added (and counted)
+
+  std::optional<std::string> Check() const;
+};
+
+struct SemanticPoint {
+  size_t floor = 0;
+  Eigen::Vector3d position_in_floor = Eigen::Vector3d::Zero();
+  Eigen::Vector3d seen_from_in_floor = Eigen::Vector3d::Zero();  // a camera centre that saw it
+  std::optional<size_t> area;                                    // none: outside every area
+  // The observation it was made from: that frame's capture time and the pixel (for scoring a
+  // rendered walk against its truth).
+  double seen_t_s = 0.0;
+  Eigen::Vector2d seen_pixel = Eigen::Vector2d::Zero();
+};
+
+// The area of `point_in_floor` on `floor`, seen from `seen_from_in_floor`.
+std::optional<size_t> LabelPoint(const Building& building, size_t floor,
+                                 const Eigen::Vector3d& point_in_floor,
+                                 const Eigen::Vector3d& seen_from_in_floor, double view_side_m);
+
+struct AreaCount {
+  std::optional<size_t> area;  // none: the points outside every area
+  size_t points = 0;
+};
+
+// One session's (or one building's) labelled points, by the tracker's point id.
+class SemanticMap {
+ public:
+  SemanticMap(const Building& building, SemanticMapOptions options = {});
+
+  // Adds point `id`, or moves it (a bundle adjustment refined it) and labels it again. False
+  // when the map is full and the point is new.
+  bool Upsert(int64_t id, SemanticPoint point);
+
+  const std::map<int64_t, SemanticPoint>& points() const { return points_; }
+  size_t refused() const { return refused_; }
+  // Points per area of `floor` (only areas with points; the unlabelled ones last, if any).
+  std::vector<AreaCount> Counts(size_t floor) const;
+
+ private:
+  const Building* building_;
+  SemanticMapOptions options_;
+  std::map<int64_t, SemanticPoint> points_;
+  size_t refused_ = 0;
+};
+
+}  // namespace camnav

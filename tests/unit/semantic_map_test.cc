@@ -1,0 +1,69 @@
+// The semantic map's labels on the demo building (corridor y 5..8 with doors at x 13.5..14.5,
+// rooms north and south of it).
+#include "core/semantic/semantic_map.h"
+
+#include <gtest/gtest.h>
+
+#include "config/building_loader.h"
+#include "tests/config/test_support.h"
+
+namespace camnav {
+namespace {
+
+class SemanticMapTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto loaded =
+        config::LoadBuildingFile(testing::SourcePath("floorplans/demo/building.json"));
+    ASSERT_TRUE(loaded.ok());
+    b_ = loaded.building;
+  }
+  std::string Label(const Eigen::Vector3d& p, const Eigen::Vector3d& from) const {
+    const auto area = LabelPoint(*b_, 0, p, from, 0.10);
+    return area ? b_->areas()[*area].id : "(none)";
+  }
+  std::shared_ptr<const Building> b_;
+};
+
+TEST_F(SemanticMapTest, LabelsByTheAreaUnderThePointOnTheSideItWasSeenFrom) {
+  const Eigen::Vector3d corridor(20, 6.5, 1.5);
+  EXPECT_EQ(Label({22, 6.0, 0.0}, corridor), "corridor");       // on the corridor's floor
+  EXPECT_EQ(Label({5, 10, 2.9}, {5, 7, 1.5}), "lobby");         // on the lobby's ceiling
+  EXPECT_EQ(Label({19, 8.0, 2.0}, corridor), "corridor");       // on the corridor's wall
+  EXPECT_EQ(Label({19, 8.0, 2.0}, {19, 11, 1.5}), "room-202");  // the same wall, from inside
+  // Put 0.4 m behind the wall by its triangulation: no camera sees through a wall.
+  EXPECT_EQ(Label({19, 8.4, 2.0}, corridor), "corridor");
+  EXPECT_EQ(Label({30, 4.6, 2.0}, {30, 6.5, 1.5}), "corridor");
+  // Seen through the open door of room 201 (x 13.5..14.5 at y 8): in the room.
+  EXPECT_EQ(Label({14, 12, 1.0}, {14, 6.5, 1.5}), "room-201");
+  // Beyond the outer wall: back on it, inside.
+  EXPECT_EQ(Label({33, 6.5, 1.5}, corridor), "corridor");
+}
+
+TEST_F(SemanticMapTest, KeepsPointsByIdCountsThemAndIsBounded) {
+  SemanticMapOptions options;
+  options.max_points = 3;
+  SemanticMap map(*b_, options);
+  const Eigen::Vector3d corridor(20, 6.5, 1.5);
+  EXPECT_TRUE(map.Upsert(1, {0, {22, 6, 0}, corridor, std::nullopt, 0.5, {10, 20}}));
+  EXPECT_TRUE(map.Upsert(2, {0, {19, 8, 2}, corridor, std::nullopt, 0.5, {10, 20}}));
+  EXPECT_TRUE(map.Upsert(3, {0, {5, 10, 2.9}, {5, 7, 1.5}, std::nullopt, 0.5, {10, 20}}));
+  EXPECT_FALSE(map.Upsert(4, {0, {23, 6, 0}, corridor, std::nullopt, 0.5, {10, 20}}));
+  EXPECT_EQ(map.refused(), 1u);
+  // A refined point moves and is labelled again, also when the map is full.
+  EXPECT_TRUE(map.Upsert(3, {0, {21, 6, 0}, corridor, std::nullopt, 0.5, {10, 20}}));
+  const auto counts = map.Counts(0);
+  ASSERT_EQ(counts.size(), 1u);
+  EXPECT_EQ(b_->areas()[*counts[0].area].id, "corridor");
+  EXPECT_EQ(counts[0].points, 3u);
+  SemanticMapOptions bad;
+  bad.view_side_m = -1.0;
+  EXPECT_TRUE(bad.Check());
+  bad = {};
+  bad.max_points = 0;
+  EXPECT_TRUE(bad.Check());
+  EXPECT_FALSE(SemanticMapOptions{}.Check());
+}
+
+}  // namespace
+}  // namespace camnav

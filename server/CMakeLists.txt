@@ -8,7 +8,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS api/openapi.json)
 
 camnav_library(camnav_server
   SOURCES daemon_options.cc http_router.cc http_server.cc log.cc camera_ingest.cc metrics.cc ws_session.cc
-    session_registry.cc sha256.cc storage.cc admin.cc demo_walks.cc semantic_store.cc ${CMAKE_CURRENT_BINARY_DIR}/openapi_doc.cc
+    session_registry.cc sha256.cc storage.cc admin.cc demo_walks.cc semantic_store.cc multipart.cc ${CMAKE_CURRENT_BINARY_DIR}/openapi_doc.cc
   LIBS camnav_config camnav_media camnav_core_nav Boost::headers Threads::Threads SQLite::SQLite3
     OpenSSL::SSL)
 target_compile_definitions(camnav_server PUBLIC BOOST_ASIO_NO_DEPRECATED)

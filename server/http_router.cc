@@ -18,6 +18,7 @@
 #include "server/camera_ingest.h"
 #include "server/demo_walks.h"
 #include "server/metrics.h"
+#include "server/multipart.h"
 #include "server/openapi.h"
 #include "server/semantic_store.h"
 #include "server/session_registry.h"
@@ -307,26 +308,58 @@ Response LocateResponse(const Request& request, const AppState& state) {
   const auto bad = [&](const std::string& code, const std::string& message) {
     return ErrorResponse(request, http::status::bad_request, code, message);
   };
-  const auto header = request.find("X-Camnav-Intrinsics");
-  if (header == request.end()) {
-    return bad("BAD_INTRINSICS", "the X-Camnav-Intrinsics header must give the phone's intrinsics");
+  // The JPEG, intrinsics and gravity: the body and two headers, or the parts "image",
+  // "intrinsics" and "gravity" of a multipart/form-data body.
+  std::string_view jpeg = request.body();
+  std::optional<std::string> intrinsics_text, gravity_text;
+  const std::string_view content_type = request[http::field::content_type];
+  const bool form = Lower(content_type).rfind("multipart/form-data", 0) == 0;
+  std::vector<FormPart> parts;
+  if (form) {
+    auto parsed = ParseMultipart(content_type, request.body());
+    if (auto* why = std::get_if<std::string>(&parsed)) return bad("BAD_FORM", *why);
+    parts = std::move(std::get<std::vector<FormPart>>(parsed));
+    const auto part = [&](std::string_view name) -> const FormPart* {
+      for (const FormPart& p : parts) {
+        if (p.name == name) return &p;
+      }
+      return nullptr;
+    };
+    const FormPart* image_part = part("image");
+    if (!image_part) return bad("BAD_FORM", "the form has no \"image\" part (the phone's JPEG)");
+    jpeg = image_part->body;
+    if (const FormPart* k = part("intrinsics")) intrinsics_text = std::string(k->body);
+    if (const FormPart* g = part("gravity")) gravity_text = std::string(g->body);
+  } else {
+    if (const auto h = request.find("X-Camnav-Intrinsics"); h != request.end()) {
+      intrinsics_text = std::string(h->value());
+    }
+    if (const auto g = request.find("X-Camnav-Gravity"); g != request.end()) {
+      gravity_text = std::string(g->value());
+    }
   }
-  const json k_json = json::parse(header->value(), nullptr, false);
+  const std::string k_where = form ? "the intrinsics part" : "X-Camnav-Intrinsics";
+  const std::string g_where = form ? "the gravity part" : "X-Camnav-Gravity";
+  if (!intrinsics_text) {
+    return bad("BAD_INTRINSICS", form ? "the form has no \"intrinsics\" part"
+                                      : "the X-Camnav-Intrinsics header must give the phone's "
+                                        "intrinsics (or send a multipart/form-data body)");
+  }
+  const json k_json = json::parse(*intrinsics_text, nullptr, false);
   std::vector<config::Problem> problems;
-  const auto k = k_json.is_discarded()
-                     ? std::nullopt
-                     : config::IntrinsicsFromJson(k_json, "/X-Camnav-Intrinsics", problems);
+  const auto k =
+      k_json.is_discarded() ? std::nullopt : config::IntrinsicsFromJson(k_json, "", problems);
   if (!k) {
-    return bad("BAD_INTRINSICS", k_json.is_discarded() ? "X-Camnav-Intrinsics is not JSON"
+    return bad("BAD_INTRINSICS", k_json.is_discarded() ? k_where + " is not JSON"
                                  : problems.empty()    ? "invalid intrinsics"
-                                                       : problems[0].ToString());
+                                                       : k_where + ": " + problems[0].ToString());
   }
   std::optional<Eigen::Vector3d> gravity;
-  if (const auto g = request.find("X-Camnav-Gravity"); g != request.end()) {
-    const json gj = json::parse(g->value(), nullptr, false);
+  if (gravity_text) {
+    const json gj = json::parse(*gravity_text, nullptr, false);
     if (gj.is_discarded() || !gj.is_array() || gj.size() != 3 || !gj[0].is_number() ||
         !gj[1].is_number() || !gj[2].is_number()) {
-      return bad("BAD_GRAVITY", "X-Camnav-Gravity must be a JSON array of three numbers");
+      return bad("BAD_GRAVITY", g_where + " must be a JSON array of three numbers");
     }
     gravity = Eigen::Vector3d(gj[0].get<double>(), gj[1].get<double>(), gj[2].get<double>());
     if (const auto why = CheckGravity(gravity)) return bad("BAD_GRAVITY", *why);
@@ -338,8 +371,9 @@ Response LocateResponse(const Request& request, const AppState& state) {
     method = *parsed;
   }
   cv::Mat image;
-  if (const auto why = media::DecodeJpeg(request.body(), image, kMaxLocatePixels)) {
-    return bad("BAD_IMAGE", "the body must be the phone's JPEG: " + *why);
+  if (const auto why = media::DecodeJpeg(jpeg, image, kMaxLocatePixels)) {
+    return bad("BAD_IMAGE", std::string(form ? "the image part" : "the body") +
+                                " must be the phone's JPEG: " + *why);
   }
   if (image.cols != k->width || image.rows != k->height) {
     return bad("SIZE_MISMATCH", "the JPEG is " + std::to_string(image.cols) + "x" +

@@ -19,6 +19,7 @@ camnav_executable(camnav_unit_tests
     server/http_router_test.cc
     server/storage_test.cc
     server/demo_walks_test.cc
+    server/multipart_test.cc
   LIBS camnav_config camnav_server camnav_core_sim camnav_core_locate camnav_core_place camnav_core_route camnav_core_vo camnav_core_nav camnav_core_semantic
     GTest::gtest_main
     GTest::gmock)

@@ -197,6 +197,29 @@ try:
         e = ((fix["position"][0] - truth[3]["position"][0]) ** 2 + (fix["position"][1] - truth[3]["position"][1]) ** 2) ** 0.5
         check(e < 0.3, "POST locate within 0.3 m (%.2f)" % e)
         check(fix["camera"] and fix["poi"] and fix["elapsed_ms"] > 0, "the answer of camnav locate --json")
+    # The same as a form, as curl -F (or an HTML form) sends it.
+    k_file = os.path.join(scratch, "k.json")
+    json.dump(intrinsics, open(k_file, "w"))
+    def form(*fields):
+        args = ["curl", "-s", "-w", "\n%{http_code}", "http://127.0.0.1:%d/api/v1/locate" % port]
+        for f in fields:
+            args += ["-F", f]
+        out = subprocess.run(args, capture_output=True, text=True, timeout=60).stdout
+        body, code = out.rsplit("\n", 1)
+        return int(code), json.loads(body)
+    jpeg3_path = os.path.join(work, "phone", SEQ, "00003.jpg")
+    status, form_fix = form("image=@%s;type=image/jpeg" % jpeg3_path, "intrinsics=<" + k_file,
+                            "gravity=" + json.dumps(sensors[3]["gravity"]))
+    check(status == 200 and form_fix["ok"] and fix["ok"] and form_fix["camera"] == fix["camera"] and
+          max(abs(a - b) for a, b in zip(form_fix["position"], fix["position"])) < 1e-3,
+          "POST locate as multipart/form-data: the same fix (%s)" % form_fix.get("position"))
+    status, err = form("intrinsics=<" + k_file)
+    check(status == 400 and err["error"]["code"] == "BAD_FORM" and "image" in err["error"]["message"],
+          "a form without the image: 400 BAD_FORM naming it")
+    status, err = form("image=@%s;type=image/jpeg" % jpeg3_path)
+    check(status == 400 and err["error"]["code"] == "BAD_INTRINSICS", "a form without intrinsics: 400")
+    status, err = post("/api/v1/locate", b"--x\r\nno end", {"Content-Type": "multipart/form-data; boundary=x"})
+    check(status == 400 and err["error"]["code"] == "BAD_FORM", "a broken multipart body: 400 BAD_FORM")
     status, err = post("/api/v1/locate", jpeg3, {})
     check(status == 400 and err["error"]["code"] == "BAD_INTRINSICS", "POST locate without intrinsics: 400")
     status, err = post("/api/v1/locate", b"not a jpeg", {"X-Camnav-Intrinsics": json.dumps(intrinsics)})

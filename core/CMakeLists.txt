@@ -2,7 +2,8 @@
 # Each folder is one layer and one target; a layer lists the layers it may use.
 camnav_core_layer(geometry
   SOURCES geometry/camera.cc geometry/rigid3.cc geometry/polygon.cc geometry/two_view.cc
-  LIBS Eigen3::Eigen opencv_core opencv_calib3d)
+    geometry/calibration.cc
+  LIBS Eigen3::Eigen opencv_core opencv_imgproc opencv_calib3d)
 
 camnav_core_layer(building
   SOURCES building/building.cc building/graph.cc

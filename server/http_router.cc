@@ -11,6 +11,7 @@
 
 #include "config/building_json.h"
 #include "config/nav_json.h"
+#include "core/geometry/calibration.h"
 #include "core/locate/locate.h"
 #include "core/route/route.h"
 #include "media/camera_source.h"
@@ -124,11 +125,15 @@ Response SemanticMapResponse(const Request& request, const AppState& state) {
 
 // GET /api/v1/demo/walks and /api/v1/demo/walks/ID/frames/N (a JPEG).
 Response DemoResponse(const Request& request, const AppState& state, std::string_view path) {
+  constexpr std::string_view kWalks = "/api/v1/demo/walks";
+  if (!state.demo && path == kWalks) {  // none to offer: an empty list, not an error
+    return JsonResponse(request, http::status::ok,
+                        {{"building", state.building->id()}, {"walks", json::array()}});
+  }
   if (!state.demo) {
     return ErrorResponse(request, http::status::not_found, "NO_DEMO",
                          "this camnavd serves no demo walks (--demo-walks)");
   }
-  constexpr std::string_view kWalks = "/api/v1/demo/walks";
   if (path == kWalks) return JsonResponse(request, http::status::ok, DemoWalksJson(*state.demo));
   std::string_view rest = path.substr(std::min(path.size(), kWalks.size() + 1));
   const size_t slash = rest.find('/');
@@ -304,6 +309,58 @@ std::optional<std::string> PercentDecode(std::string_view s) {
 constexpr int64_t kMaxLocatePixels = int64_t{4096} * 3072;
 
 // POST /api/v1/locate: one phone JPEG against the cameras' live frames.
+// POST /api/v1/calibrate: photos of a chessboard (multipart/form-data: "image" parts, and an
+// optional "pattern" part {"columns", "rows", "square_mm"}) -> the camera's intrinsics.
+Response CalibrateResponse(const Request& request) {
+  const auto bad = [&](const std::string& code, const std::string& message) {
+    return ErrorResponse(request, http::status::bad_request, code, message);
+  };
+  auto parsed = ParseMultipart(request[http::field::content_type], request.body());
+  if (auto* why = std::get_if<std::string>(&parsed)) {
+    return bad("BAD_FORM", "send the photos as multipart/form-data: " + *why);
+  }
+  ChessboardPattern pattern;
+  std::vector<cv::Mat> photos;
+  for (const FormPart& part : std::get<std::vector<FormPart>>(parsed)) {
+    if (part.name == "pattern") {
+      const json p = json::parse(part.body, nullptr, false);
+      if (!p.is_object() || !p.value("columns", json()).is_number_integer() ||
+          !p.value("rows", json()).is_number_integer() ||
+          !p.value("square_mm", json()).is_number()) {
+        return bad("BAD_PATTERN",
+                   "pattern must be {\"columns\", \"rows\" (inner corners), "
+                   "\"square_mm\"}");
+      }
+      pattern.columns = p["columns"].get<int>();
+      pattern.rows = p["rows"].get<int>();
+      pattern.square_m = p["square_mm"].get<double>() / 1000.0;
+      if (auto why = pattern.Check()) return bad("BAD_PATTERN", *why);
+    } else if (part.name == "image") {
+      cv::Mat photo;
+      if (const auto why = media::DecodeJpeg(part.body, photo, kMaxLocatePixels)) {
+        return bad("BAD_IMAGE", "photo " + std::to_string(photos.size() + 1) + ": " + *why);
+      }
+      photos.push_back(std::move(photo));
+    }
+  }
+  const CalibrationResult r = CalibrateChessboard(photos, pattern);
+  if (!r.ok) {
+    return JsonResponse(request,
+                        r.failure == "BAD_INPUT" || r.failure == "SIZE_MISMATCH"
+                            ? http::status::bad_request
+                            : http::status::unprocessable_entity,
+                        {{"ok", false},
+                         {"error", {{"code", r.failure}, {"message", r.message}}},
+                         {"rejected", r.rejected}});
+  }
+  return JsonResponse(request, http::status::ok,
+                      {{"ok", true},
+                       {"intrinsics", config::IntrinsicsJson(r.intrinsics)},
+                       {"rms_px", r.rms_px},
+                       {"views", r.views},
+                       {"rejected", r.rejected}});
+}
+
 Response LocateResponse(const Request& request, const AppState& state) {
   const auto bad = [&](const std::string& code, const std::string& message) {
     return ErrorResponse(request, http::status::bad_request, code, message);
@@ -474,8 +531,9 @@ std::optional<Response> AdminResponse(const Request& request, const AppState& st
 
 bool IsVisionRequest(const Request& request) {
   const std::string_view target = request.target();
+  const std::string_view path = target.substr(0, target.find('?'));
   return request.method() == http::verb::post &&
-         target.substr(0, target.find('?')) == "/api/v1/locate";
+         (path == "/api/v1/locate" || path == "/api/v1/calibrate");
 }
 
 Response HandleVisionRequest(const Request& request, const AppState& state) {
@@ -483,6 +541,8 @@ Response HandleVisionRequest(const Request& request, const AppState& state) {
     return ErrorResponse(request, http::status::service_unavailable, "NOT_READY",
                          "no building is loaded");
   }
+  const std::string_view target = request.target();
+  if (target.substr(0, target.find('?')) == "/api/v1/calibrate") return CalibrateResponse(request);
   return LocateResponse(request, state);
 }
 

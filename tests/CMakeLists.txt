@@ -13,6 +13,7 @@ camnav_executable(camnav_unit_tests
     unit/nav_session_test.cc
     unit/vo_tracker_test.cc
     unit/semantic_map_test.cc
+    unit/calibration_test.cc
     config/building_loader_test.cc
     config/bad_buildings_test.cc
     config/vocabulary_file_test.cc
@@ -148,3 +149,8 @@ add_test(NAME docker_files
          COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/docker_test.py ${PROJECT_SOURCE_DIR}
                  $<TARGET_FILE:camnavd> $<TARGET_FILE:camnav>)
 set_tests_properties(docker_files PROPERTIES LABELS structure TIMEOUT 300)
+add_test(NAME web_calibration
+         COMMAND ${NODE_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/web/calibration_test.mjs
+                 $<TARGET_FILE:camnavd> ${BROWSER_WALK})
+set_tests_properties(web_calibration PROPERTIES LABELS "integration;browser" TIMEOUT 600
+                     FIXTURES_REQUIRED browser_walk)

@@ -109,12 +109,17 @@ TEST_F(DemoWalksTest, LoadsTheWalksAndServesTheirFrames) {
     EXPECT_EQ(res.result(), http::status::not_found) << target;
     EXPECT_NE(res.body().find("\"code\""), std::string::npos) << target;
   }
+  // Without --demo-walks: an empty list, and no frames.
   AppState none;
   none.building = state.building;
   Request req{http::verb::get, "/api/v1/demo/walks", 11};
   const auto off = HandleRequest(req, none);
-  EXPECT_EQ(off.result(), http::status::not_found);
-  EXPECT_NE(off.body().find("NO_DEMO"), std::string::npos);
+  EXPECT_EQ(off.result(), http::status::ok);
+  EXPECT_EQ(json::parse(off.body())["walks"], json::array());
+  Request frame_req{http::verb::get, "/api/v1/demo/walks/w1/frames/0", 11};
+  const auto no_frame = HandleRequest(frame_req, none);
+  EXPECT_EQ(no_frame.result(), http::status::not_found);
+  EXPECT_NE(no_frame.body().find("NO_DEMO"), std::string::npos);
 }
 
 TEST_F(DemoWalksTest, NamesWhatIsWrong) {

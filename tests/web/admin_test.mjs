@@ -8,7 +8,7 @@ import { mkdtempSync, readFileSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { randomBytes } from "node:crypto";
-import { Checks, accessibilityProblems, launchChromium, startCamnavd, stopCamnavd, waitFor, watchConsole } from "./lib.mjs";
+import { Checks, accessibilityProblems, launchChromium, startCamnavd, waitFor, watchConsole, runTest } from "./lib.mjs";
 
 const [camnavd, render, shots] = process.argv.slice(2);
 const checks = new Checks("admin page");
@@ -25,7 +25,7 @@ const { proc, port } = await startCamnavd(camnavd, [
 ]);
 const base = "http://127.0.0.1:" + port;
 const browser = await launchChromium();
-try {
+await runTest(checks, browser, [["camnavd", proc]], async () => {
   const page = await browser.newPage({ viewport: { width: 1280, height: 900 } });
   const errors = watchConsole(page);
   await page.goto(base + "/admin");
@@ -141,10 +141,4 @@ try {
   const unexpected = errors.filter((e) => !/status of (401|422)/.test(e));
   check(errors.length - unexpected.length <= 2, "only the two refused requests are logged as failed");
   check(unexpected.length === 0, "no other console errors: " + unexpected.join("; "));
-} catch (err) {
-  check(false, "the test ran to its end: " + err.stack);
-} finally {
-  await browser.close();
-  check((await stopCamnavd(proc)) === 0, "camnavd stops cleanly");
-}
-checks.done();
+});

@@ -61,6 +61,22 @@ export function startCamnavd(camnavd, args, timeoutMs = 20000) {
   });
 }
 
+/**
+ * Runs a test's body, then closes the browser, stops each camnavd ([name, process] pairs,
+ * checking each exits cleanly) and exits with the tally. An exception fails the test.
+ */
+export async function runTest(checks, browser, daemons, body) {
+  try {
+    await body();
+  } catch (err) {
+    checks.check(false, "the test ran to its end: " + err.stack);
+  } finally {
+    await browser.close();
+    for (const [name, proc] of daemons) checks.check((await stopCamnavd(proc)) === 0, name + " stops cleanly");
+  }
+  checks.done();
+}
+
 /** Stops camnavd with SIGTERM and resolves with its exit code. */
 export function stopCamnavd(proc) {
   return new Promise((resolve) => {

@@ -15,9 +15,9 @@ import {
   accessibilityProblems,
   launchChromium,
   startCamnavd,
-  stopCamnavd,
   waitFor,
   watchConsole,
+  runTest,
 } from "./lib.mjs";
 
 const [camnavd, render, shots] = process.argv.slice(2);
@@ -123,7 +123,7 @@ async function navigate(name, start, { viewport = { width: 390, height: 844 }, a
   return updates;
 }
 
-try {
+await runTest(checks, browser, [["camnavd", proc], ["camnavd with TLS", secure.proc]], async () => {
   // 1. The camera: the fake capture device, the walk's intrinsics entered as this phone's
   // profile, the destination found by typing part of its name.
   const cameraUpdates = await navigate("camera", async (page) => {
@@ -165,11 +165,4 @@ try {
     const dropped = ups.reduce((n, u) => n + u.dropped, 0);
     check(dropped === 0, name + ": no frame dropped by the server (" + dropped + ")");
   }
-} catch (err) {
-  check(false, "the test ran to its end: " + err.stack);
-} finally {
-  await browser.close();
-  check((await stopCamnavd(proc)) === 0, "camnavd stops cleanly");
-  check((await stopCamnavd(secure.proc)) === 0, "camnavd with TLS stops cleanly");
-}
-checks.done();
+});

@@ -14,6 +14,7 @@ import {
   saveProfile,
 } from "./sources.js";
 
+const MAX_PHOTOS = 15; // the server's limit on one calibration form
 const MAX_FPS = 10;            // never more frames per second than this
 const UPDATE_TIMEOUT_MS = 3000; // a frame without an update by then no longer blocks the next
 const SEARCH_DELAY_MS = 150;
@@ -79,6 +80,7 @@ class App {
     this.plan.loadImages();
     this.bindSearch();
     this.bindSettings();
+    this.bindCalibration();
     $("start").addEventListener("click", () => this.start(null));
     $("stop").addEventListener("click", () => this.stop("Navigation stopped."));
     $("demo").addEventListener("click", () => this.startDemo());
@@ -165,7 +167,9 @@ class App {
     $("k-save").addEventListener("click", () => {
       const k = {};
       fields.forEach((f) => (k[f] = Number($("k-" + f).value)));
-      k.distortion = [0, 0, 0, 0, 0];
+      // The calibration's distortion goes with its values (typed ones have none).
+      const c = this.calibrated;
+      k.distortion = c && fields.every((f) => Math.abs(c[f] - k[f]) < 0.01) ? c.distortion : [0, 0, 0, 0, 0];
       const problem = intrinsicsProblem(k);
       $("k-problem").textContent = problem ? "Not saved: " + problem + "." : "";
       if (problem) return;
@@ -178,6 +182,64 @@ class App {
       const size = this.source ? this.source.size : { width: 640, height: 480 };
       fill(defaultIntrinsics(size.width, size.height));
       describe();
+    });
+  }
+
+  // --- chessboard calibration: photos from the camera, fitted by the server ---
+  bindCalibration() {
+    const photos = [];
+    let camera = null;
+    const status = (text) => ($("cb-status").textContent = text);
+    const counted = () => {
+      $("cb-run").disabled = photos.length < 3;
+      status(photos.length + " photo" + (photos.length === 1 ? "" : "s") + " taken" + (photos.length < 8 ? " (take 8 or more)." : "."));
+    };
+    $("cb-camera").addEventListener("click", async () => {
+      if (camera || this.session) return;
+      try {
+        camera = new CameraSource($("preview"));
+        await camera.start();
+        $("preview").hidden = false;
+        $("cb-shoot").disabled = false;
+        status("Point the camera at the chessboard.");
+      } catch (err) {
+        camera = null;
+        status("Could not open the camera: " + (err.message || err.name) + ".");
+      }
+    });
+    $("cb-shoot").addEventListener("click", async () => {
+      if (!camera || photos.length >= MAX_PHOTOS) return;
+      const frame = await camera.grab();
+      if (!frame) return;
+      photos.push(frame.jpeg);
+      counted();
+    });
+    $("cb-run").addEventListener("click", async () => {
+      const form = new FormData();
+      form.append("pattern", JSON.stringify({ columns: Number($("cb-columns").value), rows: Number($("cb-rows").value), square_mm: Number($("cb-square").value) }));
+      photos.forEach((p, i) => form.append("image", new Blob([p], { type: "image/jpeg" }), "photo" + (i + 1) + ".jpg"));
+      status("Calibrating…");
+      let r;
+      try {
+        const res = await fetch("/api/v1/calibrate", { method: "POST", body: form });
+        r = await res.json();
+      } catch (err) {
+        status("Could not calibrate: " + err.message + ".");
+        return;
+      }
+      if (!r.ok) {
+        status("Not calibrated: " + r.error.message + ".");
+        return;
+      }
+      for (const f of ["width", "height", "fx", "fy", "cx", "cy"]) $("k-" + f).value = Math.round(r.intrinsics[f] * 100) / 100;
+      this.calibrated = r.intrinsics;
+      status("Calibrated from " + r.views + " photos (error " + r.rms_px.toFixed(2) + " px). Save it for this phone.");
+      photos.length = 0;
+      camera.stop();
+      camera = null;
+      $("preview").hidden = true;
+      $("cb-shoot").disabled = true;
+      $("cb-run").disabled = true;
     });
   }
 

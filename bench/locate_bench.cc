@@ -19,6 +19,7 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "bench/sim_output.h"
 #include "config/building_loader.h"
 #include "core/locate/locate.h"
 
@@ -33,27 +34,14 @@ struct Frame {
   std::optional<Eigen::Vector3d> gravity;
 };
 
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<size_t>(p * static_cast<double>(v.size() - 1) + 0.5)];
-}
+using bench::Percentile;
 
 int Run(const fs::path& dir, int repeats) {
-  const auto loaded = config::LoadBuildingFile((dir / "building.json").string());
-  if (!loaded.ok()) {
-    std::cerr << dir.string() << "/building.json: not a valid building (render it first)\n";
-    return 2;
-  }
-  const Building& b = *loaded.building;
-  std::vector<config::Problem> problems;
-  const auto k = config::LoadIntrinsicsFile((dir / "phone/intrinsics.json").string(), problems);
-  std::ifstream mf(dir / "manifest.json");
-  const auto manifest = nlohmann::json::parse(mf, nullptr, false);
-  if (!k || manifest.is_discarded()) {
-    std::cerr << dir.string() << ": no phone intrinsics or manifest\n";
-    return 2;
-  }
+  const auto sim = bench::LoadSimOutput(dir);
+  if (!sim) return 2;
+  const Building& b = *sim->building;
+  const Intrinsics* k = &sim->phone;
+  const nlohmann::json& manifest = sim->manifest;
   std::vector<Frame> frames;
   for (const auto& seq : manifest["sequences"]) {
     if (seq["kind"] != "pose") continue;

@@ -138,9 +138,16 @@ int Run(const fs::path& dir, int repeats) {
               k->width, k->height, repeats);
   Times base, vo;
   for (int r = 0; r < repeats; ++r) {
-    const Times tb = RunWalks(b, graph, *k, walks, dir, false);
+    // Which of the two runs first alternates, so that neither always gets a warmer machine.
+    Times tb, tv;
+    if (r % 2 == 0) {
+      tb = RunWalks(b, graph, *k, walks, dir, false);
+      tv = RunWalks(b, graph, *k, walks, dir, true);
+    } else {
+      tv = RunWalks(b, graph, *k, walks, dir, true);
+      tb = RunWalks(b, graph, *k, walks, dir, false);
+    }
     base.frame.insert(base.frame.end(), tb.frame.begin(), tb.frame.end());
-    const Times tv = RunWalks(b, graph, *k, walks, dir, true);
     vo.frame.insert(vo.frame.end(), tv.frame.begin(), tv.frame.end());
     vo.track.insert(vo.track.end(), tv.track.begin(), tv.track.end());
     vo.upkeep.insert(vo.upkeep.end(), tv.upkeep.begin(), tv.upkeep.end());

@@ -166,6 +166,18 @@ for fname in ("compose.yaml", "compose.building.yaml"):
         for env in doc["services"]["camnavd"]["environment"]:
             check("{%s}" % env in text, "%s is shown as a building-file placeholder" % env)
 
+# The image's build stage builds without the tests (CAMNAV_TESTS=0): that configuration must
+# configure with only the build packages' tools (CMake, Ninja), which CI has too.
+import tempfile  # noqa: E402
+with tempfile.TemporaryDirectory() as tmp:
+    r = subprocess.run(["cmake", "-S", SRC, "-B", tmp, "-G", "Ninja", "-DCAMNAV_BUILD_TESTS=OFF"],
+                       capture_output=True, text=True, timeout=240)
+    check(r.returncode == 0, "the image's build configuration (no tests) configures: " + r.stderr[-300:])
+    r = subprocess.run(["ninja", "-C", tmp, "-t", "targets", "all"], capture_output=True, text=True)
+    targets = r.stdout
+    check("bin/camnavd" in targets and "bin/camnav:" in targets and "camnav_unit_tests" not in targets,
+          "and builds camnavd and camnav, without the test targets")
+
 # The runtime packages provide every library the binaries load.
 closure = subprocess.run(["bash", "-c", "source <(sed -n '/^runtime_pkgs=(/,/^)/p' %s); "
                           "apt-cache depends --recurse --no-recommends --no-suggests --no-conflicts "

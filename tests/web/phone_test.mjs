@@ -67,7 +67,7 @@ const recordSpeech = () => {
 };
 
 /** Runs one navigation on a fresh page; `start` clicks what starts it. Returns the updates. */
-async function navigate(name, start, { viewport = { width: 390, height: 844 }, at = base } = {}) {
+async function navigate(name, start, { viewport = { width: 390, height: 844 }, at = base, muted = false } = {}) {
   // The certificate is this test's own: Chromium is told to accept it.
   const page = await browser.newPage({ viewport, deviceScaleFactor: 2, ignoreHTTPSErrors: true });
   const errors = watchConsole(page);
@@ -111,8 +111,12 @@ async function navigate(name, start, { viewport = { width: 390, height: 844 }, a
     const key = u.instruction.action + "@" + u.instruction.landmark;
     if (keys[keys.length - 1] !== key) keys.push(key);
   }
-  check(spoken.length >= keys.length + 1 && spoken[spoken.length - 1] === "You have arrived.",
-    name + ": speech is requested for each new instruction (" + keys.length + ") and for the arrival: " + spoken.join(" / "));
+  if (muted) {
+    check(spoken.length === 0, name + ": muted, nothing is spoken (" + spoken.join(" / ") + ")");
+  } else {
+    check(spoken.length >= keys.length + 1 && spoken[spoken.length - 1] === "You have arrived.",
+      name + ": speech is requested for each new instruction (" + keys.length + ") and for the arrival: " + spoken.join(" / "));
+  }
   const a11yAfter = await accessibilityProblems(page);
   check(a11yAfter.length === 0, name + ": no accessibility problems while navigating: " + a11yAfter.join("; "));
   check(errors.length === 0, name + ": no console errors: " + errors.join("; "));
@@ -153,11 +157,14 @@ await runTest(checks, browser, [["camnavd", proc], ["camnavd with TLS", secure.p
   check(cameraUpdates.every((u) => !u.fix || u.fix.ok || u.fix.error.code), "camera: every refused fix says why");
 
   // 2. The demo walk: served by camnavd, played through the same WebSocket path, here over
-  // HTTPS and WSS.
+  // HTTPS and WSS, with the voice off.
   const demoUpdates = await navigate("demo walk", async (page) => {
     await page.locator("#demo").waitFor({ state: "visible", timeout: 5000 });
+    await page.click("#mute");
+    check((await page.textContent("#mute")) === "Voice off" && (await page.getAttribute("#mute", "aria-pressed")) === "true",
+      "demo walk: the voice can be turned off");
     await page.click("#demo");
-  }, { at: secureBase });
+  }, { at: secureBase, muted: true });
   check(demoUpdates.length > 10, "demo walk: updates come (" + demoUpdates.length + ")");
   // The page sends a frame only when the last one's update is back: the server never has to
   // drop one.

@@ -222,6 +222,27 @@ try:
     check(status == 400 and err["error"]["code"] == "BAD_FORM", "a broken multipart body: 400 BAD_FORM")
     status, err = post("/api/v1/locate", jpeg3, {})
     check(status == 400 and err["error"]["code"] == "BAD_INTRINSICS", "POST locate without intrinsics: 400")
+
+    # POST /api/v1/calibrate: OpenCV's sample chessboard photos (opencv-doc) as a form.
+    def multipart(parts):
+        boundary = "camnav-test-boundary"
+        body = b""
+        for name, data in parts:
+            body += ("--%s\r\nContent-Disposition: form-data; name=\"%s\"\r\n\r\n" % (boundary, name)).encode()
+            body += data + b"\r\n"
+        return body + ("--%s--\r\n" % boundary).encode(), {"Content-Type": "multipart/form-data; boundary=" + boundary}
+    samples = "/usr/share/doc/opencv-doc/examples/data"
+    photos = [open(os.path.join(samples, "left%02d.jpg" % i), "rb").read() for i in (1, 2, 3, 4, 5, 6)]
+    body, headers = multipart([("pattern", b'{"columns": 9, "rows": 6, "square_mm": 25}')] +
+                              [("image", p) for p in photos])
+    status, cal = post("/api/v1/calibrate", body, headers)
+    check(status == 200 and cal["ok"] and abs(cal["intrinsics"]["fx"] - 536) < 0.03 * 536 and cal["views"] == 6,
+          "POST calibrate: the camera from 6 chessboard photos (fx %s)" % cal.get("intrinsics", {}).get("fx"))
+    body, headers = multipart([("image", photos[0])])
+    status, err = post("/api/v1/calibrate", body, headers)
+    check(status == 422 and err["error"]["code"] == "NOT_ENOUGH_VIEWS", "POST calibrate with one photo: 422")
+    status, err = post("/api/v1/calibrate", jpeg3, {"Content-Type": "image/jpeg"})
+    check(status == 400 and err["error"]["code"] == "BAD_FORM", "POST calibrate without a form: 400")
     status, err = post("/api/v1/locate", b"not a jpeg", {"X-Camnav-Intrinsics": json.dumps(intrinsics)})
     check(status == 400 and err["error"]["code"] == "BAD_IMAGE", "POST locate of garbage: 400 BAD_IMAGE")
     small = dict(intrinsics, width=320, height=240, cx=160, cy=120)

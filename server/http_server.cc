@@ -170,7 +170,15 @@ class Connection : public Closable, public std::enable_shared_from_this<Connecti
     busy_ = true;
     asio::post(server_->vision, [self = this->shared_from_this(), request = std::move(request),
                                  state = std::move(state)]() mutable {
-      Response response = HandleVisionRequest(request, *state);
+      Response response;
+      try {
+        response = HandleVisionRequest(request, *state);
+      } catch (const std::exception& e) {
+        // A failure inside the vision code costs this request only.
+        Log(LogLevel::kError, "vision request failed", {{"error", e.what()}});
+        response = ErrorResponse(request, http::status::internal_server_error, "INTERNAL",
+                                 "the request could not be processed");
+      }
       asio::post(self->stream_.get_executor(),
                  [self, request = std::move(request), response = std::move(response)]() mutable {
                    self->Write(request, std::move(response));

@@ -284,17 +284,26 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
         code = "BAD_JPEG";
         message = *bad;
       } else {
-        if (to) self->session_->SetDestination(*to);  // checked on the strand already
-        std::vector<std::shared_ptr<const CameraFrameFeatures>> cameras;
-        if (self->state_->cameras) cameras = self->state_->cameras->Prepared();
-        FrameRefs refs;
-        for (const auto& c : cameras) refs.push_back(c.get());
-        const NavUpdate u =
-            self->session_->Process(PhoneFrame{frame.t_s, image, frame.gravity}, refs);
-        out = config::NavUpdateJson(*self->state_->building, u);
-        if (self->state_->metrics) {
-          self->state_->metrics->locate_latency.Observe(u.features_ms + u.locate_ms);
-          self->state_->metrics->track_latency.Observe(u.track_ms);
+        // A failure inside the vision code (a library's assertion) costs this frame only: the
+        // client is told, the daemon and the other sessions go on.
+        try {
+          if (to) self->session_->SetDestination(*to);  // checked on the strand already
+          std::vector<std::shared_ptr<const CameraFrameFeatures>> cameras;
+          if (self->state_->cameras) cameras = self->state_->cameras->Prepared();
+          FrameRefs refs;
+          for (const auto& c : cameras) refs.push_back(c.get());
+          const NavUpdate u =
+              self->session_->Process(PhoneFrame{frame.t_s, image, frame.gravity}, refs);
+          out = config::NavUpdateJson(*self->state_->building, u);
+          if (self->state_->metrics) {
+            self->state_->metrics->locate_latency.Observe(u.features_ms + u.locate_ms);
+            self->state_->metrics->track_latency.Observe(u.track_ms);
+          }
+        } catch (const std::exception& e) {
+          code = "INTERNAL";
+          message = "this frame could not be processed";
+          Log(LogLevel::kError, "frame processing failed",
+              {{"session", self->summary_.id}, {"error", e.what()}});
         }
       }
       asio::post(self->ws_.get_executor(),
@@ -302,16 +311,19 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
                    self->OnProcessed(std::move(out), code, message, received);
                  });
       // The odometry's heavier work once the update is on its way; the next frame waits for it.
-      if (code.empty()) {
-        const MaintenanceStats m = self->session_->Maintain();
-        if (self->state_->metrics && m.ms > 0)
-          self->state_->metrics->maintain_latency.Observe(m.ms);
-        // The session's map points into the building's semantic map, every 10 s (here, where
-        // no other work of the session runs) and when the session ends.
-        if (Clock::now() - self->last_semantic_merge_ > std::chrono::seconds(10)) {
-          self->MergeSemanticMap();
+      if (code.empty()) try {
+          const MaintenanceStats m = self->session_->Maintain();
+          if (self->state_->metrics && m.ms > 0)
+            self->state_->metrics->maintain_latency.Observe(m.ms);
+          // The session's map points into the building's semantic map, every 10 s (here, where
+          // no other work of the session runs) and when the session ends.
+          if (Clock::now() - self->last_semantic_merge_ > std::chrono::seconds(10)) {
+            self->MergeSemanticMap();
+          }
+        } catch (const std::exception& e) {
+          Log(LogLevel::kError, "map upkeep failed",
+              {{"session", self->summary_.id}, {"error", e.what()}});
         }
-      }
       asio::post(self->ws_.get_executor(), [self] { self->OnIdle(); });
     });
   }

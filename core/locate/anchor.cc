@@ -280,9 +280,20 @@ Fix LocateAnchor(const Building& b, const cv::Mat& phone_image, const Features& 
   const cv::Mat dist(1, 5, CV_64F, const_cast<double*>(k.distortion.data()));
   cv::Mat rvec, tvec;
   std::vector<int> inliers;
-  const bool solved = cv::solvePnPRansac(
-      object, image, camera_matrix, dist, rvec, tvec, false, options.ransac_iterations,
-      static_cast<float>(options.ransac_reprojection_px), 0.999, inliers, cv::SOLVEPNP_SQPNP);
+  // SQPnP asserts on a degenerate minimal sample (points that nearly coincide, e.g. matches
+  // piled on one anchor): such a frame is retried with EPnP, and refused if that fails too.
+  bool solved = false;
+  for (const int method : {cv::SOLVEPNP_SQPNP, cv::SOLVEPNP_EPNP}) {
+    try {
+      inliers.clear();
+      solved = cv::solvePnPRansac(
+          object, image, camera_matrix, dist, rvec, tvec, false, options.ransac_iterations,
+          static_cast<float>(options.ransac_reprojection_px), 0.999, inliers, method);
+      break;
+    } catch (const cv::Exception&) {
+      solved = false;
+    }
+  }
   if (!solved || static_cast<int>(inliers.size()) < options.min_inliers) {
     fix.failure = "TOO_FEW_INLIERS";
     fix.message = std::to_string(inliers.size()) + " of " + std::to_string(fix.matches) +

@@ -391,11 +391,14 @@ struct Tracker::State {
       cv::Mat rvec, tvec;
       std::vector<int> inl;
       const float thr = static_cast<float>(o.inlier_px * scale / k.fx);
-      if (!cv::solvePnPRansac(obj, img, cv::Mat::eye(3, 3, CV_64F), cv::Mat(), rvec, tvec, false,
-                              200, thr, 0.999, inl, cv::SOLVEPNP_EPNP) ||
-          static_cast<int>(inl.size()) < min_inliers) {
-        return out;
+      bool solved = false;
+      try {  // degenerate samples (nearly coincident points) make OpenCV assert: no pose
+        solved = cv::solvePnPRansac(obj, img, cv::Mat::eye(3, 3, CV_64F), cv::Mat(), rvec, tvec,
+                                    false, 200, thr, 0.999, inl, cv::SOLVEPNP_EPNP);
+      } catch (const cv::Exception&) {
+        solved = false;
       }
+      if (!solved || static_cast<int>(inl.size()) < min_inliers) return out;
       cv::Mat r;
       cv::Rodrigues(rvec, r);
       for (int i = 0; i < 3; ++i) {

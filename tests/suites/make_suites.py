@@ -14,6 +14,8 @@ import json, os
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 PHONE_720 = {"width": 1280, "height": 720, "fx": 1000, "fy": 1000, "cx": 640, "cy": 360}
+# The walks' phones: VGA, as the web client sends frames and as the tracking is measured.
+PHONE_VGA = {"width": 640, "height": 480, "fx": 520, "fy": 520, "cx": 320, "cy": 240}
 PHONE_1080 = {"width": 1920, "height": 1080, "fx": 1500, "fy": 1500, "cx": 960, "cy": 540}
 HEIGHTS = [1.3, 1.5, 1.7]
 
@@ -76,18 +78,18 @@ SUITES = {
                  phone=PHONE_1080),
     "selection/mall-atrium.scenario.json": scenario("selection-mall", MALL, selection_poses()),
     "walks/demo-office.scenario.json": scenario(
-        "walks-demo-office", "../../../floorplans/demo/building.json", people=3,
+        "walks-demo-office", "../../../floorplans/demo/building.json", people=3, phone=PHONE_VGA,
         days=[{"ambient": 0.35}, {"ambient": 0.28, "light_scale": 1.3, "tint": [0.92, 1.0, 1.08]}],
         walks=[
             {"id": "entrance-to-room-209", "waypoints": [[1.5, 3], [8, 6.5], [21, 6.5], [21, 5.2]],
              "to": "Room 209", "fps": 10},
-            {"id": "room-201-to-reception", "waypoints": [[14, 7.8], [14, 6.5], [8, 6.5], [5, 10.5]],
+            {"id": "meeting-room-to-reception", "waypoints": [[28, 7.8], [28, 6.5], [8, 6.5], [5, 10.5]],
              "to": "reception", "fps": 10, "day": 1},
             {"id": "lobby-to-meeting-room", "waypoints": [[4, 11], [8, 6.5], [28, 6.5], [28, 7.8]],
              "to": "Meeting room", "fps": 10},
         ]),
     "walks/hotel-lobby.scenario.json": scenario(
-        "walks-hotel-lobby", "../../../floorplans/hotel-lobby/building.json", people=4,
+        "walks-hotel-lobby", "../../../floorplans/hotel-lobby/building.json", people=4, phone=PHONE_VGA,
         walks=[
             {"id": "door-to-elevators", "waypoints": [[12, 0.8], [12, 4], [20, 4], [21, 8.5]],
              "to": "Elevators", "fps": 10},
@@ -95,7 +97,7 @@ SUITES = {
              "to": "Reception desk", "fps": 10},
         ]),
     "walks/mall-atrium.scenario.json": scenario(
-        "walks-mall-atrium", "../../../floorplans/mall-atrium/building.json", people=8,
+        "walks-mall-atrium", "../../../floorplans/mall-atrium/building.json", people=8, phone=PHONE_VGA,
         walks=[
             {"id": "entrance-to-pharmacy", "waypoints": [[20, 1], [20, 7], [20, 11], [28, 11], [28, 19], [25, 21.8]],
              "to": "Pharmacy", "fps": 10},
@@ -105,7 +107,7 @@ SUITES = {
              "to": "Electronics", "fps": 10},
         ]),
     "walks/exhibition-hall.scenario.json": scenario(
-        "walks-exhibition-hall", HALL, people=5,
+        "walks-exhibition-hall", HALL, people=5, phone=PHONE_VGA,
         walks=[
             {"id": "entrance-to-stand-a", "waypoints": [[18, 1.5], [18, 14], [18, 25.5]], "to": "Stand A", "fps": 10},
             {"id": "stand-a-to-stand-b", "waypoints": [[18, 25.5], [18, 14], [2.5, 14]], "to": "Stand B", "fps": 10},

@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/geometry/rigid3.h"
+#include "core/locate/anchor.h"
 #include "core/locate/appearance.h"
 #include "core/locate/fix.h"
 #include "core/locate/isat.h"
@@ -255,6 +256,47 @@ TEST(MatchFeatures, FeaturesOfDifferentKindsNeverMatch) {
   ASSERT_GT(b.size(), 10u);
   EXPECT_FALSE(MatchFeatures(a, a, MatchOptions()).empty());  // the same kind does
   EXPECT_TRUE(MatchFeatures(a, b, MatchOptions()).empty());   // 64- against 32-byte descriptors
+}
+
+}  // namespace
+}  // namespace camnav
+
+namespace camnav {
+namespace {
+
+// Every match piled on one 3-D point (a POI anchor that repeats itself): OpenCV's SQPnP
+// asserts on such a sample. The fix is refused as a value; nothing is thrown.
+TEST(LocateAnchor, ADegenerateSetOfAnchorPointsIsRefusedNotThrown) {
+  cv::Mat image(480, 640, CV_8UC1);
+  cv::randu(image, 0, 255);
+  cv::GaussianBlur(image, image, {5, 5}, 1.5);
+  FeatureOptions fo;
+  const Features phone = ExtractFeatures(image, fo);
+  ASSERT_GT(phone.keypoints.size(), 50u);
+  PoiAnchors anchors;
+  anchors.features = phone;
+  anchors.points_in_floor.assign(phone.keypoints.size(), Eigen::Vector3d(5.0, 3.0, 1.5));
+  anchors.frame = image;
+  Intrinsics k;
+  k.width = 640;
+  k.height = 480;
+  k.fx = k.fy = 520;
+  k.cx = 320;
+  k.cy = 240;
+  BuildingData data;
+  data.floors.push_back({});
+  data.floors[0].id = "F";
+  Camera cam;
+  cam.id = "c";
+  data.cameras.push_back(cam);
+  Poi poi;
+  poi.id = "p";
+  data.pois.push_back(poi);
+  const Building b(std::move(data));
+  Fix fix;
+  EXPECT_NO_THROW(fix = LocateAnchor(b, image, phone, k, {anchors}, std::nullopt, LocateOptions{}));
+  EXPECT_FALSE(fix.ok);
+  EXPECT_FALSE(fix.failure.empty());
 }
 
 }  // namespace

@@ -394,9 +394,8 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
   // Adds this session's semantic map to its building version's; the new points to storage.
   void MergeSemanticMap() {
     last_semantic_merge_ = Clock::now();
+    // (Before a building switch replaces session_, Process merges it into its own version.)
     if (!session_ || !state_->semantic) return;
-    // The session's building may be older than the served one: its map goes to its own.
-    if (&session_->building() != state_->building.get()) return;
     auto added = std::make_shared<std::vector<StoredPoint>>(
         state_->semantic->Merge(session_->semantic_map()));
     if (added->empty() || !state_->writer || state_->building_version <= 0) return;

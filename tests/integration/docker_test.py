@@ -6,7 +6,7 @@ with no build tools in the runtime stage. And the runtime stage's packages (inst
 --runtime, with their dependencies) must provide every shared library the built camnavd and
 camnav load (ldd), so the image runs what the build stage made.
   docker_test.py SRC CAMNAVD CAMNAV"""
-import json, os, re, shlex, subprocess, sys
+import json, os, re, shlex, subprocess, sys, tempfile
 import yaml
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from checks import Checks  # noqa: E402
@@ -168,7 +168,6 @@ for fname in ("compose.yaml", "compose.building.yaml"):
 
 # The image's build stage builds without the tests (CAMNAV_TESTS=0): that configuration must
 # configure with only the build packages' tools (CMake, Ninja), which CI has too.
-import tempfile  # noqa: E402
 with tempfile.TemporaryDirectory() as tmp:
     r = subprocess.run(["cmake", "-S", SRC, "-B", tmp, "-G", "Ninja", "-DCAMNAV_BUILD_TESTS=OFF"],
                        capture_output=True, text=True, timeout=240)

@@ -60,6 +60,24 @@ TEST(Calibration, RefusesWhatItCannotUse) {
   EXPECT_EQ(CalibrateChessboard(photos, {9, 6, 0.025}).failure, "SIZE_MISMATCH");
   EXPECT_EQ(CalibrateChessboard({}, {9, 6, 0.025}).failure, "NOT_ENOUGH_VIEWS");
   EXPECT_EQ(CalibrateChessboard(photos, {6, 6, 0.025}).failure, "BAD_INPUT");
+  // The options' limits, each named.
+  EXPECT_NE((ChessboardPattern{2, 6, 0.025}).Check()->find("3 to 50"), std::string::npos);
+  EXPECT_NE((ChessboardPattern{9, 6, 0.0}).Check()->find("square_m"), std::string::npos);
+  CalibrationOptions o;
+  o.min_views = 2;
+  EXPECT_NE(o.Check()->find("min_views"), std::string::npos);
+  o = {};
+  o.k3_min_views = 2;
+  EXPECT_NE(o.Check()->find("k3_min_views"), std::string::npos);
+  o = {};
+  o.max_rms_px = 0.0;
+  EXPECT_NE(o.Check()->find("max_rms_px"), std::string::npos);
+  // A fit worse than allowed is refused: the same photos against an impossible limit.
+  o = {};
+  o.max_rms_px = 0.01;
+  const CalibrationResult poor = CalibrateChessboard(LeftPhotos(), {9, 6, 0.025}, o);
+  EXPECT_EQ(poor.failure, "POOR_FIT");
+  EXPECT_FALSE(poor.ok);
 }
 
 }  // namespace

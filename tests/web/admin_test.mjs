@@ -29,8 +29,8 @@ await runTest(checks, browser, [["camnavd", proc]], async () => {
   const page = await browser.newPage({ viewport: { width: 1280, height: 900 } });
   const errors = watchConsole(page);
   await page.goto(base + "/admin");
-  await page.waitForFunction((name) => document.title.startsWith(name), building.name);
-  check(true, "the page names the building");
+  await waitFor(async () => (await page.title()).startsWith(building.name), 10000);
+  check((await page.title()) === building.name + " · camnav admin", "the page names the building: " + (await page.title()));
 
   const online = await waitFor(async () => (await page.locator("#cameras td.health-online").count()) === building.cameras.length, 20000);
   check(online, "camera health: all " + building.cameras.length + " cameras online");

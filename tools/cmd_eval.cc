@@ -22,6 +22,7 @@
 #include "config/vocabulary_file.h"
 #include "tools/commands.h"
 #include "tools/locate_pipeline.h"
+#include "tools/walk_score.h"
 
 namespace camnav::tools {
 namespace {
@@ -64,6 +65,53 @@ struct Attempt {
   double phone_ms = 0.0, pose_ms = 0.0;
 };
 
+// One walk replayed by one method and scored.
+struct WalkAttempt {
+  std::string scenario, sequence, method;
+  WalkScore walk;
+  SemanticScore semantic;
+};
+
+json Num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+json SummarizeWalks(const std::vector<const WalkAttempt*>& walks) {
+  std::vector<double> errors, drift;
+  int arrived = 0, in_range = 0, checkpoints = 0, right = 0, sem_points = 0, sem_right = 0;
+  int false_arrivals = 0, frames = 0, placed = 0;
+  for (const WalkAttempt* w : walks) {
+    errors.insert(errors.end(), w->walk.errors_m.begin(), w->walk.errors_m.end());
+    drift.insert(drift.end(), w->walk.drift_pct.begin(), w->walk.drift_pct.end());
+    arrived += w->walk.arrived;
+    in_range += w->walk.length_m >= 20 && w->walk.length_m <= 60;
+    false_arrivals += w->walk.arrived_while_far;
+    frames += w->walk.frames;
+    placed += w->walk.placed;
+    for (const TurnCheckpoint& c : w->walk.checkpoints) {
+      ++checkpoints;
+      right += c.right;
+    }
+    sem_points += w->semantic.points;
+    sem_right += w->semantic.right;
+  }
+  const auto share = [](int a, int b) {
+    return b ? json(static_cast<double>(a) / b) : json(nullptr);
+  };
+  return {{"walks", walks.size()},
+          {"walks_20_60_m", in_range},
+          {"arrived", arrived},
+          {"arrival_rate", share(arrived, static_cast<int>(walks.size()))},
+          {"false_arrivals", false_arrivals},
+          {"placed_share", share(placed, frames)},
+          {"error_median_m", Num(Percentile(errors, 0.5))},
+          {"error_p95_m", Num(Percentile(errors, 0.95))},
+          {"drift_pct_median", Num(Percentile(drift, 0.5))},
+          {"drift_pct_p95", Num(Percentile(drift, 0.95))},
+          {"checkpoints", checkpoints},
+          {"checkpoints_right", right},
+          {"semantic_points", sem_points},
+          {"semantic_accuracy", share(sem_right, sem_points)}};
+}
+
 json Summarize(const std::vector<const Attempt*>& attempts) {
   std::vector<double> errors, headings, scales, phone_ms, pose_ms;
   int eligible = 0, fixed_eligible = 0, false_fixes = 0, fixes = 0, ranked = 0, ranked_right = 0;
@@ -87,7 +135,7 @@ json Summarize(const std::vector<const Attempt*>& attempts) {
   for (double e : errors) mean += e;
   mean = errors.empty() ? std::numeric_limits<double>::quiet_NaN()
                         : mean / static_cast<double>(errors.size());
-  auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  const auto num = Num;
   return {
       {"attempts", attempts.size()},
       {"eligible", eligible},
@@ -140,7 +188,74 @@ std::optional<std::string> Rendered(const std::string& scenario, const EvalArgs&
   return out.string();
 }
 
-int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<Attempt>& out) {
+// The walks of a rendering: each replayed through `camnav replay`'s code as a user's recording
+// would be (the phone's frames and sensor readings, the cameras' footage in step), then scored.
+int EvalWalks(const std::string& name, const fs::path& dir, const json& manifest,
+              const EvalArgs& args, std::vector<WalkAttempt>& out) {
+  const std::string building_path = (dir / manifest["building"].get<std::string>()).string();
+  const auto loaded = config::LoadBuildingFile(building_path);
+  if (!loaded.ok()) {
+    std::cerr << building_path << ": not valid\n";
+    return kInternalError;
+  }
+  const Building& b = *loaded.building;
+  const RouteGraph graph(b);
+  for (const json& seq : manifest["sequences"]) {
+    if (seq["kind"] != "walk") continue;
+    const std::string id = seq["id"];
+    std::vector<json> truth;
+    if (const auto bad = ReadJsonLines((dir / seq["truth"].get<std::string>()).string(), truth)) {
+      std::cerr << "camnav eval: " << *bad << "\n";
+      return kInternalError;
+    }
+    std::vector<config::Problem> problems;
+    const auto phone =
+        config::LoadIntrinsicsFile((dir / seq["intrinsics"].get<std::string>()).string(), problems);
+    if (!phone || truth.empty()) return kInternalError;
+    // The turns to check: those of the route from the landmark nearest the walk's true start.
+    std::optional<Route> reference;
+    const auto start = NearestLandmark(b, truth.front());
+    const auto dest = FindDestination(b, seq.value("to", ""));
+    if (start && dest.landmark) reference = ShortestRoute(b, graph, *start, *dest.landmark);
+    for (const std::string& method : args.methods) {
+      ReplayArgs r;
+      r.building = building_path;
+      r.phone_video = (dir / seq["frames"].get<std::string>()).string();
+      r.phone_intrinsics = (dir / seq["intrinsics"].get<std::string>()).string();
+      r.sensors = (dir / seq["sensors"].get<std::string>()).string();
+      r.camera_start_s = seq.value("start_t", 0.0);
+      r.to = seq.value("to", "");
+      r.method = method;
+      r.vocabulary = args.vocabulary;
+      r.out = (dir / (id + "." + method + ".track.jsonl")).string();
+      r.semantic_out = (dir / (id + "." + method + ".semantic.json")).string();
+      std::ostringstream log;
+      std::cerr << "eval: replaying " << name << " " << id << " (" << method << ")\n";
+      if (const int rc = RunReplay(r, log); rc != kOk) {
+        std::cerr << "camnav eval: " << id << ": replay failed\n" << log.str();
+        return rc;
+      }
+      std::vector<json> track;
+      if (const auto bad = ReadJsonLines(r.out, track)) {
+        std::cerr << "camnav eval: " << *bad << "\n";
+        return kInternalError;
+      }
+      std::ifstream sem(r.semantic_out);
+      const json semantic = json::parse(sem, nullptr, false);
+      WalkAttempt w;
+      w.scenario = name;
+      w.sequence = id;
+      w.method = method;
+      w.walk = ScoreWalk(b, truth, track, reference && reference->ok ? &*reference : nullptr);
+      if (!semantic.is_discarded()) w.semantic = ScoreSemantic(b, *phone, truth, semantic);
+      out.push_back(std::move(w));
+    }
+  }
+  return kOk;
+}
+
+int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<Attempt>& out,
+                 std::vector<WalkAttempt>& walks_out) {
   const auto loaded = config::LoadScenarioFile(scenario);
   if (!loaded.scenario) {
     for (const auto& e : loaded.errors) std::cerr << scenario << ": " << e.ToString() << "\n";
@@ -269,7 +384,44 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
       out.push_back(a);
     }
   }
-  return kOk;
+  return EvalWalks(loaded.scenario->name, *dir, manifest, args, walks_out);
+}
+
+// The walks' table: one row per walk and method, then each method's total.
+void PrintWalks(const json& report) {
+  std::cout << std::left << std::setw(58) << "walk" << std::right << std::setw(7) << "m"
+            << std::setw(8) << "placed" << std::setw(8) << "arrived" << std::setw(8) << "median"
+            << std::setw(8) << "p95" << std::setw(9) << "drift.md" << std::setw(9) << "drift95"
+            << std::setw(7) << "turns" << std::setw(10) << "semantic"
+            << "\n";
+  const auto pct = [](const json& v) {
+    return v.is_null() ? std::string("-") : Cell(json(100.0 * v.get<double>()), 1) + "%";
+  };
+  const auto row = [&](const std::string& name, const json& s, const std::string& length,
+                       const std::string& arrived) {
+    std::cout << std::left << std::setw(58) << name.substr(0, 57) << std::right << std::setw(7)
+              << length << std::setw(8) << pct(s["placed_share"]) << std::setw(8) << arrived
+              << std::setw(8) << Cell(s["error_median_m"]) << std::setw(8) << Cell(s["error_p95_m"])
+              << std::setw(9) << Cell(s["drift_pct_median"], 1) << std::setw(9)
+              << Cell(s["drift_pct_p95"], 1) << std::setw(7)
+              << (std::to_string(s["checkpoints_right"].get<int>()) + "/" +
+                  std::to_string(s["checkpoints"].get<int>()))
+              << std::setw(10) << pct(s["semantic_accuracy"]) << "\n";
+  };
+  for (const json& w : report["walks"]) {
+    row(w["method"].get<std::string>() + " | " + w["scenario"].get<std::string>() + " | " +
+            w["sequence"].get<std::string>(),
+        w, Cell(w["length_m"], 1), w["arrived"].get<int>() ? "yes" : "no");
+  }
+  for (const auto& [k, s] : report["walk_total"].items()) {
+    row("WALKS " + k + " (" + std::to_string(s["walks_20_60_m"].get<int>()) + " of 20-60 m)", s,
+        std::to_string(s["walks"].get<int>()) + " w",
+        std::to_string(s["arrived"].get<int>()) + "/" + std::to_string(s["walks"].get<int>()));
+  }
+  std::cout << "walks: placed = frames with a position; arrived = \"arrived\" said within 2 m of "
+               "the destination; errors in metres on the floor over placed frames; drift = error "
+               "gained since the last fix per distance walked (%); turns = the right instruction "
+               "at each turn of the route; semantic = map points labelled with the true area\n";
 }
 
 int RunEval(const EvalArgs& args) {
@@ -304,8 +456,9 @@ int RunEval(const EvalArgs& args) {
     return kBadInput;
   }
   std::vector<Attempt> attempts;
+  std::vector<WalkAttempt> walks;
   for (const auto& s : scenarios) {
-    if (const int rc = EvalScenario(s, args, attempts); rc != kOk) return rc;
+    if (const int rc = EvalScenario(s, args, attempts, walks); rc != kOk) return rc;
   }
   // Groups: per method, per scenario and sweep cell; and per method overall.
   std::map<std::string, std::vector<const Attempt*>> groups;
@@ -341,10 +494,37 @@ int RunEval(const EvalArgs& args) {
          {"appearance_ncc", a.appearance_ncc},
          {"failure", a.failure}});
   }
+  std::map<std::string, std::vector<const WalkAttempt*>> walk_totals;
+  report["walks"] = json::array();
+  for (const WalkAttempt& w : walks) {
+    walk_totals[w.method].push_back(&w);
+    json cps = json::array();
+    for (const TurnCheckpoint& c : w.walk.checkpoints) {
+      cps.push_back({{"landmark", c.landmark},
+                     {"expected", c.expected},
+                     {"frame", c.frame},
+                     {"shown", c.shown},
+                     {"shown_at", c.shown_at},
+                     {"right", c.right}});
+    }
+    json one = SummarizeWalks({&w});
+    one.update({{"scenario", w.scenario},
+                {"sequence", w.sequence},
+                {"method", w.method},
+                {"frames", w.walk.frames},
+                {"placed", w.walk.placed},
+                {"length_m", w.walk.length_m},
+                {"arrived_at", w.walk.arrived_at ? json(*w.walk.arrived_at) : json(nullptr)},
+                {"turn_checkpoints", cps}});
+    report["walks"].push_back(one);
+  }
+  for (const auto& [k, v] : walk_totals) report["walk_total"][k] = SummarizeWalks(v);
   if (args.json) {
     std::cout << report.dump(1) << "\n";
     return kOk;
   }
+  if (!walks.empty()) PrintWalks(report);
+  if (attempts.empty()) return kOk;
   std::cout << std::left << std::setw(58) << "group" << std::right << std::setw(5) << "n"
             << std::setw(7) << "fix%" << std::setw(6) << "false" << std::setw(8) << "mean"
             << std::setw(8) << "median" << std::setw(8) << "p95" << std::setw(9) << "head.med"

@@ -26,22 +26,6 @@ namespace {
 
 using nlohmann::json;
 
-struct ReplayArgs {
-  std::string building;
-  std::string phone_video;
-  std::string phone_intrinsics;
-  std::vector<std::string> camera_videos;
-  std::string sensors;
-  std::string to;
-  std::string out;
-  std::string method = "auto";
-  std::string vocabulary;
-  std::string semantic_out;
-  double fps = 10.0;
-  double camera_start_s = 0.0;
-  bool accessible = false;
-};
-
 int Fail(int code, const std::string& error, const std::string& message) {
   return ReportFailure("replay", false, code, error, message);
 }
@@ -97,7 +81,9 @@ struct CameraFeed {
   std::shared_ptr<const CameraFrameFeatures> current;
 };
 
-int RunReplay(const ReplayArgs& a) {
+}  // namespace
+
+int RunReplay(const ReplayArgs& a, std::ostream& log) {
   const auto method = ParseLocateMethod(a.method);
   if (!method) {
     return Fail(kBadInput, "BAD_OPTION", "--method " + a.method + " is not available");
@@ -180,8 +166,8 @@ int RunReplay(const ReplayArgs& a) {
   if (a.camera_videos.empty()) {
     for (size_t c = 0; c < b->cameras().size(); ++c) {
       if (auto bad = add_feed(c, b->cameras()[c].source)) {
-        std::cerr << "camnav replay: camera " << b->cameras()[c].id << " ("
-                  << b->cameras()[c].source_redacted << "): " << *bad << "; going on without it\n";
+        log << "camnav replay: camera " << b->cameras()[c].id << " ("
+            << b->cameras()[c].source_redacted << "): " << *bad << "; going on without it\n";
       }
     }
   }
@@ -236,7 +222,7 @@ int RunReplay(const ReplayArgs& a) {
                 PrepareCameraFrame(*b, f.camera, cam_image, options.locate, {*method}));
           } else {
             f.current.reset();
-            if (!f.warned) std::cerr << "camnav replay: " << *bad << "; its frames are skipped\n";
+            if (!f.warned) log << "camnav replay: " << *bad << "; its frames are skipped\n";
             f.warned = true;
           }
         }
@@ -251,40 +237,40 @@ int RunReplay(const ReplayArgs& a) {
     ++states[NavStateName(u.state)];
     if (u.fix && u.fix->ok) ++fixes;
     if (u.state == NavState::kArrived && !arrived_at) arrived_at = i;
-    if ((i + 1) % 50 == 0) std::cerr << "replay: " << i + 1 << " frames\n";
+    if ((i + 1) % 50 == 0) log << "replay: " << i + 1 << " frames\n";
   }
   if (session.frames() == 0) {
     return Fail(kBadInput, "BAD_VIDEO", "--phone-video: no frame could be read");
   }
-  std::cerr << "replay: " << session.frames() << " frames, " << fixes << " fixes;";
-  for (const auto& [state, n] : states) std::cerr << " " << state << " " << n;
+  log << "replay: " << session.frames() << " frames, " << fixes << " fixes;";
+  for (const auto& [state, n] : states) log << " " << state << " " << n;
   if (!a.to.empty()) {
-    std::cerr << (arrived_at ? "; arrived at frame " + std::to_string(*arrived_at)
-                             : std::string("; not arrived"));
+    log << (arrived_at ? "; arrived at frame " + std::to_string(*arrived_at)
+                       : std::string("; not arrived"));
   }
-  std::cerr << "\n";
+  log << "\n";
   // The odometry's time (one thread): per frame it placed, and the map upkeep after the frames
   // that had some.
-  std::cerr << std::fixed << std::setprecision(1) << "replay: odometry ";
+  log << std::fixed << std::setprecision(1) << "replay: odometry ";
   if (track_ms.empty()) {
-    std::cerr << "placed no frame by itself";
+    log << "placed no frame by itself";
   } else {
-    std::cerr << Percentile(track_ms, 0.5) << " ms median per frame it placed (p90 "
-              << Percentile(track_ms, 0.9) << ")";
+    log << Percentile(track_ms, 0.5) << " ms median per frame it placed (p90 "
+        << Percentile(track_ms, 0.9) << ")";
   }
-  std::cerr << "; map upkeep after " << upkeep_ms.size() << " frames";
-  if (!upkeep_ms.empty()) std::cerr << ", " << Percentile(upkeep_ms, 0.5) << " ms median";
-  std::cerr << "\n";
+  log << "; map upkeep after " << upkeep_ms.size() << " frames";
+  if (!upkeep_ms.empty()) log << ", " << Percentile(upkeep_ms, 0.5) << " ms median";
+  log << "\n";
   // The semantic map: points per area.
   const SemanticMap& semantic = session.semantic_map();
-  std::cerr << "replay: semantic map " << semantic.points().size() << " points";
+  log << "replay: semantic map " << semantic.points().size() << " points";
   for (size_t f = 0; f < b->floors().size(); ++f) {
     for (const AreaCount& c : semantic.Counts(f)) {
-      std::cerr << ", " << (c.area ? b->areas()[*c.area].id : std::string("(no area)")) << " "
-                << c.points;
+      log << ", " << (c.area ? b->areas()[*c.area].id : std::string("(no area)")) << " "
+          << c.points;
     }
   }
-  std::cerr << "\n";
+  log << "\n";
   if (!a.semantic_out.empty()) {
     std::ofstream sem(a.semantic_out);
     sem << config::SemanticMapJson(*b, semantic).dump() << "\n";
@@ -292,8 +278,6 @@ int RunReplay(const ReplayArgs& a) {
   }
   return out.good() ? kOk : Fail(kInternalError, "WRITE_FAILED", "cannot write the track");
 }
-
-}  // namespace
 
 void AddReplayCommand(CLI::App& app, CommandContext& context) {
   auto a = std::make_shared<ReplayArgs>();
@@ -320,7 +304,7 @@ void AddReplayCommand(CLI::App& app, CommandContext& context) {
                   "Vocabulary file for camera selection (default: the shipped one; none: off)");
   cmd->add_option("--semantic-out", a->semantic_out,
                   "Write the session's semantic map (labelled map points) here, as JSON");
-  cmd->callback([&context, a] { context.exit_code = RunReplay(*a); });
+  cmd->callback([&context, a] { context.exit_code = RunReplay(*a, std::cerr); });
 }
 
 }  // namespace camnav::tools

@@ -35,6 +35,27 @@ int ReportFailure(const char* command, bool as_json, int exit_code, const std::s
 // The p-quantile (0..1) of `values`, linearly interpolated; NaN when there are none.
 double Percentile(std::vector<double> values, double p);
 
+// camnav replay's options (docs/interfaces.md); also what camnav eval replays walks with.
+struct ReplayArgs {
+  std::string building;
+  std::string phone_video;
+  std::string phone_intrinsics;
+  std::vector<std::string> camera_videos;  // CAM_ID=VIDEO
+  std::string sensors;
+  std::string to;
+  std::string out;
+  std::string method = "auto";
+  std::string vocabulary;
+  std::string semantic_out;
+  double fps = 10.0;
+  double camera_start_s = 0.0;
+  bool accessible = false;
+};
+
+// One navigation session offline; failures are reported on stderr (ReportFailure), the
+// summary lines go to `log`.
+int RunReplay(const ReplayArgs& args, std::ostream& log);
+
 void AddCheckCommand(CLI::App& app, CommandContext& context);
 void AddFloorplanCommand(CLI::App& app, CommandContext& context);
 void AddSimCommand(CLI::App& app, CommandContext& context);

@@ -6,7 +6,6 @@ user does not arrive, or when bad input is not refused with exit 2 and a message
 import json, os, subprocess, sys, tempfile
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from checks import Checks  # noqa: E402
-import semantic_score  # noqa: E402
 
 CAMNAV, SRC = sys.argv[1], sys.argv[2]
 # The rendered walk: given (rendered once for several tests) or rendered here.
@@ -40,13 +39,20 @@ r = replay("--sensors", sensors, "--camera-start", start, "--to", "c1", "--out",
            "--semantic-out", semantic_out)
 check(r.returncode == 0, "replay exits 0: " + r.stderr[-400:])
 
-# The semantic map against the truth: each point's true surface point by ray casting from the
-# phone's true pose (semantic_score.py). Measured on this walk: 230 points, 87 % right.
+# The same walk through camnav eval, which replays it with the same code and scores it: the
+# semantic map's labels against the truth (each point's true surface point by ray casting from
+# the phone's true pose). Measured on this walk: 230 points, 87 % right.
+ev = subprocess.run([CAMNAV, "eval", "--scenario", SCENARIO, "--work", tempfile.mkdtemp(), "--json"],
+                    capture_output=True, text=True, timeout=600)
+check(ev.returncode == 0, "eval of the walk exits 0: " + ev.stderr[-400:])
+scored = json.loads(ev.stdout)["walks"][0] if ev.returncode == 0 else {}
+check(scored.get("semantic_points", 0) >= 50,
+      "the semantic map has the odometry's points (%d)" % scored.get("semantic_points", 0))
+check((scored.get("semantic_accuracy") or 0) >= 0.8,
+      "semantic labels: %.1f %% right (at least 80 %%)" % (100 * (scored.get("semantic_accuracy") or 0)))
+check(scored.get("arrived") == 1 and scored.get("false_arrivals") == 0,
+      "eval: arrived, never falsely")
 semantic = json.load(open(semantic_out))
-scored = semantic_score.score(work, SEQ, semantic)
-check(scored["points"] >= 50, "the semantic map has the odometry's points (%d)" % scored["points"])
-check(scored["accuracy"] is not None and scored["accuracy"] >= 0.8,
-      "semantic labels: %.1f %% right (at least 80 %%)" % (100 * (scored["accuracy"] or 0)))
 check("replay: semantic map %d points" % len(semantic["points"]) in r.stderr,
       "replay names the semantic map's size")
 lines = [json.loads(l) for l in open(out)]

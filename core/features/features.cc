@@ -69,6 +69,10 @@ std::optional<std::string> FeatureOptions::Check() const {
     return "grid_cols and grid_rows must be in [1, 64]";
   }
   if (brisk_threshold < 1 || brisk_threshold > 255) return "brisk_threshold must be in [1, 255]";
+  if (min_features < 0) return "min_features must be >= 0";
+  if (min_features > 0 && (brisk_min_threshold < 1 || brisk_min_threshold > brisk_threshold)) {
+    return "brisk_min_threshold must be in [1, brisk_threshold]";
+  }
   if (brisk_octaves < 0 || brisk_octaves > 8) return "brisk_octaves must be in [0, 8]";
   return std::nullopt;
 }
@@ -82,11 +86,13 @@ std::optional<std::string> MatchOptions::Check() const {
 namespace {
 
 // BRISK builds a ~47 MB table of its sampling pattern at every scale and rotation when created:
-// create it once per thread and setting, not once per frame (that cost 120 ms a frame).
-cv::Ptr<cv::Feature2D> Brisk(int threshold, int octaves) {
-  thread_local std::map<std::pair<int, int>, cv::Ptr<cv::Feature2D>> cache;
-  auto& detector = cache[{threshold, octaves}];
+// create it once per thread and number of octaves, not once per frame (that cost 120 ms a
+// frame); the threshold is set before each use.
+cv::Ptr<cv::BRISK> Brisk(int threshold, int octaves) {
+  thread_local std::map<int, cv::Ptr<cv::BRISK>> cache;
+  auto& detector = cache[octaves];
   if (!detector) detector = cv::BRISK::create(threshold, octaves);
+  detector->setThreshold(threshold);
   return detector;
 }
 
@@ -118,6 +124,15 @@ Features ExtractFeatures(const cv::Mat& image, const FeatureOptions& options, co
   }
   std::vector<cv::KeyPoint> all;
   detector->detect(grey, all, mask);
+  if (options.type == FeatureType::kBrisk) {
+    for (int threshold = options.brisk_threshold / 2;
+         static_cast<int>(all.size()) < options.min_features &&
+         threshold >= options.brisk_min_threshold;
+         threshold /= 2) {
+      detector = Brisk(threshold, options.brisk_octaves);
+      detector->detect(grey, all, mask);
+    }
+  }
   const std::vector<size_t> kept =
       SpreadEvenly(all, grey.size(), options.grid_cols, options.grid_rows,
                    static_cast<size_t>(options.max_features));

@@ -25,6 +25,11 @@ struct FeatureOptions {
   int grid_rows = 6;
   int brisk_threshold = 20;  // FAST threshold of BRISK; lower finds more corners
   int brisk_octaves = 3;
+  // Low-contrast or blurred frames (a plain wall, a quick turn): when BRISK finds fewer than
+  // min_features keypoints, it looks again at half the threshold, down to brisk_min_threshold.
+  // 0: off.
+  int min_features = 0;
+  int brisk_min_threshold = 5;
 
   std::optional<std::string> Check() const;
 };

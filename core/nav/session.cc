@@ -1,5 +1,6 @@
 #include "core/nav/session.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/locate/locate.h"
@@ -27,6 +28,7 @@ std::optional<std::string> SessionOptions::Check() const {
   if (!(hold_s >= 0 && std::isfinite(hold_s))) return "hold_s must be >= 0";
   if (auto e = semantic.Check()) return "semantic: " + *e;
   if (semantic_min_observations < 2) return "semantic_min_observations must be >= 2";
+  if (odometry_min_features < 0) return "odometry_min_features must be >= 0";
   return std::nullopt;
 }
 
@@ -72,6 +74,16 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
       Lap lap;
       features = ExtractFeatures(frame.image, options_.locate.phone_features);
       u.features_ms = lap();
+    }
+    if (options_.odometry && features.type == FeatureType::kBrisk &&
+        static_cast<int>(features.size()) < options_.odometry_min_features &&
+        (!cameras.empty() || tracker_.initialized())) {
+      Lap lap;
+      FeatureOptions more = options_.locate.phone_features;
+      more.min_features = options_.odometry_min_features;
+      more.brisk_threshold = std::max(more.brisk_min_threshold, more.brisk_threshold / 2);
+      features = ExtractFeatures(frame.image, more);
+      u.features_ms += lap();
     }
     const Fix* fix = u.fix && u.fix->ok ? &*u.fix : nullptr;
     if (fix) last_fix_t_s_ = frame.t_s;

@@ -38,6 +38,11 @@ struct SessionOptions {
   TrackerOptions tracker;
   // Visual odometry between fixes; off, the position is the last fix's for hold_s.
   bool odometry = true;
+  // Phone frames are often of plain walls, or blurred by a turn: when the localization's
+  // features are fewer than this, the odometry gets the frame's features again at lower BRISK
+  // thresholds (FeatureOptions::min_features; the localization keeps its own, which low
+  // thresholds would fill with weak matches). 0: off.
+  int odometry_min_features = 400;
   // When neither a fix nor the odometry places a frame, the last position is held this long;
   // then the user is lost.
   double hold_s = 1.0;

@@ -10,6 +10,7 @@
 #include <Eigen/Dense>
 #include <opencv2/calib3d.hpp>
 
+#include "core/geometry/two_view.h"
 #include "core/locate/pose_refine.h"
 #include "core/place/vocabulary.h"
 #include "core/vo/bundle.h"
@@ -145,10 +146,17 @@ std::optional<std::string> TrackerOptions::Check() const {
   if (!(max_fix_disagreement_m > 0)) return "max_fix_disagreement_m must be > 0";
   if (!(max_prediction_error_m > 0)) return "max_prediction_error_m must be > 0";
   if (!(max_speed_mps > 0)) return "max_speed_mps must be > 0";
+  if (!(speed_time_constant_s > 0)) return "speed_time_constant_s must be > 0";
   if (!(max_acceleration_mps >= 0)) return "max_acceleration_mps must be >= 0";
+  if (!(bridge_min_parallax_deg > 0)) return "bridge_min_parallax_deg must be > 0";
+  if (!(bridge_ransac_px > 0)) return "bridge_ransac_px must be > 0";
+  if (!(max_bridge_turn_deg > 0 && max_bridge_turn_deg <= 180)) {
+    return "max_bridge_turn_deg must be in (0, 180]";
+  }
+  if (!(max_bridge_s >= 0)) return "max_bridge_s must be >= 0";
   if (!(turn_inlier_deg > 0)) return "turn_inlier_deg must be > 0";
   if (!(max_turn_s >= 0)) return "max_turn_s must be >= 0";
-  if (!(turn_position_sigma_m > 0)) return "turn_position_sigma_m must be > 0";
+  if (!(bridge_position_sigma_m > 0)) return "bridge_position_sigma_m must be > 0";
   if (reloc_keyframes < 0) return "reloc_keyframes must be >= 0";
   if (reloc_min_inliers < 6) return "reloc_min_inliers must be >= 6";
   if (max_keyframes < local_keyframes) return "max_keyframes must be >= local_keyframes";
@@ -167,14 +175,16 @@ struct Tracker::State {
   size_t floor = 0;
   std::optional<Keyframe> pending;  // the first fixed frame, waiting for a second to start the map
 
-  // The previous frame's features and rays when it had a pose, for the turn fallback; since
-  // when the fallback has been placing frames.
+  // The previous frame's features and rays when it had a pose, for bridging; since when frames
+  // have been bridged.
   Features prev_features;
   std::vector<Eigen::Vector3d> prev_rays;
-  std::optional<double> turning_since;
-  // Motion model: the last two tracked poses.
+  std::optional<double> bridging_since;
+  // Motion model: the last two tracked poses; the walking speed (m/s) smoothed over about
+  // speed_time_constant_s of frames placed by the map or a fix.
   std::optional<Rigid3d> last_pose, prev_pose;
   double last_t = 0.0, prev_t = 0.0;
+  double walking_speed = 0.0;
   // Fixes.
   double last_fix_keyframe_t = -std::numeric_limits<double>::infinity();
   double distance_since_fix = 0.0;
@@ -202,9 +212,10 @@ struct Tracker::State {
     pending.reset();
     last_pose.reset();
     prev_pose.reset();
+    walking_speed = 0.0;
     disagreeing_in_floor.reset();
     distance_since_fix = 0.0;
-    turning_since.reset();
+    bridging_since.reset();
     prev_features = Features();
     prev_rays.clear();
     last_fix_keyframe_t = -std::numeric_limits<double>::infinity();
@@ -443,11 +454,14 @@ struct Tracker::State {
     return rays;
   }
 
-  // A quick turn shows too little of the map for PnP and gives new points no parallax: the
-  // rotation from the previous frame (frame-to-frame matches, rotation only, RANSAC) with the
-  // centre where the motion model puts it.
-  std::optional<Rigid3d> TurnFallback(const Features& f, const std::vector<Eigen::Vector3d>& rays,
-                                      const Rigid3d& predicted) const {
+  // The motion from the previous frame when the map cannot place this one (TrackerOptions,
+  // bridging).
+  struct Bridged {
+    Rigid3d cam_from_floor;
+    bool travelled = false;  // the direction of travel was seen (else: rotation only)
+  };
+  std::optional<Bridged> Bridge(const Features& f, const std::vector<Eigen::Vector3d>& rays,
+                                const Rigid3d& predicted, double t) const {
     if (!last_pose || prev_features.size() == 0 || f.size() == 0) return std::nullopt;
     MatchOptions mo;
     mo.max_hamming = o.max_hamming;
@@ -455,11 +469,70 @@ struct Tracker::State {
     if (static_cast<int>(ms.size()) < o.min_tracked) return std::nullopt;
     // Unit directions of each match in the previous and in this frame.
     std::vector<Eigen::Vector3d> before, now;
+    std::vector<Eigen::Vector2d> px_before, px_now;  // undistorted pixels
+    const auto pixel = [&](const Eigen::Vector3d& ray) {
+      return Eigen::Vector2d(k.fx * ray.x() / ray.z() + k.cx, k.fy * ray.y() / ray.z() + k.cy);
+    };
     for (const Match& m : ms) {
-      before.push_back(prev_rays[static_cast<size_t>(m.query)].normalized());
-      now.push_back(rays[static_cast<size_t>(m.train)].normalized());
+      const Eigen::Vector3d& a = prev_rays[static_cast<size_t>(m.query)];
+      const Eigen::Vector3d& b = rays[static_cast<size_t>(m.train)];
+      before.push_back(a.normalized());
+      now.push_back(b.normalized());
+      px_before.push_back(pixel(a));
+      px_now.push_back(pixel(b));
     }
-    // The rotation now_from_before that fits the chosen matches best (Kabsch).
+    if (auto walked = Travelled(before, now, px_before, px_now, t)) {
+      return Bridged{*walked, true};
+    }
+    if (auto turned = Rotated(before, now)) {
+      return Bridged{CamFromFloor(*turned * last_pose->rotation, CentreInFloor(predicted)), false};
+    }
+    return std::nullopt;
+  }
+
+  // The essential matrix between the previous frame and this one, when the matches show enough
+  // parallax: this frame's pose, the step scaled to the motion model's speed.
+  std::optional<Rigid3d> Travelled(const std::vector<Eigen::Vector3d>& before,
+                                   const std::vector<Eigen::Vector3d>& now,
+                                   const std::vector<Eigen::Vector2d>& px_before,
+                                   const std::vector<Eigen::Vector2d>& px_now, double t) const {
+    if (!prev_pose || !(last_t > prev_t)) return std::nullopt;
+    const Eigen::Vector3d velocity =
+        (CentreInFloor(*last_pose) - CentreInFloor(*prev_pose)) / (last_t - prev_t);
+    // The step: the walking speed of the frames placed by the map or a fix (a bridged step
+    // must not shrink the next one).
+    const double step_m = std::min(walking_speed, o.max_speed_mps) * std::max(0.0, t - last_t);
+    if (step_m < 0.02) return std::nullopt;  // standing: nothing to scale the step with
+    Intrinsics pinhole = k;
+    pinhole.distortion = {};
+    RelativePoseOptions ro;
+    ro.ransac_threshold_px = o.bridge_ransac_px * scale;
+    ro.min_inliers = o.min_tracked;
+    ro.max_iterations = 500;
+    const RelativePose rp = EstimateRelativePose(px_before, pinhole, px_now, pinhole, ro);
+    if (!rp.ok) return std::nullopt;
+    std::vector<double> parallax;
+    for (size_t i = 0; i < before.size(); ++i) {
+      if (!rp.inlier_mask[i]) continue;
+      parallax.push_back(std::acos(std::clamp((rp.rotation * before[i]).dot(now[i]), -1.0, 1.0)));
+    }
+    std::nth_element(parallax.begin(),
+                     parallax.begin() + static_cast<std::ptrdiff_t>(parallax.size() / 2),
+                     parallax.end());
+    if (parallax[parallax.size() / 2] < o.bridge_min_parallax_deg * kDeg) return std::nullopt;
+    const Rigid3d pose{rp.rotation * last_pose->rotation,
+                       rp.rotation * last_pose->translation + step_m * rp.translation};
+    // A person keeps walking roughly the way they were going.
+    const Eigen::Vector3d step = CentreInFloor(pose) - CentreInFloor(*last_pose);
+    if (step.normalized().dot(velocity.normalized()) < std::cos(o.max_bridge_turn_deg * kDeg)) {
+      return std::nullopt;
+    }
+    return pose;
+  }
+
+  // The rotation now_from_before of a pure turn (rotation-only RANSAC over the matches).
+  std::optional<Eigen::Matrix3d> Rotated(const std::vector<Eigen::Vector3d>& before,
+                                         const std::vector<Eigen::Vector3d>& now) const {
     const auto kabsch = [&](const std::vector<size_t>& use) {
       Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
       for (size_t i : use) h += before[i] * now[i].transpose();
@@ -471,17 +544,17 @@ struct Tracker::State {
     const double cos_thr = std::cos(o.turn_inlier_deg * kDeg);
     const auto inliers_of = [&](const Eigen::Matrix3d& r) {
       std::vector<size_t> in;
-      for (size_t i = 0; i < ms.size(); ++i) {
+      for (size_t i = 0; i < before.size(); ++i) {
         if ((r * before[i]).dot(now[i]) >= cos_thr) in.push_back(i);
       }
       return in;
     };
     std::vector<size_t> best;
-    uint64_t seed = 0x9e3779b97f4a7c15ull ^ ms.size();
+    uint64_t seed = 0x9e3779b97f4a7c15ull ^ before.size();
     for (int it = 0; it < 60; ++it) {
       seed = seed * 6364136223846793005ull + 1442695040888963407ull;
-      const size_t a = static_cast<size_t>((seed >> 33) % ms.size());
-      const size_t b = static_cast<size_t>((seed >> 13) % ms.size());
+      const size_t a = static_cast<size_t>((seed >> 33) % before.size());
+      const size_t b = static_cast<size_t>((seed >> 13) % before.size());
       if (a == b) continue;
       std::vector<size_t> in = inliers_of(kabsch({a, b}));
       if (in.size() > best.size()) best = std::move(in);
@@ -489,7 +562,7 @@ struct Tracker::State {
     if (static_cast<int>(best.size()) < o.min_tracked) return std::nullopt;
     best = inliers_of(kabsch(best));
     if (static_cast<int>(best.size()) < o.min_tracked) return std::nullopt;
-    return CamFromFloor(kabsch(best) * last_pose->rotation, CentreInFloor(predicted));
+    return kabsch(best);
   }
 
   PoseEstimate Relocalize(const Features& f, const KeypointGrid& grid,
@@ -577,6 +650,7 @@ TrackResult Tracker::Track(const Features& f, double t,
   TrackResult r;
   const bool binary = f.binary() && f.descriptors.type() == CV_8U;
   const std::vector<Eigen::Vector3d> rays = binary ? s.Rays(f) : std::vector<Eigen::Vector3d>{};
+  std::optional<State::Bridged> bridged;  // this frame's pose is bridged from the last one
   const auto finish = [&](TrackResult& out) {
     // The turn fallback needs the previous frame with its pose.
     s.prev_features = out.ok && binary ? f : Features();
@@ -585,7 +659,13 @@ TrackResult Tracker::Track(const Features& f, double t,
       out.floor = s.floor;
       out.position_in_floor = CentreInFloor(out.cam_from_floor);
       if (s.last_pose) {
-        s.distance_since_fix += (out.position_in_floor - CentreInFloor(*s.last_pose)).norm();
+        const double step = (out.position_in_floor - CentreInFloor(*s.last_pose)).norm();
+        s.distance_since_fix += step;
+        if (!bridged && t > s.last_t) {
+          const double w = std::min(1.0, (t - s.last_t) / o.speed_time_constant_s);
+          s.walking_speed +=
+              w * (std::min(step / (t - s.last_t), o.max_speed_mps) - s.walking_speed);
+        }
       }
       if (out.source == PoseSource::kFix) s.distance_since_fix = 0.0;
       s.prev_pose = s.last_pose;
@@ -656,7 +736,6 @@ TrackResult Tracker::Track(const Features& f, double t,
   const Rigid3d predicted = s.Predict(t);
   const double radius = o.search_radius_px * s.scale;
   PoseEstimate e;
-  bool turning = false;
   r.source = PoseSource::kTracked;
   if (binary) {
     e = s.SolvePose(f, s.GuidedMatch(f, grid, predicted, radius, true), predicted, gravity, false,
@@ -673,24 +752,27 @@ TrackResult Tracker::Track(const Features& f, double t,
       e = PoseEstimate();
     }
     if (!e.ok && !fix) {
-      // A quick turn (for at most max_turn_s: the centre is a guess), else the session's own
-      // keyframes.
-      const bool may_turn = !s.turning_since || t - *s.turning_since <= o.max_turn_s;
-      if (auto turned = may_turn ? s.TurnFallback(f, rays, predicted) : std::nullopt) {
-        e.ok = turning = true;
-        e.cam_from_floor = *turned;
+      // The motion from the previous frame (for a while), else the session's own keyframes.
+      const double since = s.bridging_since ? t - *s.bridging_since : 0.0;
+      bridged = s.Bridge(f, rays, predicted, t);
+      if (bridged && since > (bridged->travelled ? o.max_bridge_s : o.max_turn_s)) {
+        bridged.reset();
+      }
+      if (bridged) {
+        e.ok = true;
+        e.cam_from_floor = bridged->cam_from_floor;
         e.position_covariance =
-            Eigen::Matrix3d::Identity() * o.turn_position_sigma_m * o.turn_position_sigma_m;
+            Eigen::Matrix3d::Identity() * o.bridge_position_sigma_m * o.bridge_position_sigma_m;
       } else {
         e = s.Relocalize(f, grid, gravity);
         r.source = PoseSource::kRelocalized;
       }
     }
   }
-  if (turning) {
-    if (!s.turning_since) s.turning_since = t;
+  if (bridged) {
+    if (!s.bridging_since) s.bridging_since = t;
   } else if (e.ok) {
-    s.turning_since.reset();
+    s.bridging_since.reset();
   }
   if (!e.ok) {
     // The map is of no use here: with a fix, start again from it.
@@ -753,8 +835,9 @@ TrackResult Tracker::Track(const Features& f, double t,
     }
   }
 
-  // A turn's pose has a guessed centre: no keyframe (its points would be as wrong).
-  if (!fixed_keyframe && !turning) {
+  // A turn's pose has a guessed centre: no keyframe (its points would be as wrong). A bridged
+  // step seen in the images does make keyframes: they grow the map where it has no points.
+  if (!fixed_keyframe && (!bridged || bridged->travelled)) {
     const Keyframe& last = s.keyframes.back();
     const double moved =
         (CentreInFloor(r.cam_from_floor) - CentreInFloor(last.cam_from_floor)).norm();

@@ -74,14 +74,25 @@ struct TrackerOptions {
   // the motion model expected it is refused.
   double max_prediction_error_m = 0.2;
   double max_acceleration_mps = 2.0;
-  // The motion model's speed is capped at this (a person walking fast).
+  // The motion model's speed is capped at this (a person walking fast). The walking speed that
+  // bridged steps are scaled with is smoothed over about speed_time_constant_s.
   double max_speed_mps = 2.0;
-  // Quick turns: when PnP fails, the rotation from the previous frame (matches within
-  // turn_inlier_deg of a pure rotation) with the centre from the motion model, for at most
-  // max_turn_s; such a position is worth turn_position_sigma_m.
+  double speed_time_constant_s = 1.0;
+  // Bridging what the map does not show (a quick turn, a corner into an unmapped corridor):
+  // when PnP fails, the motion from the previous frame's matches. With bridge_min_parallax_deg
+  // of parallax left after the rotation, the essential matrix's rotation and direction of
+  // travel (RANSAC at bridge_ransac_px), the step as long as the walking speed makes it
+  // (at most max_bridge_turn_deg off the direction walked so far); such frames make keyframes
+  // and grow the map again, for at most max_bridge_s. Without that parallax, the rotation alone
+  // (matches within turn_inlier_deg of a pure rotation) about the motion model's centre, for at
+  // most max_turn_s and without keyframes. A bridged position is worth bridge_position_sigma_m.
+  double bridge_min_parallax_deg = 0.3;
+  double bridge_ransac_px = 1.5;
+  double max_bridge_turn_deg = 100.0;
+  double max_bridge_s = 2.0;
   double turn_inlier_deg = 1.0;
   double max_turn_s = 0.5;
-  double turn_position_sigma_m = 0.3;
+  double bridge_position_sigma_m = 0.3;
   // Relocalization when tracking fails: the frame against this many of the most recent
   // keyframes' map points (PnP RANSAC), needing reloc_min_inliers.
   int reloc_keyframes = 4;

@@ -258,6 +258,30 @@ TEST(MatchFeatures, FeaturesOfDifferentKindsNeverMatch) {
   EXPECT_TRUE(MatchFeatures(a, b, MatchOptions()).empty());   // 64- against 32-byte descriptors
 }
 
+// A low-contrast frame (a plain wall, blurred): BRISK at its threshold finds few corners; with
+// min_features it looks again at lower thresholds, and the settings are checked.
+TEST(ExtractFeatures, MinFeaturesLowersTheThresholdOnALowContrastFrame) {
+  cv::Mat image(480, 640, CV_8UC1);
+  cv::RNG(4).fill(image, cv::RNG::UNIFORM, 0, 255);
+  cv::GaussianBlur(image, image, cv::Size(0, 0), 1.2);
+  image = image * 0.3 + 90;  // contrast cut to a third
+  FeatureOptions plain;
+  const size_t few = ExtractFeatures(image, plain).size();
+  FeatureOptions more = plain;
+  more.min_features = 400;
+  const Features many = ExtractFeatures(image, more);
+  EXPECT_LT(few, 400u);
+  EXPECT_GE(many.size(), 400u);
+  EXPECT_EQ(many.descriptors.rows, static_cast<int>(many.size()));
+  EXPECT_EQ(ExtractFeatures(image, plain).size(), few);  // the threshold is set back
+  more.brisk_min_threshold = 30;
+  ASSERT_TRUE(more.Check().has_value());
+  EXPECT_NE(more.Check()->find("brisk_min_threshold"), std::string::npos);
+  more.brisk_min_threshold = 5;
+  more.min_features = -1;
+  EXPECT_TRUE(more.Check().has_value());
+}
+
 }  // namespace
 }  // namespace camnav
 

@@ -265,6 +265,50 @@ TEST(VoTracker, AQuickTurnIsFollowedForMaxTurnSecondsThenLost) {
   EXPECT_TRUE(lost);
 }
 
+// Walking round a corner into a corridor the map has none of (the first corridor hidden from the
+// turn on): PnP has nothing to match, so the motion between frames bridges the turn (the
+// direction of travel from the essential matrix, the step from the walking speed); the bridged
+// frames grow the map again and the odometry tracks the new corridor from it.
+TEST(VoTracker, ACornerIntoAnUnmappedCorridorIsBridgedAndTheMapRegrows) {
+  std::mt19937 rng(9);
+  const World first = Corridor(rng, 2500);
+  // The side corridor: the first one's shape turned to run along +y from x0 = 3 m.
+  World side = Corridor(rng, 2500);
+  const double x0 = 3.0;
+  for (Eigen::Vector3d& p : side.points) p = {x0 + 2.1 - p.y(), p.x(), p.z()};
+  Tracker tracker(kPhone, TrackerOptions{});
+  const int next = WalkDownTheCorridor(tracker, first, rng, 29, 10);
+  // At the corner (x = 3 m) both corridors are in view, from the turn on only the new one.
+  const Rigid3d corner = CorridorPose(next);
+  ASSERT_TRUE(tracker
+                  .Track(Both(See(first, corner, rng), See(side, corner, rng)), next * 0.1,
+                         GravityIn(corner), nullptr)
+                  .ok);
+  tracker.Maintain();
+  double t = (next + 1) * 0.1;
+  // A quarter circle of 0.6 m radius at about 1 m/s, 10 degrees a frame, then 3 m straight on.
+  std::vector<Rigid3d> path;
+  for (int k = 1; k <= 9; ++k) {
+    const double a = 10.0 * k * M_PI / 180.0;
+    path.push_back(Pose({x0 + 0.6 * std::sin(a), 2.1 - 0.6 * std::cos(a), 1.4}, 10.0 * k));
+  }
+  for (int j = 1; j <= 30; ++j) path.push_back(Pose({x0 + 0.6, 2.1 + 0.1 * j, 1.4}, 90.0));
+  double worst = 0.0;
+  int tracked_at_end = 0;
+  for (size_t i = 0; i < path.size(); ++i, t += 0.1) {
+    const TrackResult r = tracker.Track(See(side, path[i], rng), t, GravityIn(path[i]), nullptr);
+    tracker.Maintain();
+    ASSERT_TRUE(r.ok) << "frame " << i << " of the turn: " << r.failure;
+    EXPECT_NE(r.source, PoseSource::kRelocalized);
+    const double e = (r.position_in_floor - CentreInFloor(path[i])).norm();
+    worst = std::max(worst, e);
+    EXPECT_NEAR(HeadingDeg(r.cam_from_floor), HeadingDeg(path[i]), 3.0) << "frame " << i;
+    tracked_at_end = r.tracked;
+  }
+  EXPECT_GT(tracked_at_end, 50) << "the map has points of the new corridor";
+  EXPECT_LT(worst, 0.5) << "over 4 m walked with no fix and no mapped point at the start";
+}
+
 // A frame that shows the corridor from 1 m aside of where the user can be (a bad match in a
 // repetitive place, here made exact): the tracker does not jump there.
 TEST(VoTracker, APoseFarFromTheMotionModelIsNotBelieved) {

@@ -515,6 +515,9 @@ int RunEval(const EvalArgs& args) {
                 {"placed", w.walk.placed},
                 {"length_m", w.walk.length_m},
                 {"arrived_at", w.walk.arrived_at ? json(*w.walk.arrived_at) : json(nullptr)},
+                {"semantic_position_error_median_m", w.semantic.position_error_median_m
+                                                         ? json(*w.semantic.position_error_median_m)
+                                                         : json(nullptr)},
                 {"turn_checkpoints", cps}});
     report["walks"].push_back(one);
   }

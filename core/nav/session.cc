@@ -75,9 +75,10 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
       features = ExtractFeatures(frame.image, options_.locate.phone_features);
       u.features_ms = lap();
     }
+    // Only when the odometry will use them: a map to track, or a fix to start one.
     if (options_.odometry && features.type == FeatureType::kBrisk &&
         static_cast<int>(features.size()) < options_.odometry_min_features &&
-        (!cameras.empty() || tracker_.initialized())) {
+        ((u.fix && u.fix->ok) || tracker_.initialized())) {
       Lap lap;
       FeatureOptions more = options_.locate.phone_features;
       more.min_features = options_.odometry_min_features;

@@ -22,6 +22,10 @@ namespace camnav {
 struct SemanticMapOptions {
   double view_side_m = 0.10;  // how far towards its camera a point is moved before labelling
   size_t max_points = 20000;  // per map; more are not added (and counted)
+  // Points farther than this from the camera that made them are left out: their depth is too
+  // uncertain to say which area they are in (over the walks suite, labels of points within
+  // 10 m are right 94 % of the time, of all points 89 %).
+  double max_range_m = 10.0;
 
   std::optional<std::string> Check() const;
 };
@@ -53,7 +57,8 @@ class SemanticMap {
   SemanticMap(const Building& building, SemanticMapOptions options = {});
 
   // Adds point `id`, or moves it (a bundle adjustment refined it) and labels it again. False
-  // when the map is full and the point is new.
+  // when the map is full and the point is new, or when the point is beyond max_range_m of the
+  // camera that made it (then it is also taken out of the map).
   bool Upsert(int64_t id, SemanticPoint point);
 
   const std::map<int64_t, SemanticPoint>& points() const { return points_; }

@@ -56,7 +56,17 @@ TEST_F(SemanticMapTest, KeepsPointsByIdCountsThemAndIsBounded) {
   ASSERT_EQ(counts.size(), 1u);
   EXPECT_EQ(b_->areas()[*counts[0].area].id, "corridor");
   EXPECT_EQ(counts[0].points, 3u);
+  // A point 12 m from the camera that made it is left out, and a kept one that a refinement
+  // moves beyond max_range_m goes.
+  EXPECT_FALSE(map.Upsert(5, {0, {32, 6.5, 1.5}, corridor, std::nullopt, 0.5, {10, 20}}));
+  EXPECT_EQ(map.points().size(), 3u);
+  EXPECT_FALSE(map.Upsert(1, {0, {31, 6.5, 1.5}, corridor, std::nullopt, 0.5, {10, 20}}));
+  EXPECT_EQ(map.points().size(), 2u);
+  EXPECT_EQ(map.refused(), 1u);  // only the full map's refusal counts as one
   SemanticMapOptions bad;
+  bad.max_range_m = 0.0;
+  EXPECT_TRUE(bad.Check().has_value());
+  bad = SemanticMapOptions();
   bad.view_side_m = -1.0;
   EXPECT_TRUE(bad.Check());
   bad = {};

@@ -190,15 +190,9 @@ std::optional<std::string> Rendered(const std::string& scenario, const EvalArgs&
 
 // The walks of a rendering: each replayed through `camnav replay`'s code as a user's recording
 // would be (the phone's frames and sensor readings, the cameras' footage in step), then scored.
-int EvalWalks(const std::string& name, const fs::path& dir, const json& manifest,
+int EvalWalks(const std::string& name, const fs::path& dir, const json& manifest, const Building& b,
               const EvalArgs& args, std::vector<WalkAttempt>& out) {
   const std::string building_path = (dir / manifest["building"].get<std::string>()).string();
-  const auto loaded = config::LoadBuildingFile(building_path);
-  if (!loaded.ok()) {
-    std::cerr << building_path << ": not valid\n";
-    return kInternalError;
-  }
-  const Building& b = *loaded.building;
   const RouteGraph graph(b);
   for (const json& seq : manifest["sequences"]) {
     if (seq["kind"] != "walk") continue;
@@ -273,7 +267,8 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
   } restore{opencv_threads};
   std::ifstream mf(fs::path(*dir) / "manifest.json");
   const json manifest = json::parse(mf);
-  const auto building = config::LoadBuildingFile((fs::path(*dir) / "building.json").string());
+  const auto building =
+      config::LoadBuildingFile((fs::path(*dir) / manifest["building"].get<std::string>()).string());
   if (!building.ok()) {
     std::cerr << *dir << "/building.json: not valid\n";
     return kInternalError;
@@ -384,7 +379,7 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
       out.push_back(a);
     }
   }
-  return EvalWalks(loaded.scenario->name, *dir, manifest, args, walks_out);
+  return EvalWalks(loaded.scenario->name, *dir, manifest, b, args, walks_out);
 }
 
 // The walks' table: one row per walk and method, then each method's total.

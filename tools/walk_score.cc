@@ -166,20 +166,22 @@ SemanticScore ScoreSemantic(const Building& b, const Intrinsics& k, const std::v
   SemanticScore s;
   std::vector<double> distances;
   for (const json& p : semantic_map["points"]) {
-    // The truth line nearest in time to the keyframe the point was made in.
+    // The truth line nearest in time to the keyframe the point was made in (lines are in time
+    // order).
+    if (truth.empty()) break;
     const double t = p["t"].get<double>();
-    const json* line = nullptr;
-    for (const json& l : truth) {
-      if (!line || std::abs(l["t"].get<double>() - t) < std::abs((*line)["t"].get<double>() - t)) {
-        line = &l;
-      }
+    const auto after = std::lower_bound(truth.begin(), truth.end(), t, [](const json& l, double v) {
+      return l["t"].get<double>() < v;
+    });
+    const json* line = after == truth.end() ? &truth.back() : &*after;
+    if (after != truth.begin() && after != truth.end() &&
+        t - (*(after - 1))["t"].get<double>() <= (*after)["t"].get<double>() - t) {
+      line = &*(after - 1);
     }
-    if (!line) break;
     const auto floor = b.FindFloor((*line)["floor"].get<std::string>());
     if (!floor) continue;
     const Rigid3d cam_from_floor = PoseOf(*line);
-    const Eigen::Vector3d centre =
-        -cam_from_floor.rotation.transpose() * cam_from_floor.translation;
+    const Eigen::Vector3d centre = CentreInFloor(cam_from_floor);
     const Eigen::Vector2d px = Xy(p["pixel"]);
     const Eigen::Vector3d ray_in_cam((px.x() - k.cx) / k.fx, (px.y() - k.cy) / k.fy, 1.0);
     const Eigen::Vector3d d = (cam_from_floor.rotation.transpose() * ray_in_cam).normalized();

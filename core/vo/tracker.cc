@@ -491,7 +491,7 @@ struct Tracker::State {
   }
 
   // The essential matrix between the previous frame and this one, when the matches show enough
-  // parallax: this frame's pose, the step scaled to the motion model's speed.
+  // parallax: this frame's pose, the step scaled to the smoothed walking speed.
   std::optional<Rigid3d> Travelled(const std::vector<Eigen::Vector3d>& before,
                                    const std::vector<Eigen::Vector3d>& now,
                                    const std::vector<Eigen::Vector2d>& px_before,
@@ -754,7 +754,8 @@ TrackResult Tracker::Track(const Features& f, double t,
     if (!e.ok && !fix) {
       // The motion from the previous frame (for a while), else the session's own keyframes.
       const double since = s.bridging_since ? t - *s.bridging_since : 0.0;
-      bridged = s.Bridge(f, rays, predicted, t);
+      if (since <= std::max(o.max_bridge_s, o.max_turn_s))
+        bridged = s.Bridge(f, rays, predicted, t);
       if (bridged && since > (bridged->travelled ? o.max_bridge_s : o.max_turn_s)) {
         bridged.reset();
       }

@@ -72,6 +72,10 @@ TEST(NavSession, OptionsAreChecked) {
   o = SessionOptions{};
   o.guidance.arrive_m = 0;
   EXPECT_TRUE(o.Check());
+  o = SessionOptions{};
+  o.odometry_min_features = -1;
+  ASSERT_TRUE(o.Check());
+  EXPECT_EQ(*o.Check(), "odometry_min_features must be >= 0");
 }
 
 TEST(Implausible, OutsideTheFloorOrBehindAWall) {

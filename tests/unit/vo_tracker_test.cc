@@ -352,6 +352,15 @@ TEST(VoTracker, OptionsAreChecked) {
   o = TrackerOptions{};
   o.max_keyframes = 3;
   EXPECT_EQ(*o.Check(), "max_keyframes must be >= local_keyframes");
+  o = TrackerOptions{};
+  o.max_bridge_turn_deg = 200.0;
+  EXPECT_EQ(*o.Check(), "max_bridge_turn_deg must be in (0, 180]");
+  o = TrackerOptions{};
+  o.max_bridge_s = -1.0;
+  EXPECT_EQ(*o.Check(), "max_bridge_s must be >= 0");
+  o = TrackerOptions{};
+  o.speed_time_constant_s = 0.0;
+  EXPECT_EQ(*o.Check(), "speed_time_constant_s must be > 0");
 }
 
 TEST(VoBundle, PullsAKeyframeToItsPriorAndRecoversPoints) {

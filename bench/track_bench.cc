@@ -54,6 +54,9 @@ double Over(const std::vector<double>& v, double ms) {
 
 struct Times {
   std::vector<double> track, frame, upkeep;
+  std::vector<double> features, locate;  // per frame, the session's two other stages
+  std::vector<double> tracked_frame;     // the whole path of the frames the odometry placed
+  int located = 0;                       // frames that tried the cameras
   int placed_by_odometry = 0;
 };
 
@@ -84,8 +87,12 @@ Times RunWalks(const std::shared_ptr<const Building>& b, const std::shared_ptr<c
       }
       const NavUpdate u = session.Process({f.t_s, f.phone, f.gravity}, refs);
       out.frame.push_back(u.features_ms + u.locate_ms + u.track_ms);
+      out.features.push_back(u.features_ms);
+      out.locate.push_back(u.locate_ms);
+      if (u.fix) ++out.located;
       if (u.source == "vo" || u.source == "relocalized") {
         out.track.push_back(u.track_ms);
+        out.tracked_frame.push_back(out.frame.back());
         ++out.placed_by_odometry;
       }
       const MaintenanceStats m = session.Maintain();
@@ -150,8 +157,14 @@ int Run(const fs::path& dir, int repeats) {
     base.frame.insert(base.frame.end(), tb.frame.begin(), tb.frame.end());
     vo.frame.insert(vo.frame.end(), tv.frame.begin(), tv.frame.end());
     vo.track.insert(vo.track.end(), tv.track.begin(), tv.track.end());
+    vo.features.insert(vo.features.end(), tv.features.begin(), tv.features.end());
+    vo.locate.insert(vo.locate.end(), tv.locate.begin(), tv.locate.end());
     vo.upkeep.insert(vo.upkeep.end(), tv.upkeep.begin(), tv.upkeep.end());
+    vo.tracked_frame.insert(vo.tracked_frame.end(), tv.tracked_frame.begin(),
+                            tv.tracked_frame.end());
     vo.placed_by_odometry += tv.placed_by_odometry;
+    vo.located += tv.located;
+    base.located += tb.located;
   }
   const double base_median = Percentile(base.frame, 0.5);
   std::printf("%-40s %7s %9s %9s %9s %9s %8s %9s\n", "ms", "frames", "median", "p90", "p99", "max",
@@ -166,8 +179,13 @@ int Run(const fs::path& dir, int repeats) {
   };
   row("frame, odometry off (baseline)", base.frame, true);
   row("frame, odometry on", vo.frame, true);
-  row("odometry alone, frames it placed", vo.track, false);
+  row("  of which features", vo.features, false);
+  row("  of which localization", vo.locate, false);
+  row("frame placed by the odometry", vo.tracked_frame, true);
+  row("  odometry alone", vo.track, false);
   row("map upkeep, after the frames with some", vo.upkeep, false);
+  std::printf("frames that tried the cameras: %d of %zu with the odometry, %d of %zu without\n",
+              vo.located, vo.frame.size(), base.located, base.frame.size());
   std::printf(
       "a frame = its features + localization against the cameras + the odometry (what the "
       "session does before sending its update); the map upkeep (new points, local bundle "

@@ -296,7 +296,8 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
               self->session_->Process(PhoneFrame{frame.t_s, image, frame.gravity}, refs);
           out = config::NavUpdateJson(*self->state_->building, u);
           if (self->state_->metrics) {
-            self->state_->metrics->locate_latency.Observe(u.features_ms + u.locate_ms);
+            // Frames the map placed alone did not try the cameras.
+            if (u.fix) self->state_->metrics->locate_latency.Observe(u.features_ms + u.locate_ms);
             self->state_->metrics->track_latency.Observe(u.track_ms);
           }
         } catch (const std::exception& e) {

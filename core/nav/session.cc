@@ -29,6 +29,13 @@ std::optional<std::string> SessionOptions::Check() const {
   if (auto e = semantic.Check()) return "semantic: " + *e;
   if (semantic_min_observations < 2) return "semantic_min_observations must be >= 2";
   if (odometry_min_features < 0) return "odometry_min_features must be >= 0";
+  if (!(locate_interval_s >= 0 && std::isfinite(locate_interval_s))) {
+    return "locate_interval_s must be >= 0";
+  }
+  if (!(poi_view_margin >= 0 && poi_view_margin <= 10)) return "poi_view_margin must be in [0, 10]";
+  if (!(poi_view_range_m > 0 && std::isfinite(poi_view_range_m))) {
+    return "poi_view_range_m must be > 0";
+  }
   return std::nullopt;
 }
 
@@ -51,6 +58,36 @@ std::optional<std::string> Session::SetDestination(std::string_view query) {
   return std::nullopt;
 }
 
+std::vector<bool> CamerasWithPoisInView(const Building& building, const Intrinsics& phone,
+                                        size_t floor, const Rigid3d& cam_from_floor, double margin,
+                                        double range_m) {
+  const Eigen::Vector3d centre = CentreInFloor(cam_from_floor);
+  const double margin_x = margin * phone.width;
+  const double margin_y = margin * phone.height;
+  std::vector<bool> out(building.cameras().size(), false);
+  for (const Poi& poi : building.pois()) {
+    if (poi.floor != floor || poi.views.empty()) continue;
+    const Eigen::Vector3d to_phone = centre - poi.position_in_floor;
+    const double range = to_phone.norm();
+    if (range > range_m || range < 1e-6) continue;
+    if (poi.plane && poi.plane->normal_in_floor.dot(to_phone) <= 0) continue;
+    const Eigen::Vector3d in_cam = cam_from_floor * poi.position_in_floor;
+    if (in_cam.z() <= 0.1) continue;
+    const double x = phone.fx * in_cam.x() / in_cam.z() + phone.cx;
+    const double y = phone.fy * in_cam.y() / in_cam.z() + phone.cy;
+    if (x < -margin_x || x > phone.width + margin_x || y < -margin_y ||
+        y > phone.height + margin_y) {
+      continue;
+    }
+    // The POI hangs on a wall: look from a little in front of it.
+    const Eigen::Vector3d near_poi =
+        poi.position_in_floor + to_phone * (std::min(0.2, range) / range);
+    if (building.WallBetween(floor, near_poi.head<2>(), centre.head<2>())) continue;
+    for (const PoiView& v : poi.views) out[v.camera] = true;
+  }
+  return out;
+}
+
 NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
   NavUpdate u;
   u.frame = frames_++;
@@ -61,30 +98,44 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
                           std::to_string(frame.image.rows) + ", its intrinsics say " +
                           std::to_string(phone_.width) + "x" + std::to_string(phone_.height));
   } else {
+    // The odometry's features: the localization's, or again at lower BRISK thresholds when
+    // those are too few.
+    FeatureOptions odometry_features = options_.locate.phone_features;
+    odometry_features.min_features = options_.odometry_min_features;
+    FrameRefs tried = cameras;
+    if (map_tracks_ && known_ && last_locate_t_s_ && frame.t_s >= *last_locate_t_s_ &&
+        frame.t_s - *last_locate_t_s_ < options_.locate_interval_s) {
+      const std::vector<bool> in_view =
+          CamerasWithPoisInView(*building_, phone_, known_->floor, known_->cam_from_floor,
+                                options_.poi_view_margin, options_.poi_view_range_m);
+      std::erase_if(tried, [&](const CameraFrameFeatures* c) {
+        return c->camera >= in_view.size() || !in_view[c->camera];
+      });
+    }
     Features features;
-    if (!cameras.empty()) {
-      PhoneFix located = LocatePhoneImage(*building_, frame.image, phone_, cameras,
+    if (!tried.empty()) {
+      PhoneFix located = LocatePhoneImage(*building_, frame.image, phone_, tried,
                                           frame.gravity_in_phone, options_.method, options_.locate);
+      if (tried.size() == cameras.size()) last_locate_t_s_ = frame.t_s;
       u.features_ms = located.features_ms;
       u.locate_ms = located.locate_ms;
       u.fix = std::move(located.fix);
       features = std::move(located.features);
+      // Only when the odometry will use them: a map to track, or a fix to start one.
+      if (options_.odometry && features.type == FeatureType::kBrisk &&
+          static_cast<int>(features.size()) < options_.odometry_min_features &&
+          ((u.fix && u.fix->ok) || tracker_.initialized())) {
+        Lap lap;
+        odometry_features.brisk_threshold =
+            std::max(odometry_features.brisk_min_threshold, odometry_features.brisk_threshold / 2);
+        features = ExtractFeatures(frame.image, odometry_features);
+        u.features_ms += lap();
+      }
     } else if (options_.odometry && tracker_.initialized()) {
-      // Without cameras only the map can place the frame (no fix starts one).
+      // Only the map can place the frame (no cameras, or not due): its features alone.
       Lap lap;
-      features = ExtractFeatures(frame.image, options_.locate.phone_features);
+      features = ExtractFeatures(frame.image, odometry_features);
       u.features_ms = lap();
-    }
-    // Only when the odometry will use them: a map to track, or a fix to start one.
-    if (options_.odometry && features.type == FeatureType::kBrisk &&
-        static_cast<int>(features.size()) < options_.odometry_min_features &&
-        ((u.fix && u.fix->ok) || tracker_.initialized())) {
-      Lap lap;
-      FeatureOptions more = options_.locate.phone_features;
-      more.min_features = options_.odometry_min_features;
-      more.brisk_threshold = std::max(more.brisk_min_threshold, more.brisk_threshold / 2);
-      features = ExtractFeatures(frame.image, more);
-      u.features_ms += lap();
     }
     const Fix* fix = u.fix && u.fix->ok ? &*u.fix : nullptr;
     if (fix) last_fix_t_s_ = frame.t_s;
@@ -94,6 +145,8 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
       const TrackResult tr = tracker_.Track(features, frame.t_s, gravity, fix);
       u.track_ms = tr.track_ms;
       u.tracked_points = tr.tracked;
+      map_tracks_ = tr.ok && !tr.bridged && tr.source != PoseSource::kRelocalized &&
+                    tr.tracked >= options_.tracker.min_tracked && tracker_.initialized();
       if (tr.ok) {
         known_ = Known{tr.floor, tr.cam_from_floor, tr.position_in_floor, tr.position_covariance,
                        frame.t_s};

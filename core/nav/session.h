@@ -43,6 +43,16 @@ struct SessionOptions {
   // thresholds (FeatureOptions::min_features; the localization keeps its own, which low
   // thresholds would fill with weak matches). 0: off.
   int odometry_min_features = 400;
+  // While the odometry tracks the phone against its map, a frame is located only against the
+  // cameras that see a POI the phone's last pose could see (in front of the phone, its centre
+  // within the image widened by poi_view_margin on each side, no wall between, at most
+  // poi_view_range_m away, the phone before its face), and against all of them every
+  // locate_interval_s; frames with no such POI are placed by the map alone and cost only its
+  // features and tracking. All cameras on every frame while the session is locating, lost, or
+  // bridging a gap of its map. locate_interval_s 0: all cameras on every frame.
+  double locate_interval_s = 1.0;
+  double poi_view_margin = 0.25;
+  double poi_view_range_m = 25.0;
   // When neither a fix nor the odometry places a frame, the last position is held this long;
   // then the user is lost.
   double hold_s = 1.0;
@@ -86,6 +96,14 @@ struct NavUpdate {
   double locate_ms = 0.0;              // matching, pose, checks
   double track_ms = 0.0;               // the odometry's per-frame work
 };
+
+// Per camera of the building, whether a POI it sees could be in the view of a phone at
+// `cam_from_floor` on `floor`: the POI in front of the phone, its centre within the image widened
+// by `margin` (a share of its width and height) on each side, at most `range_m` away, no wall
+// between, and the phone before the POI's face when it has a plane.
+std::vector<bool> CamerasWithPoisInView(const Building& building, const Intrinsics& phone,
+                                        size_t floor, const Rigid3d& cam_from_floor, double margin,
+                                        double range_m);
 
 class Session {
  public:
@@ -137,6 +155,10 @@ class Session {
   };
   std::optional<Known> known_;
   std::optional<double> last_fix_t_s_;
+  // Whether the map tracked the last frame (then the cameras wait for locate_interval_s), and
+  // when all of them were last tried.
+  bool map_tracks_ = false;
+  std::optional<double> last_locate_t_s_;
 };
 
 }  // namespace camnav

@@ -786,6 +786,7 @@ TrackResult Tracker::Track(const Features& f, double t,
   }
   for (const PointMatch& m : e.inliers) ++s.points.at(m.point).found;
   r.ok = true;
+  r.bridged = bridged.has_value();
   r.tracked = static_cast<int>(e.inliers.size());
   r.cam_from_floor = e.cam_from_floor;
 

@@ -121,6 +121,7 @@ struct TrackResult {
   Eigen::Matrix3d position_covariance = Eigen::Matrix3d::Zero();  // m^2
   int tracked = 0;             // map points matched in this frame (inliers)
   bool keyframe = false;       // this frame became a keyframe
+  bool bridged = false;        // placed by the motion from the previous frame, not the map
   bool map_restarted = false;  // a fix restarted the map
   double distance_since_fix_m = 0.0;
   double track_ms = 0.0;

@@ -76,6 +76,38 @@ TEST(NavSession, OptionsAreChecked) {
   o.odometry_min_features = -1;
   ASSERT_TRUE(o.Check());
   EXPECT_EQ(*o.Check(), "odometry_min_features must be >= 0");
+  o = SessionOptions{};
+  o.locate_interval_s = -0.1;
+  ASSERT_TRUE(o.Check());
+  EXPECT_EQ(*o.Check(), "locate_interval_s must be >= 0");
+  o = SessionOptions{};
+  o.poi_view_margin = -1;
+  ASSERT_TRUE(o.Check());
+  EXPECT_EQ(*o.Check(), "poi_view_margin must be in [0, 10]");
+  o = SessionOptions{};
+  o.poi_view_range_m = 0;
+  ASSERT_TRUE(o.Check());
+  EXPECT_EQ(*o.Check(), "poi_view_range_m must be > 0");
+}
+
+// While tracking, a frame is located only against the cameras whose POIs the phone may see.
+TEST(NavSession, CamerasWithPoisInViewOfThePhone) {
+  const auto b = Demo();
+  const Intrinsics k = Intrinsics::FromFieldOfView(640, 480, 65);
+  const size_t lobby = *b->FindCamera("cam-lobby");
+  const auto sees = [&](double x, double y, double yaw_deg, double range_m = 25.0) -> bool {
+    const Rigid3d phone = CamFromFloor(CamFromFloorRotation(yaw_deg, 0, 0), {x, y, 1.5});
+    return CamerasWithPoisInView(*b, k, 0, phone, 0.25, range_m).at(lobby);
+  };
+  EXPECT_TRUE(sees(5.0, 8.0, 90.0));        // facing the reception sign from 6 m
+  EXPECT_TRUE(sees(5.0, 8.0, 130.0));       // the sign just outside the image: within the margin
+  EXPECT_FALSE(sees(5.0, 8.0, -90.0));      // back to it (and to the poster)
+  EXPECT_FALSE(sees(5.0, 8.0, 90.0, 3.0));  // farther than the range
+  EXPECT_FALSE(sees(5.0, 15.0, -90.0));     // behind the sign's wall, facing its back
+  // The corridor's camera sees no POI in that view.
+  const Rigid3d facing_sign = CamFromFloor(CamFromFloorRotation(90, 0, 0), {5.0, 8.0, 1.5});
+  EXPECT_FALSE(CamerasWithPoisInView(*b, k, 0, facing_sign, 0.25, 25.0)
+                   .at(*b->FindCamera("cam-corridor-west")));
 }
 
 TEST(Implausible, OutsideTheFloorOrBehindAWall) {

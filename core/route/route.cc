@@ -29,6 +29,75 @@ std::string Metres(double m) {
   return out.str();
 }
 
+// The instruction at landmark `here` for a walk from `from` through it to `to`; none when the
+// way goes straight on.
+std::optional<Instruction> Turn(const Building& b, const Eigen::Vector2d& from, size_t here,
+                                const Eigen::Vector2d& to, double walked) {
+  const Eigen::Vector2d in = b.landmarks()[here].position - from;
+  const Eigen::Vector2d out = to - b.landmarks()[here].position;
+  if (in.norm() < 1e-6 || out.norm() < 1e-6) return std::nullopt;
+  const double turn = std::atan2(in.x() * out.y() - in.y() * out.x(), in.dot(out)) * 180.0 / M_PI;
+  const std::string action = TurnAction(turn);
+  if (action == "straight") return std::nullopt;
+  const std::string text = action == "back"                  ? "turn around"
+                           : action.rfind("slight-", 0) == 0 ? "bear " + action.substr(7)
+                                                             : "turn " + action;
+  const std::string phrase = text + " at " + Describe(b, here) + ".";
+  return Instruction{action, here, walked, "In " + Metres(walked) + ", " + phrase, phrase};
+}
+
+// Instructions: at every crossing where the way turns, or changes floor, and on arrival; at the
+// first landmark too when the walk to it comes from `approach` (on its floor), at least
+// kMinApproachM away.
+constexpr double kMinApproachM = 1.0;
+std::vector<Instruction> Instructions(const Building& b, const Route& route,
+                                      const std::optional<Eigen::Vector2d>& approach) {
+  std::vector<Instruction> out;
+  const size_t to = route.landmarks.back();
+  if (approach && !route.links.empty()) {
+    const Landmark& first = b.landmarks()[route.landmarks[0]];
+    const Landmark& next = b.landmarks()[route.landmarks[1]];
+    if (next.floor == first.floor && (first.position - *approach).norm() >= kMinApproachM) {
+      if (auto turn = Turn(b, *approach, route.landmarks[0], next.position, 0.0)) {
+        out.push_back(std::move(*turn));
+      }
+    }
+  }
+  if (route.links.empty()) {
+    out.push_back({"arrive", to, 0.0, "You are at " + Describe(b, to) + ".",
+                   "you arrive at " + Describe(b, to) + "."});
+  }
+  double walked = 0;
+  for (size_t i = 0; i < route.links.size(); ++i) {
+    const Link& link = b.links()[route.links[i]];
+    walked += link.length_m;
+    const size_t here = route.landmarks[i + 1];
+    if (i + 1 == route.links.size()) {
+      out.push_back({"arrive", here, walked,
+                     "In " + Metres(walked) + ", you arrive at " + Describe(b, here) + ".",
+                     "you arrive at " + Describe(b, here) + "."});
+      break;
+    }
+    const Link& next = b.links()[route.links[i + 1]];
+    const Landmark& a = b.landmarks()[route.landmarks[i]];
+    const Landmark& c = b.landmarks()[here];
+    const Landmark& d = b.landmarks()[route.landmarks[i + 2]];
+    if (d.floor != c.floor) {
+      const std::string kind = next.kind == "elevator" ? "elevator" : "stairs";
+      const std::string phrase = "take the " + kind + " to " + b.floors()[d.floor].name + ".";
+      out.push_back({kind, here, walked, "In " + Metres(walked) + ", " + phrase, phrase});
+      walked = 0;
+      continue;
+    }
+    if (a.floor != c.floor) continue;  // just arrived on this floor: the next turn counts
+    if (auto turn = Turn(b, a.position, here, d.position, walked)) {
+      out.push_back(std::move(*turn));
+      walked = 0;
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string SpokenText(const Instruction& i, double distance_m) {
@@ -98,49 +167,7 @@ Route ShortestRoute(const Building& b, const RouteGraph& g, size_t from, size_t 
   std::reverse(route.links.begin(), route.links.end());
   route.length_m = dist[to];
   route.ok = true;
-  // Instructions: at every crossing where the way turns, or changes floor, and on arrival.
-  if (route.links.empty()) {
-    route.instructions.push_back({"arrive", to, 0.0, "You are at " + Describe(b, to) + ".",
-                                  "you arrive at " + Describe(b, to) + "."});
-  }
-  double walked = 0;
-  for (size_t i = 0; i < route.links.size(); ++i) {
-    const Link& link = b.links()[route.links[i]];
-    walked += link.length_m;
-    const size_t here = route.landmarks[i + 1];
-    if (i + 1 == route.links.size()) {
-      route.instructions.push_back(
-          {"arrive", here, walked,
-           "In " + Metres(walked) + ", you arrive at " + Describe(b, here) + ".",
-           "you arrive at " + Describe(b, here) + "."});
-      break;
-    }
-    const Link& next = b.links()[route.links[i + 1]];
-    const Landmark& a = b.landmarks()[route.landmarks[i]];
-    const Landmark& c = b.landmarks()[here];
-    const Landmark& d = b.landmarks()[route.landmarks[i + 2]];
-    if (d.floor != c.floor) {
-      const std::string kind = next.kind == "elevator" ? "elevator" : "stairs";
-      const std::string phrase = "take the " + kind + " to " + b.floors()[d.floor].name + ".";
-      route.instructions.push_back(
-          {kind, here, walked, "In " + Metres(walked) + ", " + phrase, phrase});
-      walked = 0;
-      continue;
-    }
-    if (a.floor != c.floor) continue;  // just arrived on this floor: the next turn counts
-    const Eigen::Vector2d in = c.position - a.position, out = d.position - c.position;
-    if (in.norm() < 1e-6 || out.norm() < 1e-6) continue;
-    const double turn = std::atan2(in.x() * out.y() - in.y() * out.x(), in.dot(out)) * 180.0 / M_PI;
-    const std::string action = TurnAction(turn);
-    if (action == "straight") continue;
-    const std::string text = action == "back"                  ? "turn around"
-                             : action.rfind("slight-", 0) == 0 ? "bear " + action.substr(7)
-                                                               : "turn " + action;
-    const std::string phrase = text + " at " + Describe(b, here) + ".";
-    route.instructions.push_back(
-        {action, here, walked, "In " + Metres(walked) + ", " + phrase, phrase});
-    walked = 0;
-  }
+  route.instructions = Instructions(b, route, std::nullopt);
   return route;
 }
 
@@ -162,11 +189,13 @@ Route RouteFromPosition(const Building& b, const RouteGraph& g, size_t floor,
   }
   // The ends reachable from the projection, with the walk to each.
   std::vector<std::pair<size_t, double>> starts;
+  Eigen::Vector2d approach = position;  // where the walk to the first landmark comes from
   if (nearest) {
     const Link& l = b.links()[*nearest];
     const Eigen::Vector2d a = b.landmarks()[l.from].position, c = b.landmarks()[l.to].position;
     const double along =
         std::clamp((position - a).dot(c - a) / std::max(1e-12, (c - a).squaredNorm()), 0.0, 1.0);
+    approach = a + along * (c - a);
     starts.emplace_back(l.to, nearest_d + (1 - along) * l.length_m);
     if (!l.oneway) starts.emplace_back(l.from, nearest_d + along * l.length_m);
   } else {
@@ -185,8 +214,14 @@ Route RouteFromPosition(const Building& b, const RouteGraph& g, size_t floor,
       if (!best.ok) best = r;
       continue;
     }
+    // Along the link to its end, the way may turn there already.
+    r.instructions = Instructions(b, r, approach);
     r.length_m += walk;
-    if (!r.instructions.empty()) r.instructions.front().distance_m += walk;
+    if (!r.instructions.empty()) {
+      Instruction& first = r.instructions.front();
+      first.distance_m += walk;
+      first.text = "In " + Metres(first.distance_m) + ", " + first.phrase;
+    }
     if (!best.ok || r.length_m < best.length_m) best = std::move(r);
   }
   return best;

@@ -193,6 +193,27 @@ TEST(RouteFromPosition, JoinsTheNearestLinkAndKeepsItsRules) {
   EXPECT_TRUE(RouteFromPosition(b, g, 0, {10.5, -5}, 5).ok);
 }
 
+// Walking along a link towards the landmark where the way turns: that turn is the first
+// instruction (the route starts there, the walk to it gives the direction).
+TEST(RouteFromPosition, TheTurnWhereTheRouteJoinsIsAnInstruction) {
+  const Building b = Corridor();
+  const RouteGraph g(b);
+  const Route r = RouteFromPosition(b, g, 0, {15, 0.5}, 3);  // on b-c, to the cafe past c
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_EQ(r.landmarks.front(), 2u);
+  ASSERT_EQ(r.instructions.size(), 2u);
+  EXPECT_EQ(r.instructions[0].action, "left");
+  EXPECT_EQ(r.instructions[0].at_landmark, 2u);
+  EXPECT_NEAR(r.instructions[0].distance_m, 0.5 + 5, 1e-9);
+  EXPECT_EQ(r.instructions[0].text, "In 6 m, turn left at c.");
+  EXPECT_EQ(r.instructions[1].action, "arrive");
+  EXPECT_NEAR(r.instructions[1].distance_m, 10, 1e-9);
+  // Standing at the landmark itself there is no way in to turn from.
+  const Route at_c = RouteFromPosition(b, g, 0, {19.5, 0}, 3);
+  ASSERT_TRUE(at_c.ok);
+  EXPECT_EQ(at_c.instructions.front().action, "arrive");
+}
+
 }  // namespace
 }  // namespace camnav
 

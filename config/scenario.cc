@@ -125,7 +125,7 @@ void ReadSequence(ScenarioReader& r, const json& q, const std::string& path, boo
   if (is_walk) {
     if (!r.Object(q, path,
                   {"id", "waypoints", "speed_mps", "fps", "height_m", "pitch_deg", "shake_deg",
-                   "bob_m", "day", "to"})) {
+                   "bob_m", "day", "to", "look_at", "look_s"})) {
       return;
     }
   } else if (!r.Object(q, path,
@@ -160,6 +160,10 @@ void ReadSequence(ScenarioReader& r, const json& q, const std::string& path, boo
     }
     if (auto v = r.Number(q, path, "bob_m", false, JsonReader::Between(0, 0.2))) w.bob_m = *v;
     if (auto v = r.String(q, path, "to", false)) seq.to = *v;
+    if (auto v = r.String(q, path, "look_at", false)) seq.look_at = *v;
+    if (auto v = r.Number(q, path, "look_s", false, JsonReader::Between(0, 30))) {
+      w.look_first_s = *v;
+    }
     if (!w.waypoints.empty()) {
       if (const auto bad = w.Check()) r.Error(Child(path, "waypoints"), *bad);
     }

@@ -40,7 +40,8 @@ struct SequenceSpec {
   std::string poi;
   double distance_m = 5.0, angle_deg = 0.0, height_m = 1.5;
   size_t day = 0;
-  std::string to;  // destination, for navigation scoring
+  std::string to;       // destination, for navigation scoring
+  std::string look_at;  // kWalk: a POI the user points the phone at before walking
 };
 
 struct ScenarioSpec {

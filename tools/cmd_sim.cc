@@ -256,7 +256,11 @@ void Simulation::LayOutTimeline() {
     s.first_frame = frames_.size();
     std::vector<sim::PhonePose> poses;
     if (seq.kind == config::SequenceSpec::Kind::kWalk) {
-      poses = sim::SamplePhoneWalk(seq.walk, Mix(seed_, "walk:" + seq.id));
+      sim::PhoneWalk walk = seq.walk;
+      if (!seq.look_at.empty()) {
+        walk.look_first_at_in_floor = b_->pois()[*b_->FindPoi(seq.look_at)].position_in_floor;
+      }
+      poses = sim::SamplePhoneWalk(walk, Mix(seed_, "walk:" + seq.id));
       s.fps = seq.walk.fps;
     } else {
       poses.push_back(PoseFor(seq));
@@ -539,6 +543,11 @@ int RunSim(const std::string& scenario_path, const std::string& out, std::option
     if (!seq.poi.empty() && !b.FindPoi(seq.poi)) {
       std::cerr << scenario_path << ": pose \"" << seq.id << "\": unknown POI \"" << seq.poi
                 << "\"\n";
+      return kBadInput;
+    }
+    if (!seq.look_at.empty() && !b.FindPoi(seq.look_at)) {
+      std::cerr << scenario_path << ": walk \"" << seq.id << "\": look_at: unknown POI \""
+                << seq.look_at << "\"\n";
       return kBadInput;
     }
   }

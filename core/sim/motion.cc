@@ -40,6 +40,8 @@ std::optional<std::string> PhoneWalk::Check() const {
   if (shake_deg < 0.0 || shake_deg > 20.0) return "shake_deg must be in [0, 20]";
   if (bob_m < 0.0 || bob_m > 0.2) return "bob_m must be in [0, 0.2]";
   if (!(lookahead_m > 0.0)) return "lookahead_m must be > 0";
+  if (!(look_first_s >= 0.0 && look_first_s <= 30.0)) return "look_s must be in [0, 30]";
+  if (!(look_turn_s > 0.0 && look_turn_s <= 10.0)) return "look_turn_s must be in (0, 10]";
   return std::nullopt;
 }
 
@@ -86,22 +88,43 @@ std::vector<PhonePose> SamplePhoneWalk(const PhoneWalk& walk, uint64_t seed) {
   std::mt19937_64 rng(seed);
   const Wobble yaw_wobble(rng), pitch_wobble(rng), roll_wobble(rng);
   const double length = PolylineLength(walk.waypoints);
-  const double duration = length / walk.speed_mps;
+  // Standing first (looking at the point, then turning to the way ahead), then walking.
+  const double standing = walk.look_first_at_in_floor ? walk.look_first_s + walk.look_turn_s : 0.0;
+  const double duration = standing + length / walk.speed_mps;
   const double step_hz = 1.8 * walk.speed_mps / 1.2;
-  for (int i = 0;; ++i) {
-    const double t = i / walk.fps;
-    if (t > duration + 1e-9) break;
-    const double s = walk.speed_mps * t;
-    const Eigen::Vector2d here = PointAlong(walk.waypoints, s);
+  // Yaw and pitch (degrees) of the way ahead at arc length s.
+  const auto way_ahead = [&](double s, const Eigen::Vector2d& here) {
     Eigen::Vector2d end_direction;
     const Eigen::Vector2d ahead = PointAlong(walk.waypoints, s + walk.lookahead_m, &end_direction);
     Eigen::Vector2d facing = ahead - here;
     if (facing.norm() < 1e-6) facing = end_direction;
-    const double yaw =
-        std::atan2(facing.y(), facing.x()) * 180.0 / M_PI + walk.shake_deg * yaw_wobble(t);
-    const double pitch = walk.pitch_deg + walk.shake_deg * pitch_wobble(t);
+    return Eigen::Vector2d(std::atan2(facing.y(), facing.x()) * 180.0 / M_PI, walk.pitch_deg);
+  };
+  for (int i = 0;; ++i) {
+    const double t = i / walk.fps;
+    if (t > duration + 1e-9) break;
+    const double s = walk.speed_mps * std::max(0.0, t - standing);
+    const Eigen::Vector2d here = PointAlong(walk.waypoints, s);
+    Eigen::Vector2d yaw_pitch = way_ahead(s, here);
+    if (t < standing) {
+      const Eigen::Vector3d to =
+          *walk.look_first_at_in_floor - Eigen::Vector3d(here.x(), here.y(), walk.height_m);
+      const Eigen::Vector2d look(
+          std::atan2(to.y(), to.x()) * 180.0 / M_PI,
+          std::clamp(-std::atan2(to.z(), to.head<2>().norm()) * 180.0 / M_PI, -45.0, 45.0));
+      // Turning the shorter way round, smoothly.
+      const double u = std::clamp((t - walk.look_first_s) / walk.look_turn_s, 0.0, 1.0);
+      const double w = u * u * (3.0 - 2.0 * u);
+      yaw_pitch = look + w * Eigen::Vector2d(std::remainder(yaw_pitch.x() - look.x(), 360.0),
+                                             yaw_pitch.y() - look.y());
+    }
+    const double yaw = yaw_pitch.x() + walk.shake_deg * yaw_wobble(t);
+    const double pitch = yaw_pitch.y() + walk.shake_deg * pitch_wobble(t);
     const double roll = walk.shake_deg * roll_wobble(t);
-    const double z = walk.height_m + walk.bob_m * std::sin(2.0 * M_PI * step_hz * t);
+    // No walking bob while standing.
+    const double z =
+        walk.height_m +
+        (t < standing ? 0.0 : walk.bob_m * std::sin(2.0 * M_PI * step_hz * (t - standing)));
     PhonePose pose = MakePhonePose(Eigen::Vector3d(here.x(), here.y(), z), yaw, pitch, roll);
     pose.t = t;
     pose.distance_m = s;

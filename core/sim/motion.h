@@ -25,6 +25,12 @@ struct PhoneWalk {
   double shake_deg = 0.6;    // amplitude of the hand's slow wobble in yaw, pitch and roll
   double bob_m = 0.02;       // vertical bob at the step frequency
   double lookahead_m = 1.0;  // the phone faces the path point this far ahead
+  // When set, the user first stands at the first waypoint pointing the phone at this point (a
+  // sign, as the app asks) for look_first_s, then turns to the way ahead over look_turn_s, and
+  // walks.
+  std::optional<Eigen::Vector3d> look_first_at_in_floor;
+  double look_first_s = 2.0;
+  double look_turn_s = 1.0;
 
   std::optional<std::string> Check() const;
 };

@@ -78,6 +78,15 @@ try:
     check(r.returncode == 2, "bad scenario: exit 2")
     check("/phone/intrinsics/fx" in r.stderr and "/walks/0/waypoints" in r.stderr,
           "bad scenario: every problem named by path: " + r.stderr[-400:])
+    # A walk that first looks at a POI the building does not have.
+    bad = json.load(open(SCENARIO))
+    bad["building"] = os.path.join(SRC, "floorplans", "demo", "building.json")
+    bad["walks"][0]["look_at"] = "no-such-sign"
+    json.dump(bad, open(bad_path, "w"))
+    r = subprocess.run([CAMNAV, "sim", "--scenario", bad_path, "--out", os.path.join(tmp, "d")],
+                       capture_output=True, text=True)
+    check(r.returncode == 2 and 'look_at: unknown POI "no-such-sign"' in r.stderr,
+          "unknown look_at POI: exit 2, named: " + r.stderr[-300:])
 finally:
     shutil.rmtree(tmp)
 

@@ -84,15 +84,17 @@ SUITES = {
             {"id": "entrance-to-room-209", "waypoints": [[1.5, 3], [8, 6.5], [21, 6.5], [21, 5.2]],
              "to": "Room 209", "fps": 10},
             {"id": "meeting-room-to-reception", "waypoints": [[28, 7.8], [28, 6.5], [8, 6.5], [5, 10.5]],
-             "to": "reception", "fps": 10, "day": 1},
+             "to": "reception", "fps": 10, "day": 1, "look_at": "stairs-sign"},
             {"id": "lobby-to-meeting-room", "waypoints": [[4, 11], [8, 6.5], [28, 6.5], [28, 7.8]],
-             "to": "Meeting room", "fps": 10},
+             "to": "Meeting room", "fps": 10, "look_at": "reception-sign"},
         ]),
     "walks/hotel-lobby.scenario.json": scenario(
         "walks-hotel-lobby", "../../../floorplans/hotel-lobby/building.json", people=4, phone=PHONE_VGA,
         walks=[
             {"id": "door-to-elevators", "waypoints": [[12, 0.8], [12, 4], [20, 4], [21, 8.5]],
              "to": "Elevators", "fps": 10},
+            {"id": "lounge-to-elevators", "waypoints": [[5, 11], [12, 4], [20, 4], [21, 8.5]],
+             "to": "Elevators", "fps": 10, "look_at": "lounge-painting"},
             {"id": "door-to-reception", "waypoints": [[12, 0.8], [12, 4], [13, 9], [12, 13], [17, 14.5]],
              "to": "Reception desk", "fps": 10},
         ]),
@@ -105,12 +107,15 @@ SUITES = {
              "to": "Food court", "fps": 10},
             {"id": "bookshop-to-electronics", "waypoints": [[5, 21.8], [13, 19], [20, 19], [28, 19], [29, 15], [31.8, 15]],
              "to": "Electronics", "fps": 10},
+            {"id": "food-court-to-toy-shop", "waypoints": [[5, 15], [11, 15], [13, 19], [20, 19], [28, 19], [35, 21.5]],
+             "to": "Toy shop", "fps": 10, "look_at": "food-court-banner"},
         ]),
     "walks/exhibition-hall.scenario.json": scenario(
         "walks-exhibition-hall", HALL, people=5, phone=PHONE_VGA,
         walks=[
             {"id": "entrance-to-stand-a", "waypoints": [[18, 1.5], [18, 14], [18, 25.5]], "to": "Stand A", "fps": 10},
-            {"id": "stand-a-to-stand-b", "waypoints": [[18, 25.5], [18, 14], [2.5, 14]], "to": "Stand B", "fps": 10},
+            {"id": "stand-a-to-stand-b", "waypoints": [[18, 25.5], [18, 14], [2.5, 14]], "to": "Stand B", "fps": 10,
+             "look_at": "stand-a-sign"},
         ]),
 }
 

@@ -185,5 +185,29 @@ TEST(SimMotion, WalkFollowsWaypointsAndFacesAhead) {
   EXPECT_TRUE(walk.Check());
 }
 
+TEST(SimMotion, AWalkCanStartLookingAtASign) {
+  PhoneWalk walk;
+  walk.waypoints = {{0, 0}, {10, 0}};
+  walk.shake_deg = 0.0;
+  walk.bob_m = 0.0;
+  walk.speed_mps = 1.0;
+  walk.fps = 2.0;
+  walk.look_first_at_in_floor = Eigen::Vector3d(0, -4, 1.45 + 4);  // behind-right, 45 deg up
+  walk.look_first_s = 2.0;
+  walk.look_turn_s = 1.0;
+  const auto poses = SamplePhoneWalk(walk, 1);
+  ASSERT_EQ(poses.size(), 27u);  // 3 s standing, then 10 m at 1 m/s, 2 frames/s, both ends
+  EXPECT_NEAR(poses[0].yaw_deg, -90.0, 1e-9);
+  EXPECT_NEAR(poses[0].pitch_deg, -45.0, 1e-9);  // looking up at it
+  EXPECT_NEAR(poses[3].yaw_deg, -90.0, 1e-9);    // still at 1.5 s
+  EXPECT_NEAR(poses[5].yaw_deg, -45.0, 1e-9);    // half way round at 2.5 s
+  EXPECT_NEAR(poses[6].yaw_deg, 0.0, 1e-9);      // then the way ahead
+  EXPECT_NEAR(poses[6].pitch_deg, walk.pitch_deg, 1e-9);
+  for (int i = 0; i <= 6; ++i) EXPECT_EQ(poses[static_cast<size_t>(i)].distance_m, 0.0);
+  EXPECT_TRUE(poses[8].position_in_floor.isApprox(Eigen::Vector3d(1, 0, 1.45)));
+  walk.look_turn_s = 0.0;
+  EXPECT_TRUE(walk.Check());
+}
+
 }  // namespace
 }  // namespace camnav::sim

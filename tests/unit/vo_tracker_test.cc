@@ -309,6 +309,50 @@ TEST(VoTracker, ACornerIntoAnUnmappedCorridorIsBridgedAndTheMapRegrows) {
   EXPECT_LT(worst, 0.5) << "over 4 m walked with no fix and no mapped point at the start";
 }
 
+// The same corner with no map upkeep after it: the map never regrows, so the motion between
+// frames carries the track for max_bridge_s (and max_turn_s) and no longer; then it is lost (the
+// session's keyframes of the new corridor have no points to relocalize against).
+TEST(VoTracker, ABridgeEndsAfterMaxBridgeSAndTheTrackIsLost) {
+  std::mt19937 rng(9);
+  const World first = Corridor(rng, 2500);
+  World side = Corridor(rng, 2500);
+  const double x0 = 3.0;
+  for (Eigen::Vector3d& p : side.points) p = {x0 + 2.1 - p.y(), p.x(), p.z()};
+  TrackerOptions o;
+  o.max_bridge_s = 1.0;
+  o.max_turn_s = 1.0;  // the tight turn bridges by rotation alone at first: the same limit
+  Tracker tracker(kPhone, o);
+  const int next = WalkDownTheCorridor(tracker, first, rng, 29, 10);
+  const Rigid3d corner = CorridorPose(next);
+  ASSERT_TRUE(tracker
+                  .Track(Both(See(first, corner, rng), See(side, corner, rng)), next * 0.1,
+                         GravityIn(corner), nullptr)
+                  .ok);
+  tracker.Maintain();
+  double t = (next + 1) * 0.1;
+  std::vector<Rigid3d> path;
+  for (int k = 1; k <= 9; ++k) {
+    const double a = 10.0 * k * M_PI / 180.0;
+    path.push_back(Pose({x0 + 0.6 * std::sin(a), 2.1 - 0.6 * std::cos(a), 1.4}, 10.0 * k));
+  }
+  for (int j = 1; j <= 30; ++j) path.push_back(Pose({x0 + 0.6, 2.1 + 0.1 * j, 1.4}, 90.0));
+  std::optional<double> bridged_from, lost_at;
+  for (size_t i = 0; i < path.size(); ++i, t += 0.1) {
+    const TrackResult r = tracker.Track(See(side, path[i], rng), t, GravityIn(path[i]), nullptr);
+    if (r.ok && r.bridged && !bridged_from) bridged_from = t;
+    if (!r.ok) {
+      EXPECT_EQ(r.failure, "TRACKING_LOST") << "frame " << i;
+      if (!lost_at) lost_at = t;
+    } else {
+      EXPECT_FALSE(lost_at) << "frame " << i << ": placed again with no map and no fix";
+      EXPECT_TRUE(!bridged_from || r.bridged) << "frame " << i << ": the map cannot place it";
+    }
+  }
+  ASSERT_TRUE(bridged_from) << "the turn is bridged";
+  ASSERT_TRUE(lost_at) << "the bridge ends";
+  EXPECT_NEAR(*lost_at - *bridged_from, o.max_bridge_s, 0.15);
+}
+
 // A frame that shows the corridor from 1 m aside of where the user can be (a bad match in a
 // repetitive place, here made exact): the tracker does not jump there.
 TEST(VoTracker, APoseFarFromTheMotionModelIsNotBelieved) {

@@ -84,7 +84,7 @@ SUITES = {
             {"id": "entrance-to-room-209", "waypoints": [[1.5, 3], [8, 6.5], [21, 6.5], [21, 5.2]],
              "to": "Room 209", "fps": 10},
             {"id": "meeting-room-to-reception", "waypoints": [[28, 7.8], [28, 6.5], [8, 6.5], [5, 10.5]],
-             "to": "reception", "fps": 10, "day": 1, "look_at": "stairs-sign"},
+             "to": "reception", "fps": 10, "day": 1, "look_at": "corridor-sign-east"},
             {"id": "lobby-to-meeting-room", "waypoints": [[4, 11], [8, 6.5], [28, 6.5], [28, 7.8]],
              "to": "Meeting room", "fps": 10, "look_at": "reception-sign"},
         ]),
@@ -93,8 +93,6 @@ SUITES = {
         walks=[
             {"id": "door-to-elevators", "waypoints": [[12, 0.8], [12, 4], [20, 4], [21, 8.5]],
              "to": "Elevators", "fps": 10},
-            {"id": "lounge-to-elevators", "waypoints": [[5, 11], [12, 4], [20, 4], [21, 8.5]],
-             "to": "Elevators", "fps": 10, "look_at": "lounge-painting"},
             {"id": "door-to-reception", "waypoints": [[12, 0.8], [12, 4], [13, 9], [12, 13], [17, 14.5]],
              "to": "Reception desk", "fps": 10},
         ]),
@@ -109,6 +107,8 @@ SUITES = {
              "to": "Electronics", "fps": 10},
             {"id": "food-court-to-toy-shop", "waypoints": [[5, 15], [11, 15], [13, 19], [20, 19], [28, 19], [35, 21.5]],
              "to": "Toy shop", "fps": 10, "look_at": "food-court-banner"},
+            {"id": "entrance-to-opticians", "waypoints": [[20, 1], [20, 7], [20, 11], [28, 11], [35, 8.5]],
+             "to": "Opticians", "fps": 10},
         ]),
     "walks/exhibition-hall.scenario.json": scenario(
         "walks-exhibition-hall", HALL, people=5, phone=PHONE_VGA,

@@ -132,7 +132,7 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
         u.features_ms += lap();
       }
     } else if (options_.odometry && tracker_.initialized()) {
-      // Only the map can place the frame (no cameras, or not due): its features alone.
+      // Only the map can place the frame (no cameras, or none that sees a POI in view).
       Lap lap;
       features = ExtractFeatures(frame.image, odometry_features);
       u.features_ms = lap();

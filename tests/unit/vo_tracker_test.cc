@@ -265,34 +265,51 @@ TEST(VoTracker, AQuickTurnIsFollowedForMaxTurnSecondsThenLost) {
   EXPECT_TRUE(lost);
 }
 
+// Down the first corridor to a corner at x = 3 m, where a side corridor the map has none of
+// runs along +y; the corner frame sees both. What follows: a quarter circle of 0.6 m radius at
+// about 1 m/s, 10 degrees a frame, then 3 m straight on, seeing only the side corridor.
+struct Corner {
+  World side;
+  std::vector<Rigid3d> path;
+  double t = 0.0;  // the time of path[0]
+  bool corner_tracked = false;
+};
+
+Corner WalkToACorner(Tracker& tracker, std::mt19937& rng) {
+  Corner c;
+  const World first = Corridor(rng, 2500);
+  // The side corridor: the first one's shape turned to run along +y from x0 = 3 m.
+  c.side = Corridor(rng, 2500);
+  const double x0 = 3.0;
+  for (Eigen::Vector3d& p : c.side.points) p = {x0 + 2.1 - p.y(), p.x(), p.z()};
+  const int next = WalkDownTheCorridor(tracker, first, rng, 29, 10);
+  const Rigid3d corner = CorridorPose(next);
+  c.corner_tracked = tracker
+                         .Track(Both(See(first, corner, rng), See(c.side, corner, rng)), next * 0.1,
+                                GravityIn(corner), nullptr)
+                         .ok;
+  tracker.Maintain();
+  c.t = (next + 1) * 0.1;
+  for (int k = 1; k <= 9; ++k) {
+    const double a = 10.0 * k * M_PI / 180.0;
+    c.path.push_back(Pose({x0 + 0.6 * std::sin(a), 2.1 - 0.6 * std::cos(a), 1.4}, 10.0 * k));
+  }
+  for (int j = 1; j <= 30; ++j) c.path.push_back(Pose({x0 + 0.6, 2.1 + 0.1 * j, 1.4}, 90.0));
+  return c;
+}
+
 // Walking round a corner into a corridor the map has none of (the first corridor hidden from the
 // turn on): PnP has nothing to match, so the motion between frames bridges the turn (the
 // direction of travel from the essential matrix, the step from the walking speed); the bridged
 // frames grow the map again and the odometry tracks the new corridor from it.
 TEST(VoTracker, ACornerIntoAnUnmappedCorridorIsBridgedAndTheMapRegrows) {
   std::mt19937 rng(9);
-  const World first = Corridor(rng, 2500);
-  // The side corridor: the first one's shape turned to run along +y from x0 = 3 m.
-  World side = Corridor(rng, 2500);
-  const double x0 = 3.0;
-  for (Eigen::Vector3d& p : side.points) p = {x0 + 2.1 - p.y(), p.x(), p.z()};
   Tracker tracker(kPhone, TrackerOptions{});
-  const int next = WalkDownTheCorridor(tracker, first, rng, 29, 10);
-  // At the corner (x = 3 m) both corridors are in view, from the turn on only the new one.
-  const Rigid3d corner = CorridorPose(next);
-  ASSERT_TRUE(tracker
-                  .Track(Both(See(first, corner, rng), See(side, corner, rng)), next * 0.1,
-                         GravityIn(corner), nullptr)
-                  .ok);
-  tracker.Maintain();
-  double t = (next + 1) * 0.1;
-  // A quarter circle of 0.6 m radius at about 1 m/s, 10 degrees a frame, then 3 m straight on.
-  std::vector<Rigid3d> path;
-  for (int k = 1; k <= 9; ++k) {
-    const double a = 10.0 * k * M_PI / 180.0;
-    path.push_back(Pose({x0 + 0.6 * std::sin(a), 2.1 - 0.6 * std::cos(a), 1.4}, 10.0 * k));
-  }
-  for (int j = 1; j <= 30; ++j) path.push_back(Pose({x0 + 0.6, 2.1 + 0.1 * j, 1.4}, 90.0));
+  const Corner c = WalkToACorner(tracker, rng);
+  ASSERT_TRUE(c.corner_tracked);
+  const World& side = c.side;
+  const std::vector<Rigid3d>& path = c.path;
+  double t = c.t;
   double worst = 0.0;
   int tracked_at_end = 0;
   for (size_t i = 0; i < path.size(); ++i, t += 0.1) {
@@ -314,28 +331,15 @@ TEST(VoTracker, ACornerIntoAnUnmappedCorridorIsBridgedAndTheMapRegrows) {
 // session's keyframes of the new corridor have no points to relocalize against).
 TEST(VoTracker, ABridgeEndsAfterMaxBridgeSAndTheTrackIsLost) {
   std::mt19937 rng(9);
-  const World first = Corridor(rng, 2500);
-  World side = Corridor(rng, 2500);
-  const double x0 = 3.0;
-  for (Eigen::Vector3d& p : side.points) p = {x0 + 2.1 - p.y(), p.x(), p.z()};
   TrackerOptions o;
   o.max_bridge_s = 1.0;
   o.max_turn_s = 1.0;  // the tight turn bridges by rotation alone at first: the same limit
   Tracker tracker(kPhone, o);
-  const int next = WalkDownTheCorridor(tracker, first, rng, 29, 10);
-  const Rigid3d corner = CorridorPose(next);
-  ASSERT_TRUE(tracker
-                  .Track(Both(See(first, corner, rng), See(side, corner, rng)), next * 0.1,
-                         GravityIn(corner), nullptr)
-                  .ok);
-  tracker.Maintain();
-  double t = (next + 1) * 0.1;
-  std::vector<Rigid3d> path;
-  for (int k = 1; k <= 9; ++k) {
-    const double a = 10.0 * k * M_PI / 180.0;
-    path.push_back(Pose({x0 + 0.6 * std::sin(a), 2.1 - 0.6 * std::cos(a), 1.4}, 10.0 * k));
-  }
-  for (int j = 1; j <= 30; ++j) path.push_back(Pose({x0 + 0.6, 2.1 + 0.1 * j, 1.4}, 90.0));
+  const Corner c = WalkToACorner(tracker, rng);
+  ASSERT_TRUE(c.corner_tracked);
+  const World& side = c.side;
+  const std::vector<Rigid3d>& path = c.path;
+  double t = c.t;
   std::optional<double> bridged_from, lost_at;
   for (size_t i = 0; i < path.size(); ++i, t += 0.1) {
     const TrackResult r = tracker.Track(See(side, path[i], rng), t, GravityIn(path[i]), nullptr);

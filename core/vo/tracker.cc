@@ -14,6 +14,7 @@
 #include "core/locate/pose_refine.h"
 #include "core/place/vocabulary.h"
 #include "core/vo/bundle.h"
+#include "core/vo/floor_step.h"
 
 namespace camnav {
 namespace {
@@ -157,6 +158,9 @@ std::optional<std::string> TrackerOptions::Check() const {
   if (!(turn_inlier_deg > 0)) return "turn_inlier_deg must be > 0";
   if (!(max_turn_s >= 0)) return "max_turn_s must be >= 0";
   if (!(bridge_position_sigma_m > 0)) return "bridge_position_sigma_m must be > 0";
+  if (!(stand_window_s > 0 && std::isfinite(stand_window_s))) return "stand_window_s must be > 0";
+  if (!(stand_speed_mps >= 0)) return "stand_speed_mps must be >= 0";
+  if (auto e = floor_step.Check()) return "floor_step: " + *e;
   if (reloc_keyframes < 0) return "reloc_keyframes must be >= 0";
   if (reloc_min_inliers < 6) return "reloc_min_inliers must be >= 6";
   if (max_keyframes < local_keyframes) return "max_keyframes must be >= local_keyframes";
@@ -174,12 +178,18 @@ struct Tracker::State {
   int64_t next_point = 0;
   size_t floor = 0;
   std::optional<Keyframe> pending;  // the first fixed frame, waiting for a second to start the map
+  std::optional<Keyframe> latest_fixed;  // the last fixed frame while there is no map
 
   // The previous frame's features and rays when it had a pose, for bridging; since when frames
   // have been bridged.
   Features prev_features;
   std::vector<Eigen::Vector3d> prev_rays;
-  std::optional<double> bridging_since;
+  std::optional<double> bridging_since, travelling_since;
+  bool bridge_began_standing = false;
+  // The centres of the last placed frames (about stand_window_s of them), to tell whether the
+  // user stands: fixes jitter by centimetres from frame to frame, a walking speed from them
+  // would not be zero.
+  std::deque<std::pair<double, Eigen::Vector3d>> recent;
   // Motion model: the last two tracked poses; the walking speed (m/s) smoothed over about
   // speed_time_constant_s of frames placed by the map or a fix.
   std::optional<Rigid3d> last_pose, prev_pose;
@@ -204,18 +214,35 @@ struct Tracker::State {
     for (Keyframe& kf : keyframes) kf.cam_from_floor = kf.cam_from_floor * old_from_new;
     if (last_pose) last_pose = *last_pose * old_from_new;
     if (prev_pose) prev_pose = *prev_pose * old_from_new;
+    for (auto& [t, c] : recent) c = new_from_old * c;
+  }
+
+  // Where the user went over the last stand_window_s (net), per second; nothing before there
+  // are frames over half of it.
+  std::optional<Eigen::Vector3d> NetVelocity() const {
+    if (recent.size() < 2) return std::nullopt;
+    const double span = recent.back().first - recent.front().first;
+    if (span < 0.5 * o.stand_window_s) return std::nullopt;
+    return (recent.back().second - recent.front().second) / span;
+  }
+  bool Standing() const {
+    const auto v = NetVelocity();
+    return v && v->norm() < o.stand_speed_mps;
   }
 
   void ClearMap() {
     points.clear();
     keyframes.clear();
     pending.reset();
+    latest_fixed.reset();
+    recent.clear();
     last_pose.reset();
     prev_pose.reset();
     walking_speed = 0.0;
     disagreeing_in_floor.reset();
     distance_since_fix = 0.0;
     bridging_since.reset();
+    travelling_since.reset();
     prev_features = Features();
     prev_rays.clear();
     last_fix_keyframe_t = -std::numeric_limits<double>::infinity();
@@ -481,28 +508,27 @@ struct Tracker::State {
       px_before.push_back(pixel(a));
       px_now.push_back(pixel(b));
     }
-    if (auto walked = Travelled(before, now, px_before, px_now, t)) {
+    const std::optional<Eigen::Matrix3d> turned = Rotated(before, now);
+    bool moved = false;
+    if (auto walked = Travelled(before, now, px_before, px_now, turned, t, moved)) {
       return Bridged{*walked, true};
     }
-    if (auto turned = Rotated(before, now)) {
-      return Bridged{CamFromFloor(*turned * last_pose->rotation, CentreInFloor(predicted)), false};
-    }
-    return std::nullopt;
+    // Seen to move, with no length for the step: not a turn in place either.
+    if (moved || !turned) return std::nullopt;
+    return Bridged{CamFromFloor(*turned * last_pose->rotation, CentreInFloor(predicted)), false};
   }
 
   // The essential matrix between the previous frame and this one, when the matches show enough
-  // parallax: this frame's pose, the step scaled to the smoothed walking speed.
+  // parallax: this frame's pose, when the step's length is known (else `moved`) and it goes
+  // the way the user was going.
   std::optional<Rigid3d> Travelled(const std::vector<Eigen::Vector3d>& before,
                                    const std::vector<Eigen::Vector3d>& now,
                                    const std::vector<Eigen::Vector2d>& px_before,
-                                   const std::vector<Eigen::Vector2d>& px_now, double t) const {
-    if (!prev_pose || !(last_t > prev_t)) return std::nullopt;
-    const Eigen::Vector3d velocity =
-        (CentreInFloor(*last_pose) - CentreInFloor(*prev_pose)) / (last_t - prev_t);
-    // The step: the walking speed of the frames placed by the map or a fix (a bridged step
-    // must not shrink the next one).
-    const double step_m = std::min(walking_speed, o.max_speed_mps) * std::max(0.0, t - last_t);
-    if (step_m < 0.02) return std::nullopt;  // standing: nothing to scale the step with
+                                   const std::vector<Eigen::Vector2d>& px_now,
+                                   const std::optional<Eigen::Matrix3d>& turned, double t,
+                                   bool& moved) const {
+    const double dt = std::max(0.0, t - last_t);
+    const bool standing = Standing();
     Intrinsics pinhole = k;
     pinhole.distortion = {};
     RelativePoseOptions ro;
@@ -511,20 +537,50 @@ struct Tracker::State {
     ro.max_iterations = 500;
     const RelativePose rp = EstimateRelativePose(px_before, pinhole, px_now, pinhole, ro);
     if (!rp.ok) return std::nullopt;
+    // The parallax left by the best pure rotation (the essential matrix's own rotation fits
+    // the noise of a turn with some translation); a step forward shows it on the near points
+    // only (the floor, the walls beside).
+    const Eigen::Matrix3d& rotation = turned ? *turned : rp.rotation;
     std::vector<double> parallax;
     for (size_t i = 0; i < before.size(); ++i) {
       if (!rp.inlier_mask[i]) continue;
-      parallax.push_back(std::acos(std::clamp((rp.rotation * before[i]).dot(now[i]), -1.0, 1.0)));
+      parallax.push_back(std::acos(std::clamp((rotation * before[i]).dot(now[i]), -1.0, 1.0)));
     }
-    std::nth_element(parallax.begin(),
-                     parallax.begin() + static_cast<std::ptrdiff_t>(parallax.size() / 2),
+    const size_t upper = parallax.size() * 9 / 10;
+    std::nth_element(parallax.begin(), parallax.begin() + static_cast<std::ptrdiff_t>(upper),
                      parallax.end());
-    if (parallax[parallax.size() / 2] < o.bridge_min_parallax_deg * kDeg) return std::nullopt;
+    if (parallax[upper] < o.bridge_min_parallax_deg * kDeg) return std::nullopt;
+    // The step's length: the walking speed of the frames placed by the map or a fix (a bridged
+    // step must not shrink the next one); in a bridge that began with the user standing, from
+    // the floor under the phone (nothing when it is not seen). Where both are known the walking
+    // speed is the steadier: walls' feet and table tops can pass for the floor.
+    std::vector<Eigen::Vector3d> in_before, in_now;
+    for (size_t i = 0; i < before.size(); ++i) {
+      if (rp.inlier_mask[i]) {
+        in_before.push_back(before[i]);
+        in_now.push_back(now[i]);
+      }
+    }
+    const Eigen::Vector3d down_in_cam = last_pose->rotation * Eigen::Vector3d(0, 0, -1);
+    double step_m = 0.0;
+    if (!bridge_began_standing) {
+      step_m = std::min(walking_speed, o.max_speed_mps) * dt;
+    } else if (const auto floor_step =
+                   StepFromFloor(in_before, in_now, rp.rotation, rp.translation, down_in_cam,
+                                 CentreInFloor(*last_pose).z(), o.floor_step)) {
+      step_m = std::min(floor_step->step_m, o.max_speed_mps * dt);
+    }
+    if (step_m < 0.02) {
+      moved = true;  // a step, of no known length
+      return std::nullopt;
+    }
     const Rigid3d pose{rp.rotation * last_pose->rotation,
                        rp.rotation * last_pose->translation + step_m * rp.translation};
-    // A person keeps walking roughly the way they were going.
+    // A person keeps walking roughly the way they were going (one who stood may go anywhere).
     const Eigen::Vector3d step = CentreInFloor(pose) - CentreInFloor(*last_pose);
-    if (step.normalized().dot(velocity.normalized()) < std::cos(o.max_bridge_turn_deg * kDeg)) {
+    const std::optional<Eigen::Vector3d> velocity = NetVelocity();
+    if (velocity && !standing &&
+        step.normalized().dot(velocity->normalized()) < std::cos(o.max_bridge_turn_deg * kDeg)) {
       return std::nullopt;
     }
     return pose;
@@ -668,6 +724,10 @@ TrackResult Tracker::Track(const Features& f, double t,
         }
       }
       if (out.source == PoseSource::kFix) s.distance_since_fix = 0.0;
+      s.recent.emplace_back(t, out.position_in_floor);
+      while (s.recent.size() > 2 && t - s.recent.front().first > o.stand_window_s) {
+        s.recent.pop_front();
+      }
       s.prev_pose = s.last_pose;
       s.prev_t = s.last_t;
       s.last_pose = out.cam_from_floor;
@@ -687,10 +747,23 @@ TrackResult Tracker::Track(const Features& f, double t,
 
   // Starting the map: two fixed frames far enough apart.
   if (s.keyframes.empty()) {
-    if (!fix) {
+    if (!fix && s.latest_fixed && binary && s.last_pose && s.prev_features.size() > 0 &&
+        t - s.latest_fixed->t_s <= o.init_window_s) {
+      // The fixes stopped before they were far enough apart (a user located where they stood,
+      // turning away): the last fixed frame starts the map without points, the next frames are
+      // bridged from it and grow the map as the user walks.
+      Keyframe first = std::move(*s.latest_fixed);
+      s.latest_fixed.reset();
+      s.pending.reset();
+      first.grown = true;
+      s.keyframes.push_back(std::move(first));
+      s.last_fix_keyframe_t = s.keyframes.back().t_s;
+    } else if (!fix) {
       r.failure = "NOT_INITIALIZED";
       return finish(r);
     }
+  }
+  if (s.keyframes.empty()) {
     // A waiting first fix too old or of another floor cannot start the map with this one.
     if (s.pending && (t - s.pending->t_s > o.init_window_s || s.floor != fix->floor)) {
       s.pending.reset();
@@ -705,6 +778,7 @@ TrackResult Tracker::Track(const Features& f, double t,
     if (!binary) return finish(r);
     Keyframe kf = s.MakeKeyframe(f, rays, t, fix->cam_from_floor, gravity);
     kf.prior = s.PriorOf(*fix);
+    s.latest_fixed = kf;
     if (!s.pending) {
       s.pending = std::move(kf);
       return finish(r);
@@ -714,10 +788,12 @@ TrackResult Tracker::Track(const Features& f, double t,
     if (baseline < o.init_baseline_m) return finish(r);
     Keyframe first = std::move(*s.pending);
     s.pending.reset();
+    s.latest_fixed.reset();
     const int made = s.Grow(first, kf);
     if (made < o.min_init_points) {
       s.points.clear();
       kf.point_of.assign(kf.point_of.size(), -1);
+      s.latest_fixed = kf;
       s.pending = std::move(kf);
       return finish(r);
     }
@@ -753,10 +829,18 @@ TrackResult Tracker::Track(const Features& f, double t,
     }
     if (!e.ok && !fix) {
       // The motion from the previous frame (for a while), else the session's own keyframes.
-      const double since = s.bridging_since ? t - *s.bridging_since : 0.0;
-      if (since <= std::max(o.max_bridge_s, o.max_turn_s))
-        bridged = s.Bridge(f, rays, predicted, t);
-      if (bridged && since > (bridged->travelled ? o.max_bridge_s : o.max_turn_s)) {
+      // A turn is bridged for max_turn_s (its centre is a guess), or as long as a walk when
+      // the user stood (the centre is where they stand); a walk for max_bridge_s from its
+      // first bridged step.
+      const double turning = s.bridging_since ? t - *s.bridging_since : 0.0;
+      const double travelling = s.travelling_since ? t - *s.travelling_since : 0.0;
+      // (Whether the user stood is decided when the bridge begins: a turn's frames keep the
+      // centre where it was.)
+      if (!s.bridging_since) s.bridge_began_standing = s.Standing();
+      const double turn_limit_s =
+          s.bridge_began_standing ? std::max(o.max_turn_s, o.max_bridge_s) : o.max_turn_s;
+      bridged = s.Bridge(f, rays, predicted, t);
+      if (bridged && (bridged->travelled ? travelling > o.max_bridge_s : turning > turn_limit_s)) {
         bridged.reset();
       }
       if (bridged) {
@@ -772,8 +856,10 @@ TrackResult Tracker::Track(const Features& f, double t,
   }
   if (bridged) {
     if (!s.bridging_since) s.bridging_since = t;
+    if (bridged->travelled && !s.travelling_since) s.travelling_since = t;
   } else if (e.ok) {
     s.bridging_since.reset();
+    s.travelling_since.reset();
   }
   if (!e.ok) {
     // The map is of no use here: with a fix, start again from it.

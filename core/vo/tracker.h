@@ -21,6 +21,7 @@
 #include "core/geometry/camera.h"
 #include "core/geometry/rigid3.h"
 #include "core/locate/fix.h"
+#include "core/vo/floor_step.h"
 
 namespace camnav {
 
@@ -80,12 +81,19 @@ struct TrackerOptions {
   double speed_time_constant_s = 1.0;
   // Bridging what the map does not show (a quick turn, a corner into an unmapped corridor):
   // when PnP fails, the motion from the previous frame's matches. With bridge_min_parallax_deg
-  // of parallax left after the rotation, the essential matrix's rotation and direction of
+  // of parallax left by the best pure rotation (on a tenth of the matches: a step forward
+  // shows it on the near points only), the essential matrix's rotation and direction of
   // travel (RANSAC at bridge_ransac_px), the step as long as the walking speed makes it
   // (at most max_bridge_turn_deg off the direction walked so far); such frames make keyframes
   // and grow the map again, for at most max_bridge_s. Without that parallax, the rotation alone
   // (matches within turn_inlier_deg of a pure rotation) about the motion model's centre, for at
   // most max_turn_s and without keyframes. A bridged position is worth bridge_position_sigma_m.
+  // A bridged step's length comes from the floor under the phone when enough of it is seen
+  // (floor_step, core/vo/floor_step.h), else from the walking speed.
+  // A user whose net speed over the last stand_window_s is under stand_speed_mps stands: their
+  // turn is bridged for max_bridge_s, and their first step may go any way. A user located where
+  // they stand, turning away before a second fix far enough from the first, gets a map started
+  // from the last fixed frame alone, grown by the bridged steps once they walk.
   double bridge_min_parallax_deg = 0.3;
   double bridge_ransac_px = 1.5;
   double max_bridge_turn_deg = 100.0;
@@ -93,6 +101,9 @@ struct TrackerOptions {
   double turn_inlier_deg = 1.0;
   double max_turn_s = 0.5;
   double bridge_position_sigma_m = 0.3;
+  FloorStepOptions floor_step;
+  double stand_window_s = 1.0;
+  double stand_speed_mps = 0.2;
   // Relocalization when tracking fails: the frame against this many of the most recent
   // keyframes' map points (PnP RANSAC), needing reloc_min_inliers.
   int reloc_keyframes = 4;

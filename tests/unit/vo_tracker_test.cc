@@ -357,6 +357,85 @@ TEST(VoTracker, ABridgeEndsAfterMaxBridgeSAndTheTrackIsLost) {
   EXPECT_NEAR(*lost_at - *bridged_from, o.max_bridge_s, 0.15);
 }
 
+// The corridor with a textured floor: 1500 more points on it over the first 10 m.
+World TiledFloor(std::mt19937& rng, World w) {
+  std::uniform_real_distribution<double> x(0.0, 10.0), y(0.0, 3.0);
+  const int n = 1500;
+  cv::Mat more(n, 64, CV_8U);
+  for (int i = 0; i < n; ++i) {
+    w.points.emplace_back(x(rng), y(rng), 0.0);
+    for (int b = 0; b < 64; ++b) more.at<uchar>(i, b) = static_cast<uchar>(rng() & 255u);
+  }
+  w.descriptors.push_back(more);
+  return w;
+}
+
+// A user located where they stand (2 s of fixes at one spot, facing the corridor's wall), who
+// then turns down the corridor over 1 s and walks 3 m with no fix: there is no map (the fixes
+// are not apart), so the last fixed frame starts one without points, the turn is bridged by the
+// rotation about where they stand, the steps by the essential matrix scaled from the floor, and
+// the bridged frames grow the map that tracks the rest.
+TEST(VoTracker, AUserLocatedWhereTheyStandIsFollowedThroughTheTurnAndAway) {
+  std::mt19937 rng(11);
+  const World w = TiledFloor(rng, Corridor(rng, 3000));
+  Tracker tracker(kPhone, TrackerOptions{});
+  std::vector<Rigid3d> path;
+  for (int i = 0; i < 20; ++i) path.push_back(Pose({1.0, 1.5, 1.4}, -90.0));
+  for (int k = 1; k <= 10; ++k) path.push_back(Pose({1.0, 1.5, 1.4}, -90.0 + 9.0 * k));
+  for (int j = 1; j <= 25; ++j) path.push_back(Pose({1.0 + 0.12 * j, 1.5, 1.4}, 0.0));
+  double worst = 0.0;
+  int bridged = 0;
+  TrackResult r;
+  for (size_t i = 0; i < path.size(); ++i) {
+    const Fix fix = FixAt(path[i]);
+    r = tracker.Track(See(w, path[i], rng), 0.1 * static_cast<double>(i), GravityIn(path[i]),
+                      i < 20 ? &fix : nullptr);
+    tracker.Maintain();
+    ASSERT_TRUE(r.ok) << "frame " << i << ": " << r.failure;
+    if (i < 20) {
+      EXPECT_FALSE(tracker.initialized()) << "the fixes are not apart: no map yet";
+      continue;
+    }
+    bridged += r.bridged ? 1 : 0;
+    worst = std::max(worst, (r.position_in_floor - CentreInFloor(path[i])).norm());
+    EXPECT_NEAR(HeadingDeg(r.cam_from_floor), HeadingDeg(path[i]), 3.0) << "frame " << i;
+  }
+  EXPECT_GE(bridged, 10) << "the turn and the first steps are bridged";
+  EXPECT_FALSE(r.bridged) << "the map tracks the end of the walk";
+  EXPECT_GT(r.tracked, 50);
+  EXPECT_LT(worst, 0.3) << "over 3 m walked from a standing fix";
+}
+
+// The same without the floor in view (a phone held level in a corridor whose floor has no
+// texture): the steps have no length, so the track is lost once the user walks.
+TEST(VoTracker, AStandingUserWhoWalksOffWithNoFloorInViewIsLost) {
+  std::mt19937 rng(11);
+  World w = Corridor(rng, 3000);
+  for (Eigen::Vector3d& p : w.points) {
+    if (p.z() == 0.0) p.z() = 2.6;  // the floor's points go to the ceiling
+  }
+  Tracker tracker(kPhone, TrackerOptions{});
+  bool lost = false;
+  int i = 0;
+  for (; i < 55 && !lost; ++i) {
+    const Rigid3d pose = i < 20   ? Pose({1.0, 1.5, 1.4}, -90.0)
+                         : i < 30 ? Pose({1.0, 1.5, 1.4}, -90.0 + 9.0 * (i - 19))
+                                  : Pose({1.0 + 0.12 * (i - 29), 1.5, 1.4}, 0.0);
+    const Fix fix = FixAt(pose);
+    const TrackResult r =
+        tracker.Track(See(w, pose, rng), 0.1 * i, GravityIn(pose), i < 20 ? &fix : nullptr);
+    tracker.Maintain();
+    if (!r.ok) {
+      EXPECT_EQ(r.failure, "TRACKING_LOST");
+      lost = true;
+    } else if (i >= 30) {
+      EXPECT_LT((r.position_in_floor - CentreInFloor(pose)).norm(), 0.5) << "frame " << i;
+    }
+  }
+  EXPECT_TRUE(lost);
+  EXPECT_GE(i, 30) << "the turn in place is followed";
+}
+
 // A frame that shows the corridor from 1 m aside of where the user can be (a bad match in a
 // repetitive place, here made exact): the tracker does not jump there.
 TEST(VoTracker, APoseFarFromTheMotionModelIsNotBelieved) {

@@ -436,6 +436,48 @@ TEST(VoTracker, AStandingUserWhoWalksOffWithNoFloorInViewIsLost) {
   EXPECT_GE(i, 30) << "the turn in place is followed";
 }
 
+// Down the corridor to x = 2.9 m, then frames the map has none of (the corridor's points with
+// new descriptors: its look changed) that move back the way the user came. The step from the
+// essential matrix goes against the way walked: refused (then only a turn may bridge, about the
+// motion model's centre), with max_bridge_turn_deg; taken when the limit lets it.
+std::vector<double> PositionsWalkingBack(double max_bridge_turn_deg) {
+  std::mt19937 rng(13);
+  const World first = Corridor(rng, 2500);
+  const World changed = Corridor(rng, 2500);
+  TrackerOptions o;
+  o.max_bridge_turn_deg = max_bridge_turn_deg;
+  Tracker tracker(kPhone, o);
+  const int next = WalkDownTheCorridor(tracker, first, rng, 28, 10) + 1;
+  // The frame at 2.9 m sees both looks (the change happens in view).
+  const Rigid3d turn = CorridorPose(next - 1);
+  if (!tracker
+           .Track(Both(See(first, turn, rng), See(changed, turn, rng)), (next - 1) * 0.1,
+                  GravityIn(turn), nullptr)
+           .ok) {
+    return {};
+  }
+  tracker.Maintain();
+  std::vector<double> xs;
+  for (int j = 1; j <= 10; ++j) {
+    const Rigid3d pose = CorridorPose(next - 1 - j);
+    const TrackResult r =
+        tracker.Track(See(changed, pose, rng), (next - 1 + j) * 0.1, GravityIn(pose), nullptr);
+    tracker.Maintain();
+    if (!r.ok) break;
+    xs.push_back(r.position_in_floor.x());
+  }
+  return xs;
+}
+
+TEST(VoTracker, ABridgedStepAgainstTheWayWalkedIsRefused) {
+  const std::vector<double> refused = PositionsWalkingBack(TrackerOptions{}.max_bridge_turn_deg);
+  EXPECT_LE(refused.size(), 6u) << "a turn is bridged for max_turn_s at most";
+  for (double x : refused) EXPECT_GT(x, 2.85) << "placed behind where the map left the user";
+  const std::vector<double> taken = PositionsWalkingBack(180.0);
+  ASSERT_FALSE(taken.empty());
+  EXPECT_LT(taken.back(), 2.8) << "with no limit the step back is taken";
+}
+
 // A frame that shows the corridor from 1 m aside of where the user can be (a bad match in a
 // repetitive place, here made exact): the tracker does not jump there.
 TEST(VoTracker, APoseFarFromTheMotionModelIsNotBelieved) {

@@ -748,10 +748,11 @@ TrackResult Tracker::Track(const Features& f, double t,
   // Starting the map: two fixed frames far enough apart.
   if (s.keyframes.empty()) {
     if (!fix && s.latest_fixed && binary && s.last_pose && s.prev_features.size() > 0 &&
-        t - s.latest_fixed->t_s <= o.init_window_s) {
-      // The fixes stopped before they were far enough apart (a user located where they stood,
-      // turning away): the last fixed frame starts the map without points, the next frames are
-      // bridged from it and grow the map as the user walks.
+        t - s.latest_fixed->t_s <= o.init_window_s && s.Standing()) {
+      // The fixes stopped before they were far enough apart and the user stands (located where
+      // they stood, turning away): the last fixed frame starts the map without points, the next
+      // frames are bridged from it and grow the map as the user walks. (A walking user's fixes
+      // come apart: their first waits for a second.)
       Keyframe first = std::move(*s.latest_fixed);
       s.latest_fixed.reset();
       s.pending.reset();
@@ -866,8 +867,11 @@ TrackResult Tracker::Track(const Features& f, double t,
     if (fix) return restart();
     r.source = PoseSource::kNone;
     r.failure = "TRACKING_LOST";
-    // The motion model restarts from the last pose when tracking comes back.
+    // The motion model restarts from the last pose when tracking comes back. A map with no
+    // points (one started from a single fixed frame, lost before it grew) has nothing to
+    // come back to: the next fix starts another.
     s.prev_pose.reset();
+    if (s.points.empty()) s.ClearMap();
     return finish(r);
   }
   for (const PointMatch& m : e.inliers) ++s.points.at(m.point).found;

@@ -434,6 +434,10 @@ TEST(VoTracker, AStandingUserWhoWalksOffWithNoFloorInViewIsLost) {
   }
   EXPECT_TRUE(lost);
   EXPECT_GE(i, 30) << "the turn in place is followed";
+  EXPECT_FALSE(tracker.initialized()) << "the map that never got points is gone";
+  const Rigid3d later = Pose({4.0, 1.5, 1.4}, 0.0);
+  const TrackResult next = tracker.Track(See(w, later, rng), 0.1 * i, GravityIn(later), nullptr);
+  EXPECT_EQ(next.failure, "NOT_INITIALIZED");
 }
 
 // Down the corridor to x = 2.9 m, then frames the map has none of (the corridor's points with
@@ -511,6 +515,7 @@ TEST(VoTracker, MapIsBounded) {
     EXPECT_LE(static_cast<int>(tracker.keyframes()), o.max_keyframes);
   }
   EXPECT_TRUE(tracker.initialized());
+  EXPECT_GT(tracker.points(), 100u) << "a map that tracks, not one waiting for points";
 }
 
 TEST(VoTracker, OptionsAreChecked) {

@@ -1,8 +1,9 @@
 // Visual odometry between fixes: a local map of 3-D points in the floor frame, tracked frame by
 // frame with PnP, grown at keyframes and refined by a local bundle adjustment. Metric scale and
-// the floor frame come from the fixes: the map starts from two fixed frames far enough apart,
-// every later fix becomes a pose prior of a keyframe, and the bundle adjustment pulls the map
-// to it. Built for the navigation session and, later, the trace mode (a recorded track).
+// the floor frame come from the fixes: the map starts from two fixed frames far enough apart
+// (for a user who stands, from the last fixed frame alone), every later fix becomes a pose prior of
+// a keyframe, and the bundle adjustment pulls the map to it. Built for the navigation session and,
+// later, the trace mode (a recorded track).
 //
 // The per-frame work (`Track`) is prediction, guided matching near the predicted pixels and a
 // pose refinement; the heavy work (`Maintain`: new points at keyframes, the local bundle
@@ -88,12 +89,12 @@ struct TrackerOptions {
   // and grow the map again, for at most max_bridge_s. Without that parallax, the rotation alone
   // (matches within turn_inlier_deg of a pure rotation) about the motion model's centre, for at
   // most max_turn_s and without keyframes. A bridged position is worth bridge_position_sigma_m.
-  // A bridged step's length comes from the floor under the phone when enough of it is seen
-  // (floor_step, core/vo/floor_step.h), else from the walking speed.
-  // A user whose net speed over the last stand_window_s is under stand_speed_mps stands: their
-  // turn is bridged for max_bridge_s, and their first step may go any way. A user located where
-  // they stand, turning away before a second fix far enough from the first, gets a map started
-  // from the last fixed frame alone, grown by the bridged steps once they walk.
+  // A user whose net speed over the last stand_window_s is under stand_speed_mps stands. A bridge
+  // that begins with the user standing follows their turn for max_bridge_s, lets their first
+  // step go any way, and takes its steps' length from the floor under the phone (floor_step,
+  // core/vo/floor_step.h; a step of no known length is not taken). A user located where they
+  // stand, turning away before a second fix far enough from the first, gets a map started from
+  // the last fixed frame alone, grown by the bridged steps once they walk.
   double bridge_min_parallax_deg = 0.3;
   double bridge_ransac_px = 1.5;
   double max_bridge_turn_deg = 100.0;

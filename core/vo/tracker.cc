@@ -509,26 +509,26 @@ struct Tracker::State {
       px_now.push_back(pixel(b));
     }
     const std::optional<Eigen::Matrix3d> turned = Rotated(before, now);
-    bool moved = false;
-    if (auto walked = Travelled(before, now, px_before, px_now, turned, t, moved)) {
-      return Bridged{*walked, true};
-    }
+    const Travel travel = Travelled(before, now, px_before, px_now, turned, t);
+    if (travel.pose) return Bridged{*travel.pose, true};
     // Seen to move, with no length for the step: not a turn in place either.
-    if (moved || !turned) return std::nullopt;
+    if (travel.unknown_length || !turned) return std::nullopt;
     return Bridged{CamFromFloor(*turned * last_pose->rotation, CentreInFloor(predicted)), false};
   }
 
   // The essential matrix between the previous frame and this one, when the matches show enough
-  // parallax: this frame's pose, when the step's length is known (else `moved`) and it goes
-  // the way the user was going.
-  std::optional<Rigid3d> Travelled(const std::vector<Eigen::Vector3d>& before,
-                                   const std::vector<Eigen::Vector3d>& now,
-                                   const std::vector<Eigen::Vector2d>& px_before,
-                                   const std::vector<Eigen::Vector2d>& px_now,
-                                   const std::optional<Eigen::Matrix3d>& turned, double t,
-                                   bool& moved) const {
+  // parallax: this frame's pose, when the step's length is known and it goes the way the user
+  // was going.
+  struct Travel {
+    std::optional<Rigid3d> pose;
+    bool unknown_length = false;  // a step seen (parallax), of no known length
+  };
+  Travel Travelled(const std::vector<Eigen::Vector3d>& before,
+                   const std::vector<Eigen::Vector3d>& now,
+                   const std::vector<Eigen::Vector2d>& px_before,
+                   const std::vector<Eigen::Vector2d>& px_now,
+                   const std::optional<Eigen::Matrix3d>& turned, double t) const {
     const double dt = std::max(0.0, t - last_t);
-    const bool standing = Standing();
     Intrinsics pinhole = k;
     pinhole.distortion = {};
     RelativePoseOptions ro;
@@ -536,7 +536,7 @@ struct Tracker::State {
     ro.min_inliers = o.min_tracked;
     ro.max_iterations = 500;
     const RelativePose rp = EstimateRelativePose(px_before, pinhole, px_now, pinhole, ro);
-    if (!rp.ok) return std::nullopt;
+    if (!rp.ok) return {};
     // The parallax left by the best pure rotation (the essential matrix's own rotation fits
     // the noise of a turn with some translation); a step forward shows it on the near points
     // only (the floor, the walls beside).
@@ -549,11 +549,35 @@ struct Tracker::State {
     const size_t upper = parallax.size() * 9 / 10;
     std::nth_element(parallax.begin(), parallax.begin() + static_cast<std::ptrdiff_t>(upper),
                      parallax.end());
-    if (parallax[upper] < o.bridge_min_parallax_deg * kDeg) return std::nullopt;
+    if (parallax[upper] < o.bridge_min_parallax_deg * kDeg) return {};
     // The step's length: the walking speed of the frames placed by the map or a fix (a bridged
     // step must not shrink the next one); in a bridge that began with the user standing, from
     // the floor under the phone (nothing when it is not seen). Where both are known the walking
     // speed is the steadier: walls' feet and table tops can pass for the floor.
+    double step_m = 0.0;
+    if (!bridge_began_standing) {
+      step_m = std::min(walking_speed, o.max_speed_mps) * dt;
+    } else if (const auto floor_step = FloorStepOf(before, now, rp)) {
+      step_m = std::min(floor_step->step_m, o.max_speed_mps * dt);
+    }
+    if (step_m < 0.02) return {std::nullopt, true};
+    const Rigid3d pose{rp.rotation * last_pose->rotation,
+                       rp.rotation * last_pose->translation + step_m * rp.translation};
+    // A person keeps walking roughly the way they were going (one who stood may go anywhere).
+    const Eigen::Vector3d step = CentreInFloor(pose) - CentreInFloor(*last_pose);
+    const std::optional<Eigen::Vector3d> velocity = NetVelocity();
+    if (velocity && velocity->norm() >= o.stand_speed_mps &&
+        step.normalized().dot(velocity->normalized()) < std::cos(o.max_bridge_turn_deg * kDeg)) {
+      return {};
+    }
+    return {pose};
+  }
+
+  // The step's length from the floor under the phone (StepFromFloor), on the inliers of the
+  // relative pose from the last pose.
+  std::optional<FloorStep> FloorStepOf(const std::vector<Eigen::Vector3d>& before,
+                                       const std::vector<Eigen::Vector3d>& now,
+                                       const RelativePose& rp) const {
     std::vector<Eigen::Vector3d> in_before, in_now;
     for (size_t i = 0; i < before.size(); ++i) {
       if (rp.inlier_mask[i]) {
@@ -561,29 +585,9 @@ struct Tracker::State {
         in_now.push_back(now[i]);
       }
     }
-    const Eigen::Vector3d down_in_cam = last_pose->rotation * Eigen::Vector3d(0, 0, -1);
-    double step_m = 0.0;
-    if (!bridge_began_standing) {
-      step_m = std::min(walking_speed, o.max_speed_mps) * dt;
-    } else if (const auto floor_step =
-                   StepFromFloor(in_before, in_now, rp.rotation, rp.translation, down_in_cam,
-                                 CentreInFloor(*last_pose).z(), o.floor_step)) {
-      step_m = std::min(floor_step->step_m, o.max_speed_mps * dt);
-    }
-    if (step_m < 0.02) {
-      moved = true;  // a step, of no known length
-      return std::nullopt;
-    }
-    const Rigid3d pose{rp.rotation * last_pose->rotation,
-                       rp.rotation * last_pose->translation + step_m * rp.translation};
-    // A person keeps walking roughly the way they were going (one who stood may go anywhere).
-    const Eigen::Vector3d step = CentreInFloor(pose) - CentreInFloor(*last_pose);
-    const std::optional<Eigen::Vector3d> velocity = NetVelocity();
-    if (velocity && !standing &&
-        step.normalized().dot(velocity->normalized()) < std::cos(o.max_bridge_turn_deg * kDeg)) {
-      return std::nullopt;
-    }
-    return pose;
+    return StepFromFloor(in_before, in_now, rp.rotation, rp.translation,
+                         last_pose->rotation * Eigen::Vector3d(0, 0, -1),
+                         CentreInFloor(*last_pose).z(), o.floor_step);
   }
 
   // The rotation now_from_before of a pure turn (rotation-only RANSAC over the matches).

@@ -475,6 +475,7 @@ std::vector<double> PositionsWalkingBack(double max_bridge_turn_deg) {
 
 TEST(VoTracker, ABridgedStepAgainstTheWayWalkedIsRefused) {
   const std::vector<double> refused = PositionsWalkingBack(TrackerOptions{}.max_bridge_turn_deg);
+  EXPECT_FALSE(refused.empty()) << "the first frames are bridged as a turn";
   EXPECT_LE(refused.size(), 6u) << "a turn is bridged for max_turn_s at most";
   for (double x : refused) EXPECT_GT(x, 2.85) << "placed behind where the map left the user";
   const std::vector<double> taken = PositionsWalkingBack(180.0);
@@ -535,6 +536,15 @@ TEST(VoTracker, OptionsAreChecked) {
   o = TrackerOptions{};
   o.speed_time_constant_s = 0.0;
   EXPECT_EQ(*o.Check(), "speed_time_constant_s must be > 0");
+  o = TrackerOptions{};
+  o.stand_window_s = 0.0;
+  EXPECT_EQ(*o.Check(), "stand_window_s must be > 0");
+  o = TrackerOptions{};
+  o.stand_speed_mps = -0.1;
+  EXPECT_EQ(*o.Check(), "stand_speed_mps must be >= 0");
+  o = TrackerOptions{};
+  o.floor_step.min_points = 2;
+  EXPECT_EQ(*o.Check(), "floor_step: min_points must be >= 3");
 }
 
 TEST(VoBundle, PullsAKeyframeToItsPriorAndRecoversPoints) {

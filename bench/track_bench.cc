@@ -34,6 +34,7 @@ struct WalkFrame {
   cv::Mat phone;
   double t_s = 0.0;
   std::optional<Eigen::Vector3d> gravity;
+  std::optional<Eigen::Vector4d> attitude;
   std::map<size_t, size_t> camera_frame;  // camera -> index of its footage frame at that moment
 };
 
@@ -85,7 +86,7 @@ Times RunWalks(const std::shared_ptr<const Building>& b, const std::shared_ptr<c
         }
         refs.push_back(&prepared[cam].second);
       }
-      const NavUpdate u = session.Process({f.t_s, f.phone, f.gravity}, refs);
+      const NavUpdate u = session.Process({f.t_s, f.phone, f.gravity, f.attitude}, refs);
       out.frame.push_back(u.features_ms + u.locate_ms + u.track_ms);
       out.features.push_back(u.features_ms);
       out.locate.push_back(u.locate_ms);
@@ -128,6 +129,9 @@ int Run(const fs::path& dir, int repeats) {
       f.t_s = sensors["t"].get<double>();
       const auto& gv = sensors["gravity"];
       f.gravity = Eigen::Vector3d(gv[0], gv[1], gv[2]);
+      if (const auto q = sensors.find("attitude"); q != sensors.end() && q->is_array()) {
+        f.attitude = Eigen::Vector4d((*q)[0], (*q)[1], (*q)[2], (*q)[3]);
+      }
       for (const auto& [cam_id, index] : truth["camera_frames"].items()) {
         if (const auto cam = b->FindCamera(cam_id)) f.camera_frame[*cam] = index.get<size_t>();
       }

@@ -142,4 +142,35 @@ json SemanticMapJson(const Building& b, const SemanticMap& map, std::optional<si
   return {{"building", b.id()}, {"floors", floors}, {"points", points}, {"truncated", truncated}};
 }
 
+std::optional<SensorFieldError> ReadPhoneSensors(const json& header, PhoneFrame& frame) {
+  const auto numbers = [&](const char* key, size_t n) -> std::optional<std::vector<double>> {
+    const json& v = header[key];
+    if (!v.is_array() || v.size() != n) return std::nullopt;
+    std::vector<double> out;
+    for (const json& x : v) {
+      if (!x.is_number()) return std::nullopt;
+      out.push_back(x.get<double>());
+    }
+    return out;
+  };
+  if (header.contains("gravity") && !header["gravity"].is_null()) {
+    const auto g = numbers("gravity", 3);
+    if (!g) return SensorFieldError{"gravity", "\"gravity\" must be three numbers (m/s^2)"};
+    frame.gravity_in_phone = Eigen::Vector3d((*g)[0], (*g)[1], (*g)[2]);
+    if (const auto bad = CheckGravity(frame.gravity_in_phone)) {
+      return SensorFieldError{"gravity", *bad};
+    }
+  }
+  if (header.contains("attitude") && !header["attitude"].is_null()) {
+    const auto q = numbers("attitude", 4);
+    if (!q) {
+      return SensorFieldError{"attitude",
+                              "\"attitude\" must be four numbers (a quaternion [w, x, y, z])"};
+    }
+    frame.attitude = Eigen::Vector4d((*q)[0], (*q)[1], (*q)[2], (*q)[3]);
+    if (const auto bad = CheckAttitude(frame.attitude)) return SensorFieldError{"attitude", *bad};
+  }
+  return std::nullopt;
+}
+
 }  // namespace camnav::config

@@ -3,6 +3,9 @@
 // in the fields of docs/interfaces.md.
 #pragma once
 
+#include <optional>
+#include <string>
+
 #include <nlohmann/json_fwd.hpp>
 
 #include "core/building/building.h"
@@ -35,5 +38,15 @@ nlohmann::json SemanticMapJson(const Building& building, const SemanticMap& map,
                                std::optional<size_t> floor = std::nullopt,
                                std::optional<size_t> area = std::nullopt,
                                size_t max_points = 20000);
+
+// The sensor readings a phone sends with a frame (a WebSocket frame header, a sensors.jsonl
+// line), into `frame`: "gravity" (three numbers, m/s^2, the phone camera's axes) and "attitude"
+// (four numbers, a unit quaternion [w, x, y, z], ref_from_cam), each optional or null. On bad
+// input, the field's name ("gravity" or "attitude") and what is wrong with it.
+struct SensorFieldError {
+  std::string field;
+  std::string message;
+};
+std::optional<SensorFieldError> ReadPhoneSensors(const nlohmann::json& header, PhoneFrame& frame);
 
 }  // namespace camnav::config

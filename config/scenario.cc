@@ -250,7 +250,8 @@ ScenarioLoad LoadScenarioFile(const std::string& file) {
     const json* phone = r.Member(root, "", "phone", true);
     if (phone != nullptr &&
         r.Object(*phone, "/phone",
-                 {"intrinsics", "response", "jpeg_quality", "exposure_time_s", "gravity_noise"})) {
+                 {"intrinsics", "response", "jpeg_quality", "exposure_time_s", "gravity_noise",
+                  "attitude_noise_deg", "attitude_drift_deg_s", "attitude_lag_s"})) {
       if (const json* k = r.Member(*phone, "/phone", "intrinsics", true)) {
         if (auto intrinsics = ReadIntrinsics(r, *k, "/phone/intrinsics")) s.phone = *intrinsics;
       }
@@ -264,6 +265,18 @@ ScenarioLoad LoadScenarioFile(const std::string& file) {
       }
       if (auto v = r.Number(*phone, "/phone", "gravity_noise", false, JsonReader::Between(0, 5))) {
         s.gravity_noise = *v;
+      }
+      if (auto v =
+              r.Number(*phone, "/phone", "attitude_noise_deg", false, JsonReader::Between(0, 10))) {
+        s.attitude_noise_deg = *v;
+      }
+      if (auto v = r.Number(*phone, "/phone", "attitude_drift_deg_s", false,
+                            JsonReader::Between(0, 10))) {
+        s.attitude_drift_deg_s = *v;
+      }
+      if (auto v =
+              r.Number(*phone, "/phone", "attitude_lag_s", false, JsonReader::Between(0, 0.2))) {
+        s.attitude_lag_s = *v;
       }
     }
     if (const json* cams = r.Member(root, "", "cameras", false)) {

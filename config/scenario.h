@@ -64,6 +64,13 @@ struct ScenarioSpec {
   double exposure_time_s = 0.01;  // motion blur = image motion during this time
   // Standard deviation (m/s^2, per axis) of the simulated accelerometer's gravity readings.
   double gravity_noise = 0.05;
+  // The simulated attitude (the phone's orientation from its gyroscope, against a reference of
+  // arbitrary heading): white noise per reading (degrees per axis), a heading drift of up to
+  // this many degrees a second (its rate drawn per walk), and a lag of up to attitude_lag_s
+  // behind the frame (drawn per reading).
+  double attitude_noise_deg = 0.1;
+  double attitude_drift_deg_s = 0.5;
+  double attitude_lag_s = 0.02;
   double camera_fps = 0.0;  // 0: each camera's fps from the building file
   sim::CameraResponse camera_response;
   int samples_per_axis = 2;

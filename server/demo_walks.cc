@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "config/building_json.h"
+#include "config/nav_json.h"
 
 namespace camnav::server {
 namespace {
@@ -32,30 +33,39 @@ std::variant<json, std::string> ReadJsonFile(const fs::path& path) {
   return j;
 }
 
-// One JSON object per line, each with a 3-number "gravity".
-std::variant<std::vector<std::array<double, 3>>, std::string> ReadGravity(const fs::path& path,
-                                                                          int count) {
+// One JSON object per line, each with a "gravity" and, when the walk has them, an "attitude"
+// (the fields of a WebSocket frame header): into walk.gravity and walk.attitude.
+std::optional<std::string> ReadSensors(const fs::path& path, DemoWalk& walk) {
   std::ifstream in(path);
   if (!in) return "cannot read " + path.string();
-  std::vector<std::array<double, 3>> out;
   std::string line;
-  while (std::getline(in, line) && static_cast<int>(out.size()) < count) {
+  int lines = 0;
+  while (std::getline(in, line) && lines < walk.count) {
     if (line.empty()) continue;
     const json j = json::parse(line, nullptr, false);
-    const std::string where = path.string() + ":" + std::to_string(out.size() + 1);
+    const std::string where = path.string() + ":" + std::to_string(++lines);
     if (j.is_discarded() || !j.is_object()) return where + ": not a JSON object";
-    const auto g = j.find("gravity");
-    if (g == j.end() || !g->is_array() || g->size() != 3 || !(*g)[0].is_number() ||
-        !(*g)[1].is_number() || !(*g)[2].is_number()) {
-      return where + ": gravity must be 3 numbers";
+    PhoneFrame read;
+    if (const auto bad = config::ReadPhoneSensors(j, read)) {
+      return where + ": " + bad->field + ": " + bad->message;
     }
-    out.push_back({(*g)[0].get<double>(), (*g)[1].get<double>(), (*g)[2].get<double>()});
+    if (!read.gravity_in_phone) return where + ": gravity must be 3 numbers";
+    const Eigen::Vector3d& g = *read.gravity_in_phone;
+    walk.gravity.push_back({g.x(), g.y(), g.z()});
+    if (read.attitude) {
+      const Eigen::Vector4d& q = *read.attitude;
+      walk.attitude.push_back({q[0], q[1], q[2], q[3]});
+    }
   }
-  if (static_cast<int>(out.size()) != count) {
-    return path.string() + ": " + std::to_string(out.size()) + " lines for " +
-           std::to_string(count) + " frames";
+  if (lines != walk.count) {
+    return path.string() + ": " + std::to_string(lines) + " lines for " +
+           std::to_string(walk.count) + " frames";
   }
-  return out;
+  if (!walk.attitude.empty() && static_cast<int>(walk.attitude.size()) != walk.count) {
+    return path.string() + ": " + std::to_string(walk.attitude.size()) +
+           " lines with an attitude for " + std::to_string(walk.count) + " frames";
+  }
+  return std::nullopt;
 }
 
 std::variant<DemoWalk, std::string> ReadWalk(const fs::path& dir, const json& seq,
@@ -105,9 +115,7 @@ std::variant<DemoWalk, std::string> ReadWalk(const fs::path& dir, const json& se
   }
   walk.intrinsics = *parsed;
   if (const auto sensors = text("sensors")) {
-    auto gravity = ReadGravity(dir / *sensors, walk.count);
-    if (auto* bad = std::get_if<std::string>(&gravity)) return *bad;
-    walk.gravity = std::move(std::get<0>(gravity));
+    if (auto bad = ReadSensors(dir / *sensors, walk)) return *bad;
   }
   return walk;
 }
@@ -168,12 +176,15 @@ json DemoWalksJson(const DemoWalks& demo) {
   for (const DemoWalk& w : demo.walks) {
     json gravity = json::array();
     for (const auto& g : w.gravity) gravity.push_back({g[0], g[1], g[2]});
+    json attitude = json::array();
+    for (const auto& q : w.attitude) attitude.push_back({q[0], q[1], q[2], q[3]});
     walks.push_back({{"id", w.id},
                      {"to", w.to},
                      {"fps", w.fps},
                      {"frames", w.count},
                      {"intrinsics", config::IntrinsicsJson(w.intrinsics)},
-                     {"gravity", w.gravity.empty() ? json(nullptr) : gravity}});
+                     {"gravity", w.gravity.empty() ? json(nullptr) : gravity},
+                     {"attitude", w.attitude.empty() ? json(nullptr) : attitude}});
   }
   return {{"building", demo.building_id}, {"walks", walks}};
 }

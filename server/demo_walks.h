@@ -1,6 +1,6 @@
 // The rendered walks the web client's "Try the demo walk" plays through the WebSocket in place
 // of a camera: the phone sequences of a `camnav sim` output folder (its manifest.json), their
-// frames, intrinsics and gravity readings. Never the ground truth beside them.
+// frames, intrinsics and sensor readings (gravity, attitude). Never the ground truth beside them.
 #pragma once
 
 #include <array>
@@ -19,10 +19,11 @@ struct DemoWalk {
   std::string id;
   std::string to;  // the destination the walk was rendered for
   double fps = 10;
-  int count = 0;                               // frames 0 .. count-1
-  std::string frame_pattern;                   // absolute, one %0Nd
-  Intrinsics intrinsics;                       // the rendered phone's
-  std::vector<std::array<double, 3>> gravity;  // per frame (empty: no sensors file)
+  int count = 0;                                // frames 0 .. count-1
+  std::string frame_pattern;                    // absolute, one %0Nd
+  Intrinsics intrinsics;                        // the rendered phone's
+  std::vector<std::array<double, 3>> gravity;   // per frame (empty: no sensors file)
+  std::vector<std::array<double, 4>> attitude;  // per frame, [w, x, y, z] (empty: none sent)
 };
 
 struct DemoWalks {
@@ -39,7 +40,7 @@ struct DemoWalks {
 // frames each.
 std::variant<DemoWalks, std::string> LoadDemoWalks(const std::string& dir);
 
-// {"building", "walks": [{"id", "to", "fps", "frames", "intrinsics", "gravity"}]}
+// {"building", "walks": [{"id", "to", "fps", "frames", "intrinsics", "gravity", "attitude"}]}
 nlohmann::json DemoWalksJson(const DemoWalks& demo);
 
 }  // namespace camnav::server

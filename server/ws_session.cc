@@ -67,6 +67,7 @@ struct FrameMessage {
   std::string jpeg;
   double t_s = 0.0;
   std::optional<Eigen::Vector3d> gravity;
+  std::optional<Eigen::Vector4d> attitude;
   Clock::time_point received;
 };
 
@@ -220,15 +221,12 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
     } else {
       frame.t_s = std::chrono::duration<double>(frame.received - started_at_).count();
     }
-    if (header.contains("gravity") && !header["gravity"].is_null()) {
-      const json& g = header["gravity"];
-      if (!g.is_array() || g.size() != 3 || !g[0].is_number() || !g[1].is_number() ||
-          !g[2].is_number()) {
-        return Error("BAD_GRAVITY", "\"gravity\" must be three numbers (m/s^2)");
-      }
-      frame.gravity = Eigen::Vector3d(g[0].get<double>(), g[1].get<double>(), g[2].get<double>());
-      if (const auto bad = CheckGravity(frame.gravity)) return Error("BAD_GRAVITY", *bad);
+    PhoneFrame sensors;
+    if (const auto bad = config::ReadPhoneSensors(header, sensors)) {
+      return Error(bad->field == "gravity" ? "BAD_GRAVITY" : "BAD_ATTITUDE", bad->message);
     }
+    frame.gravity = sensors.gravity_in_phone;
+    frame.attitude = sensors.attitude;
     frame.jpeg = data.substr(4 + n);
     const auto size = media::JpegSize(frame.jpeg);
     if (!size) return Error("BAD_JPEG", "the frame's image is not a JPEG");
@@ -292,8 +290,8 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
           if (self->state_->cameras) cameras = self->state_->cameras->Prepared();
           FrameRefs refs;
           for (const auto& c : cameras) refs.push_back(c.get());
-          const NavUpdate u =
-              self->session_->Process(PhoneFrame{frame.t_s, image, frame.gravity}, refs);
+          const NavUpdate u = self->session_->Process(
+              PhoneFrame{frame.t_s, image, frame.gravity, frame.attitude}, refs);
           out = config::NavUpdateJson(*self->state_->building, u);
           if (self->state_->metrics) {
             // Frames the map placed alone did not try the cameras.

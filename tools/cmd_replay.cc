@@ -35,6 +35,7 @@ int Fail(int code, const std::string& error, const std::string& message) {
 struct SensorLine {
   std::optional<double> t;
   std::optional<Eigen::Vector3d> gravity;
+  std::optional<Eigen::Vector4d> attitude;
 };
 
 std::optional<std::string> ReadSensors(const std::string& path,
@@ -55,15 +56,12 @@ std::optional<std::string> ReadSensors(const std::string& path,
       if (!j["t"].is_number()) return where + ": \"t\" must be a number (seconds)";
       s.t = j["t"].get<double>();
     }
-    if (j.contains("gravity") && !j["gravity"].is_null()) {
-      const json& g = j["gravity"];
-      if (!g.is_array() || g.size() != 3 || !g[0].is_number() || !g[1].is_number() ||
-          !g[2].is_number()) {
-        return where + ": \"gravity\" must be three numbers";
-      }
-      s.gravity = Eigen::Vector3d(g[0].get<double>(), g[1].get<double>(), g[2].get<double>());
-      if (const auto bad = CheckGravity(s.gravity)) return where + ": gravity: " + *bad;
+    PhoneFrame read;
+    if (const auto bad = config::ReadPhoneSensors(j, read)) {
+      return where + ": " + bad->field + ": " + bad->message;
     }
+    s.gravity = read.gravity_in_phone;
+    s.attitude = read.attitude;
     out[j["frame"].get<int64_t>()] = s;
   }
   return std::nullopt;
@@ -202,6 +200,7 @@ int RunReplay(const ReplayArgs& a, std::ostream& log) {
     if (const auto it = sensors.find(i); it != sensors.end()) {
       if (it->second.t) frame.t_s = *it->second.t;
       frame.gravity_in_phone = it->second.gravity;
+      frame.attitude = it->second.attitude;
     }
     // Each camera's frame at the same moment.
     FrameRefs cameras;
@@ -289,8 +288,9 @@ void AddReplayCommand(CLI::App& app, CommandContext& context) {
   cmd->add_option("--phone-intrinsics", a->phone_intrinsics, "Its intrinsics (JSON)")->required();
   cmd->add_option("--camera-video", a->camera_videos,
                   "CAM_ID=VIDEO, a camera's footage over the same time (default: its source)");
-  cmd->add_option("--sensors", a->sensors,
-                  "JSON lines {frame, t, gravity} with each phone frame (camnav sim writes them)");
+  cmd->add_option(
+      "--sensors", a->sensors,
+      "JSON lines {frame, t, gravity, attitude} with each phone frame (camnav sim writes them)");
   cmd->add_option("--to", a->to, "Destination: landmark id, area id or name");
   cmd->add_flag("--accessible", a->accessible, "Step-free routes only");
   cmd->add_option("--out", a->out, "Write the JSON lines here (default: stdout)");

@@ -121,6 +121,7 @@ class Simulation {
   void RenderPhone(json& manifest);
   void WriteBuilding();
   std::vector<json> VisiblePois(const sim::Rendering& r, const sim::Scene& scene) const;
+  Eigen::Quaterniond Attitude(size_t frame, std::mt19937_64& rng) const;
 
   const config::ScenarioSpec& spec_;
   std::shared_ptr<const Building> b_;
@@ -374,6 +375,37 @@ void Simulation::RenderCameras(json& manifest) {
   manifest["cameras"] = std::move(cameras);
 }
 
+// The phone's attitude with frame `frame` (its gyroscope's orientation, ref_from_cam, as a game
+// rotation vector gives it): the true rotation, read up to attitude_lag_s before the frame,
+// turned about the vertical by a heading that starts anywhere and drifts at a rate drawn per
+// walk, with white noise on each axis.
+Eigen::Quaterniond Simulation::Attitude(size_t frame, std::mt19937_64& rng) const {
+  const Frame& f = frames_[frame];
+  const Sequence& s = sequences_[f.sequence];
+  std::mt19937_64 walk_rng(Mix(seed_, "attitude#" + s.spec->id));
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const double heading0 = M_PI * unit(walk_rng);
+  const double drift = spec_.attitude_drift_deg_s * unit(walk_rng) * M_PI / 180.0;
+  Eigen::Quaterniond floor_from_cam(f.pose.cam_from_floor.rotation.transpose());
+  if (frame > s.first_frame && spec_.attitude_lag_s > 0) {
+    const Frame& before = frames_[frame - 1];
+    const double dt = f.pose.t - before.pose.t;
+    if (dt > 0) {
+      const double lag = std::uniform_real_distribution<double>(0.0, spec_.attitude_lag_s)(rng);
+      const Eigen::Quaterniond earlier(before.pose.cam_from_floor.rotation.transpose());
+      floor_from_cam = earlier.slerp(std::max(0.0, 1.0 - lag / dt), floor_from_cam);
+    }
+  }
+  std::normal_distribution<double> noise(0.0, spec_.attitude_noise_deg * M_PI / 180.0);
+  const Eigen::Vector3d wobble(noise(rng), noise(rng), noise(rng));
+  const Eigen::Quaterniond noisy =
+      wobble.norm() > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(wobble.norm(), wobble.normalized()))
+                        : Eigen::Quaterniond::Identity();
+  const Eigen::Quaterniond heading(Eigen::AngleAxisd(
+      heading0 + drift * (f.pose.t - frames_[s.first_frame].pose.t), Eigen::Vector3d::UnitZ()));
+  return (heading * noisy * floor_from_cam).normalized();
+}
+
 void Simulation::RenderPhone(json& manifest) {
   fs::create_directories(fs::path(out_) / "phone");
   fs::create_directories(fs::path(out_) / "truth");
@@ -437,7 +469,12 @@ void Simulation::RenderPhone(json& manifest) {
     std::normal_distribution<double> noise(0.0, spec_.gravity_noise);
     const Eigen::Vector3d g = f.pose.cam_from_floor.rotation * Eigen::Vector3d(0, 0, -9.81) +
                               Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
-    sensors[i] = {{"frame", f.index}, {"t", f.pose.t}, {"gravity", {g.x(), g.y(), g.z()}}};
+    const Eigen::Quaterniond ref_from_cam = Attitude(i, rng);
+    sensors[i] = {
+        {"frame", f.index},
+        {"t", f.pose.t},
+        {"gravity", {g.x(), g.y(), g.z()}},
+        {"attitude", {ref_from_cam.w(), ref_from_cam.x(), ref_from_cam.y(), ref_from_cam.z()}}};
     const size_t n = ++done;
     if (n % 50 == 0 || n == frames_.size()) {
       std::cerr << "sim: phone frames " << n << "/" << frames_.size() << "\n";

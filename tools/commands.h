@@ -20,7 +20,7 @@ struct CommandContext {
 
 // Bumped whenever camnav sim's output changes, so that camnav eval renders cached scenarios
 // again (it is written to each rendering's manifest).
-constexpr int kRendererVersion = 3;
+constexpr int kRendererVersion = 4;
 
 // Renders a scenario into `out` (camnav sim); also what camnav eval renders with. The summary
 // line goes to `report`.

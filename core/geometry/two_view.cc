@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <Eigen/QR>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
@@ -225,6 +227,134 @@ RelativePose EstimateRelativePose(const std::vector<Eigen::Vector2d>& pixels1, c
   out.inliers = good;
   out.median_error_px = errors[errors.size() / 2];
   out.covariance = RelativePoseCovariance(in1, in2, r, t);
+  return out;
+}
+
+RelativePose EstimateTranslationGivenRotation(const std::vector<Eigen::Vector2d>& pixels1,
+                                              const Intrinsics& k1,
+                                              const std::vector<Eigen::Vector2d>& pixels2,
+                                              const Intrinsics& k2, const Eigen::Matrix3d& rotation,
+                                              const RelativePoseOptions& options) {
+  RelativePose out;
+  out.rotation = rotation;
+  out.matches = static_cast<int>(std::min(pixels1.size(), pixels2.size()));
+  // Two correspondences define the direction: the essential matrix's five-point minimum does
+  // not apply.
+  RelativePoseOptions checked = options;
+  checked.min_inliers = std::max(options.min_inliers, 5);
+  std::optional<std::string> bad = checked.Check();
+  if (!bad && options.min_inliers < 2) bad = "min_inliers must be >= 2";
+  if (bad) {
+    out.failure = "BAD_OPTIONS";
+    out.message = *bad;
+    return out;
+  }
+  if (pixels1.size() != pixels2.size() || out.matches < std::max(2, options.min_inliers)) {
+    out.failure = "TOO_FEW_MATCHES";
+    out.message = std::to_string(out.matches) + " matches, at least " +
+                  std::to_string(std::max(2, options.min_inliers)) + " needed";
+    return out;
+  }
+  const size_t n = pixels1.size();
+  std::vector<Eigen::Vector3d> x1(n), x2(n), normal(n);
+  for (size_t i = 0; i < n; ++i) {
+    x1[i] = RayThroughPixel(k1, pixels1[i]);
+    x2[i] = RayThroughPixel(k2, pixels2[i]);
+    normal[i] = (rotation * x1[i]).cross(x2[i]);  // t . normal = 0 for the true t
+  }
+  const double focal = 0.25 * (k1.fx + k1.fy + k2.fx + k2.fy);
+  const double threshold = options.ransac_threshold_px / focal;
+  const auto inliers_of = [&](const Eigen::Vector3d& t, std::vector<bool>& mask) {
+    const Eigen::Matrix3d e = Skew(t) * rotation;
+    int count = 0;
+    mask.assign(n, false);
+    for (size_t i = 0; i < n; ++i) {
+      mask[i] = std::abs(SampsonDistance(e, x1[i], x2[i])) < threshold;
+      count += mask[i] ? 1 : 0;
+    }
+    return count;
+  };
+  // RANSAC over pairs, with a fixed seed: the same input gives the same answer.
+  Eigen::Vector3d best_t = Eigen::Vector3d::Zero();
+  std::vector<bool> mask, best_mask;
+  int best = 0;
+  uint64_t seed = 0x2545f4914f6cdd1dull ^ n;
+  int needed = options.max_iterations;
+  for (int it = 0; it < std::min(needed, options.max_iterations); ++it) {
+    seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+    const size_t a = static_cast<size_t>((seed >> 33) % n);
+    const size_t b = static_cast<size_t>((seed >> 11) % n);
+    if (a == b) continue;
+    const Eigen::Vector3d t = normal[a].cross(normal[b]);
+    if (t.norm() < 1e-12) continue;
+    const int count = inliers_of(t.normalized(), mask);
+    if (count > best) {
+      best = count;
+      best_t = t.normalized();
+      best_mask = mask;
+      const double w = static_cast<double>(count) / static_cast<double>(n);
+      const double miss = std::max(1e-12, 1.0 - w * w);
+      if (miss < 1.0) {
+        needed = static_cast<int>(std::ceil(std::log(1.0 - options.confidence) / std::log(miss)));
+      }
+    }
+  }
+  if (best < options.min_inliers) {
+    out.failure = "TOO_FEW_INLIERS";
+    out.message = std::to_string(best) + " inliers, at least " +
+                  std::to_string(options.min_inliers) + " needed";
+    return out;
+  }
+  // Least squares on the inliers (the normals' directions, so that each counts alike), twice.
+  Eigen::Vector3d t = best_t;
+  mask = best_mask;
+  for (int round = 0; round < 2; ++round) {
+    Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
+    for (size_t i = 0; i < n; ++i) {
+      if (!mask[i] || normal[i].norm() < 1e-12) continue;
+      const Eigen::Vector3d u = normal[i].normalized();
+      m += u * u.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(m);
+    const Eigen::Vector3d refined = eig.eigenvectors().col(0);
+    if (inliers_of(refined, mask) < options.min_inliers) {
+      inliers_of(t, mask);
+      break;
+    }
+    t = refined;
+  }
+  // The sign: the one that puts the inliers in front of both cameras, by majority
+  // (rotation * x1 * d1 + t = x2 * d2), of those with more parallax than the median (a point
+  // with none has depths of either sign).
+  std::vector<double> parallax;
+  for (size_t i = 0; i < n; ++i) {
+    if (mask[i]) parallax.push_back(normal[i].norm() / (x1[i].norm() * x2[i].norm()));
+  }
+  std::nth_element(parallax.begin(), parallax.begin() + static_cast<long>(parallax.size() / 2),
+                   parallax.end());
+  const double median_parallax = parallax[parallax.size() / 2];
+  int front = 0, behind = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!mask[i] || normal[i].norm() / (x1[i].norm() * x2[i].norm()) < median_parallax) continue;
+    Eigen::Matrix<double, 3, 2> a;
+    a << rotation * x1[i], -x2[i];
+    const Eigen::Vector2d d = a.colPivHouseholderQr().solve(-t);
+    if (d[0] > 0 && d[1] > 0) ++front;
+    if (d[0] < 0 && d[1] < 0) ++behind;
+  }
+  if (behind > front) t = -t;
+  out.ok = true;
+  out.translation = t;
+  out.inlier_mask = mask;
+  out.inliers = static_cast<int>(std::count(mask.begin(), mask.end(), true));
+  const Eigen::Matrix3d essential = Skew(t) * rotation;
+  std::vector<double> errors;
+  for (size_t i = 0; i < n; ++i) {
+    if (mask[i]) errors.push_back(std::abs(SampsonDistance(essential, x1[i], x2[i])) * focal);
+  }
+  std::nth_element(errors.begin(), errors.begin() + static_cast<long>(errors.size() / 2),
+                   errors.end());
+  out.median_error_px = errors[errors.size() / 2];
   return out;
 }
 

@@ -51,6 +51,17 @@ RelativePose EstimateRelativePose(const std::vector<Eigen::Vector2d>& pixels1, c
                                   const std::vector<Eigen::Vector2d>& pixels2, const Intrinsics& k2,
                                   const RelativePoseOptions& options = {});
 
+// The direction of travel between two views whose rotation cam2_from_cam1 is known (from a
+// gyroscope): each correspondence puts it in the plane of rotation * x1 and x2, so two give it;
+// RANSAC over pairs (options' threshold, confidence and iterations), least squares on the
+// inliers, the sign that puts most of them in front of both cameras. Needs parallax: without it
+// every direction fits. `rotation` of the result is the given one; no covariance.
+RelativePose EstimateTranslationGivenRotation(const std::vector<Eigen::Vector2d>& pixels1,
+                                              const Intrinsics& k1,
+                                              const std::vector<Eigen::Vector2d>& pixels2,
+                                              const Intrinsics& k2, const Eigen::Matrix3d& rotation,
+                                              const RelativePoseOptions& options = {});
+
 // Levenberg-Marquardt on the Sampson errors of normalised correspondences (x1[i], x2[i], z = 1)
 // over the rotation and the translation's direction, from the given pose.
 void RefineRelativePose(const std::vector<Eigen::Vector3d>& x1,

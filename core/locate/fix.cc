@@ -57,6 +57,16 @@ std::optional<std::string> CheckGravity(const std::optional<Eigen::Vector3d>& g)
   return std::nullopt;
 }
 
+std::optional<std::string> CheckAttitude(const std::optional<Eigen::Vector4d>& q) {
+  if (!q) return std::nullopt;
+  if (!q->allFinite()) return "attitude must be four finite numbers";
+  const double n = q->norm();
+  if (n < 0.9 || n > 1.1) {
+    return "attitude must be a unit quaternion [w, x, y, z], not of length " + std::to_string(n);
+  }
+  return std::nullopt;
+}
+
 namespace {
 int64_t NowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(

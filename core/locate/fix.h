@@ -135,6 +135,9 @@ double HeadingDeg(const Rigid3d& cam_from_floor);
 // Empty when a phone's gravity reading (m/s^2, the phone camera's axes) is usable: finite and
 // of plausible length (0.5 g to 1.5 g); otherwise what is wrong.
 std::optional<std::string> CheckGravity(const std::optional<Eigen::Vector3d>& gravity_in_phone);
+// A phone's attitude reading, a unit quaternion [w, x, y, z] (ref_from_cam): an error when it is
+// not four finite numbers of length about 1.
+std::optional<std::string> CheckAttitude(const std::optional<Eigen::Vector4d>& attitude_wxyz);
 
 // Of two failed fixes, whether `candidate` explains better why there is no fix than `current`:
 // it got further along the chain (NO_POI_MATCH, TOO_FEW_INLIERS, WEAK_GEOMETRY,

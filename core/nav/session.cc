@@ -142,7 +142,12 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
     if (options_.odometry) {
       const std::optional<Eigen::Vector3d> gravity =
           CheckGravity(frame.gravity_in_phone) ? std::nullopt : frame.gravity_in_phone;
-      const TrackResult tr = tracker_.Track(features, frame.t_s, gravity, fix);
+      std::optional<Eigen::Quaterniond> ref_from_cam;
+      if (frame.attitude && !CheckAttitude(frame.attitude)) {
+        const Eigen::Vector4d& q = *frame.attitude;
+        ref_from_cam = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized();
+      }
+      const TrackResult tr = tracker_.Track(features, frame.t_s, gravity, fix, ref_from_cam);
       u.track_ms = tr.track_ms;
       u.tracked_points = tr.tracked;
       map_tracks_ = tr.ok && !tr.bridged && tr.source != PoseSource::kRelocalized &&

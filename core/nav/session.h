@@ -68,6 +68,9 @@ struct PhoneFrame {
   double t_s = 0.0;  // capture time, seconds (any origin, increasing)
   cv::Mat image;     // BGR or grey, of the session's intrinsics' size
   std::optional<Eigen::Vector3d> gravity_in_phone;  // m/s^2, the phone camera's axes
+  // The phone's attitude, a unit quaternion [w, x, y, z] turning the phone camera's axes into a
+  // reference fixed for the session (of any heading, as a gyroscope's game rotation vector).
+  std::optional<Eigen::Vector4d> attitude;
 };
 
 struct NavUpdate {

@@ -158,6 +158,7 @@ std::optional<std::string> TrackerOptions::Check() const {
   if (!(turn_inlier_deg > 0)) return "turn_inlier_deg must be > 0";
   if (!(max_turn_s >= 0)) return "max_turn_s must be >= 0";
   if (!(bridge_position_sigma_m > 0)) return "bridge_position_sigma_m must be > 0";
+  if (bridge_attitude_min_inliers < 2) return "bridge_attitude_min_inliers must be >= 2";
   if (!(stand_window_s > 0 && std::isfinite(stand_window_s))) return "stand_window_s must be > 0";
   if (!(stand_speed_mps >= 0)) return "stand_speed_mps must be >= 0";
   if (auto e = floor_step.Check()) return "floor_step: " + *e;
@@ -193,6 +194,7 @@ struct Tracker::State {
   // Motion model: the last two tracked poses; the walking speed (m/s) smoothed over about
   // speed_time_constant_s of frames placed by the map or a fix.
   std::optional<Rigid3d> last_pose, prev_pose;
+  std::optional<Eigen::Quaterniond> last_attitude;  // the phone's attitude with last_pose
   double last_t = 0.0, prev_t = 0.0;
   double walking_speed = 0.0;
   // Fixes.
@@ -238,6 +240,7 @@ struct Tracker::State {
     recent.clear();
     last_pose.reset();
     prev_pose.reset();
+    last_attitude.reset();
     walking_speed = 0.0;
     disagreeing_in_floor.reset();
     distance_since_fix = 0.0;
@@ -339,8 +342,13 @@ struct Tracker::State {
     return made;
   }
 
-  Rigid3d Predict(double t) const {
-    if (!prev_pose || !(last_t > prev_t)) return *last_pose;
+  // Where the motion model puts the camera at t; its rotation from the last pose is `turned`
+  // (cam_now_from_cam_last, the attitude's change) when the phone sends its attitude.
+  Rigid3d Predict(double t, const std::optional<Eigen::Matrix3d>& turned) const {
+    if (!prev_pose || !(last_t > prev_t)) {
+      if (!turned) return *last_pose;
+      return CamFromFloor(*turned * last_pose->rotation, CentreInFloor(*last_pose));
+    }
     const double s = std::clamp((t - last_t) / (last_t - prev_t), 0.0, 3.0);
     // No faster than a person walks: a wrong last pose must not send the guess away.
     const Eigen::Vector3d step = CentreInFloor(*last_pose) - CentreInFloor(*prev_pose);
@@ -349,7 +357,9 @@ struct Tracker::State {
         speed > o.max_speed_mps ? Eigen::Vector3d(step * (o.max_speed_mps / speed)) : step;
     const Eigen::AngleAxisd d(last_pose->rotation * prev_pose->rotation.transpose());
     const Eigen::Matrix3d r =
-        Eigen::AngleAxisd(d.angle() * s, d.axis()).toRotationMatrix() * last_pose->rotation;
+        turned ? Eigen::Matrix3d(*turned * last_pose->rotation)
+               : Eigen::Matrix3d(Eigen::AngleAxisd(d.angle() * s, d.axis()).toRotationMatrix() *
+                                 last_pose->rotation);
     const Eigen::Vector3d c = CentreInFloor(*last_pose) + velocity_step * s;
     return CamFromFloor(r, c);
   }
@@ -487,13 +497,22 @@ struct Tracker::State {
     Rigid3d cam_from_floor;
     bool travelled = false;  // the direction of travel was seen (else: rotation only)
   };
+  // `turned` is the attitude's change from the last pose (cam_now_from_cam_last), when the
+  // phone sends its attitude: the rotation is then known and a turn needs no matches.
   std::optional<Bridged> Bridge(const Features& f, const std::vector<Eigen::Vector3d>& rays,
-                                const Rigid3d& predicted, double t) const {
-    if (!last_pose || prev_features.size() == 0 || f.size() == 0) return std::nullopt;
-    MatchOptions mo;
-    mo.max_hamming = o.max_hamming;
-    const std::vector<Match> ms = MatchFeatures(prev_features, f, mo);
-    if (static_cast<int>(ms.size()) < o.min_tracked) return std::nullopt;
+                                const Rigid3d& predicted, double t,
+                                const std::optional<Eigen::Matrix3d>& turned) const {
+    if (!last_pose) return std::nullopt;
+    const auto turn = [&](const Eigen::Matrix3d& now_from_before) {
+      return Bridged{CamFromFloor(now_from_before * last_pose->rotation, CentreInFloor(predicted)),
+                     false};
+    };
+    std::vector<Match> ms;
+    if (prev_features.size() > 0 && f.size() > 0) {
+      MatchOptions mo;
+      mo.max_hamming = o.max_hamming;
+      ms = MatchFeatures(prev_features, f, mo);
+    }
     // Unit directions of each match in the previous and in this frame.
     std::vector<Eigen::Vector3d> before, now;
     std::vector<Eigen::Vector2d> px_before, px_now;  // undistorted pixels
@@ -508,43 +527,60 @@ struct Tracker::State {
       px_before.push_back(pixel(a));
       px_now.push_back(pixel(b));
     }
-    const std::optional<Eigen::Matrix3d> turned = Rotated(before, now);
-    const Travel travel = Travelled(before, now, px_before, px_now, turned, t);
-    if (travel.pose) return Bridged{*travel.pose, true};
-    // Seen to move, with no length for the step: not a turn in place either.
-    if (travel.unknown_length || !turned) return std::nullopt;
-    return Bridged{CamFromFloor(*turned * last_pose->rotation, CentreInFloor(predicted)), false};
+    Intrinsics pinhole = k;
+    pinhole.distortion = {};
+    RelativePoseOptions ro;
+    ro.ransac_threshold_px = o.bridge_ransac_px * scale;
+    ro.max_iterations = 500;
+    // The images' own motion first: the attitude's rotation is noisier than theirs over a
+    // frame, and a step's direction takes its error for sideways motion.
+    if (static_cast<int>(ms.size()) >= o.min_tracked) {
+      ro.min_inliers = o.min_tracked;
+      const std::optional<Eigen::Matrix3d> rotation = Rotated(before, now);
+      const Travel travel = Travelled(before, now,
+                                      EstimateRelativePose(px_before, pinhole, px_now, pinhole, ro),
+                                      rotation, t);
+      if (travel.pose) return Bridged{*travel.pose, true};
+      // Seen to move, with no length for the step: not a turn in place either.
+      if (travel.unknown_length) return std::nullopt;
+      if (rotation) return turn(*rotation);
+    }
+    if (!turned) return std::nullopt;
+    // Too few matches for the images' motion (a blurred frame): the attitude's rotation, and
+    // the step's direction given it.
+    if (static_cast<int>(ms.size()) >= o.bridge_attitude_min_inliers) {
+      ro.min_inliers = o.bridge_attitude_min_inliers;
+      const Travel travel = Travelled(
+          before, now,
+          EstimateTranslationGivenRotation(px_before, pinhole, px_now, pinhole, *turned, ro),
+          turned, t);
+      if (travel.pose) return Bridged{*travel.pose, true};
+      if (travel.unknown_length) return std::nullopt;
+    }
+    return turn(*turned);
   }
 
-  // The essential matrix between the previous frame and this one, when the matches show enough
-  // parallax: this frame's pose, when the step's length is known and it goes the way the user
-  // was going.
+  // The motion `rp` between the previous frame and this one (its rotation the attitude's or
+  // the essential matrix's), when the matches show enough parallax beyond `rotation` (the
+  // known or the best pure one): this frame's pose, when the step's length is known and it
+  // goes the way the user was going.
   struct Travel {
     std::optional<Rigid3d> pose;
     bool unknown_length = false;  // a step seen (parallax), of no known length
   };
   Travel Travelled(const std::vector<Eigen::Vector3d>& before,
-                   const std::vector<Eigen::Vector3d>& now,
-                   const std::vector<Eigen::Vector2d>& px_before,
-                   const std::vector<Eigen::Vector2d>& px_now,
-                   const std::optional<Eigen::Matrix3d>& turned, double t) const {
+                   const std::vector<Eigen::Vector3d>& now, const RelativePose& rp,
+                   const std::optional<Eigen::Matrix3d>& rotation, double t) const {
     const double dt = std::max(0.0, t - last_t);
-    Intrinsics pinhole = k;
-    pinhole.distortion = {};
-    RelativePoseOptions ro;
-    ro.ransac_threshold_px = o.bridge_ransac_px * scale;
-    ro.min_inliers = o.min_tracked;
-    ro.max_iterations = 500;
-    const RelativePose rp = EstimateRelativePose(px_before, pinhole, px_now, pinhole, ro);
     if (!rp.ok) return {};
     // The parallax left by the best pure rotation (the essential matrix's own rotation fits
     // the noise of a turn with some translation); a step forward shows it on the near points
     // only (the floor, the walls beside).
-    const Eigen::Matrix3d& rotation = turned ? *turned : rp.rotation;
+    const Eigen::Matrix3d& turn = rotation ? *rotation : rp.rotation;
     std::vector<double> parallax;
     for (size_t i = 0; i < before.size(); ++i) {
       if (!rp.inlier_mask[i]) continue;
-      parallax.push_back(std::acos(std::clamp((rotation * before[i]).dot(now[i]), -1.0, 1.0)));
+      parallax.push_back(std::acos(std::clamp((turn * before[i]).dot(now[i]), -1.0, 1.0)));
     }
     const size_t upper = parallax.size() * 9 / 10;
     std::nth_element(parallax.begin(), parallax.begin() + static_cast<std::ptrdiff_t>(upper),
@@ -703,7 +739,8 @@ std::vector<MapPointView> Tracker::MaturePoints(int min_observations) const {
 }
 
 TrackResult Tracker::Track(const Features& f, double t,
-                           const std::optional<Eigen::Vector3d>& gravity, const Fix* fix) {
+                           const std::optional<Eigen::Vector3d>& gravity, const Fix* fix,
+                           const std::optional<Eigen::Quaterniond>& ref_from_cam) {
   State& s = *s_;
   const TrackerOptions& o = s.o;
   Lap lap;
@@ -711,6 +748,11 @@ TrackResult Tracker::Track(const Features& f, double t,
   const bool binary = f.binary() && f.descriptors.type() == CV_8U;
   const std::vector<Eigen::Vector3d> rays = binary ? s.Rays(f) : std::vector<Eigen::Vector3d>{};
   std::optional<State::Bridged> bridged;  // this frame's pose is bridged from the last one
+  // The attitude's change since the last placed frame: cam_now_from_cam_last.
+  std::optional<Eigen::Matrix3d> turned;
+  if (ref_from_cam && s.last_attitude && s.last_pose) {
+    turned = (ref_from_cam->conjugate() * *s.last_attitude).normalized().toRotationMatrix();
+  }
   const auto finish = [&](TrackResult& out) {
     // The turn fallback needs the previous frame with its pose.
     s.prev_features = out.ok && binary ? f : Features();
@@ -735,6 +777,7 @@ TrackResult Tracker::Track(const Features& f, double t,
       s.prev_pose = s.last_pose;
       s.prev_t = s.last_t;
       s.last_pose = out.cam_from_floor;
+      s.last_attitude = ref_from_cam;
       s.last_t = t;
       out.distance_since_fix_m = s.distance_since_fix;
     }
@@ -743,7 +786,7 @@ TrackResult Tracker::Track(const Features& f, double t,
   };
   const auto restart = [&] {
     s.ClearMap();
-    TrackResult restarted = Track(f, t, gravity, fix);
+    TrackResult restarted = Track(f, t, gravity, fix, ref_from_cam);
     restarted.map_restarted = true;
     return restarted;
   };
@@ -814,7 +857,7 @@ TrackResult Tracker::Track(const Features& f, double t,
 
   // Tracking against the map: near the predicted pose, then wider.
   const KeypointGrid grid(f, s.k.width, s.k.height, 32.0 * s.scale);
-  const Rigid3d predicted = s.Predict(t);
+  const Rigid3d predicted = s.Predict(t, turned);
   const double radius = o.search_radius_px * s.scale;
   PoseEstimate e;
   r.source = PoseSource::kTracked;
@@ -844,7 +887,7 @@ TrackResult Tracker::Track(const Features& f, double t,
       if (!s.bridging_since) s.bridge_began_standing = s.Standing();
       const double turn_limit_s =
           s.bridge_began_standing ? std::max(o.max_turn_s, o.max_bridge_s) : o.max_turn_s;
-      bridged = s.Bridge(f, rays, predicted, t);
+      bridged = s.Bridge(f, rays, predicted, t, turned);
       if (bridged && (bridged->travelled ? travelling > o.max_bridge_s : turning > turn_limit_s)) {
         bridged.reset();
       }
@@ -937,8 +980,8 @@ TrackResult Tracker::Track(const Features& f, double t,
     const Keyframe& last = s.keyframes.back();
     const double moved =
         (CentreInFloor(r.cam_from_floor) - CentreInFloor(last.cam_from_floor)).norm();
-    const double turned = AngleDeg(r.cam_from_floor.rotation, last.cam_from_floor.rotation);
-    if (moved >= o.keyframe_translation_m || turned >= o.keyframe_rotation_deg ||
+    const double turned_deg = AngleDeg(r.cam_from_floor.rotation, last.cam_from_floor.rotation);
+    if (moved >= o.keyframe_translation_m || turned_deg >= o.keyframe_rotation_deg ||
         r.tracked < o.keyframe_tracked_share * last.tracked) {
       s.AddKeyframe(s.MakeKeyframe(f, rays, t, r.cam_from_floor, gravity), e.inliers);
       r.keyframe = true;

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "core/features/features.h"
 #include "core/geometry/camera.h"
@@ -102,6 +103,11 @@ struct TrackerOptions {
   double turn_inlier_deg = 1.0;
   double max_turn_s = 0.5;
   double bridge_position_sigma_m = 0.3;
+  // With the phone's attitude the rotation from the last placed frame is the attitude's change:
+  // the motion model predicts with it; a bridged frame with too few matches for the images' own
+  // motion (min_tracked) takes it, with the step's direction given it from
+  // bridge_attitude_min_inliers matches (two define it), else as a turn (with no matches at all).
+  int bridge_attitude_min_inliers = 8;
   FloorStepOptions floor_step;
   double stand_window_s = 1.0;
   double stand_speed_mps = 0.2;
@@ -166,9 +172,12 @@ class Tracker {
   Tracker& operator=(Tracker&&) noexcept;
 
   // One frame: its features (binary descriptors), capture time, gravity reading (the camera's
-  // axes, m/s^2) and the fix it got, if any (only accepted fixes).
+  // axes, m/s^2), the fix it got, if any (only accepted fixes), and the phone's attitude, if it
+  // sends one (ref_from_cam: its orientation against a reference fixed for the session, of any
+  // heading, as a gyroscope's game rotation vector; only its change from frame to frame is used).
   TrackResult Track(const Features& features, double t_s,
-                    const std::optional<Eigen::Vector3d>& gravity_in_cam, const Fix* fix);
+                    const std::optional<Eigen::Vector3d>& gravity_in_cam, const Fix* fix,
+                    const std::optional<Eigen::Quaterniond>& ref_from_cam = std::nullopt);
 
   // New points at the keyframes added since the last call, the local bundle adjustment and
   // culling. Cheap when there is nothing to do.

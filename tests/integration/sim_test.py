@@ -55,6 +55,35 @@ try:
     check(os.path.isfile(os.path.join(a, line["people_mask"])), "people mask exists")
     walk = [json.loads(l) for l in open(os.path.join(a, "truth", "short-walk.jsonl"))]
     check(walk[0]["area"] == "corridor" and abs(walk[-1]["distance_m"] - 2.0) < 1e-9, "walk truth")
+    # The phone's sensors: gravity in the camera's axes, and an attitude whose change from frame
+    # to frame is the camera's true rotation (within its noise, 0.1 degrees per axis, and lag).
+    sensors = [json.loads(l) for l in open(os.path.join(a, seqs["short-walk"]["sensors"]))]
+    check(len(sensors) == len(walk) and all(len(x["gravity"]) == 3 and len(x["attitude"]) == 4 for x in sensors),
+          "gravity and attitude with every frame")
+
+    def rotation_of(q):  # [w, x, y, z] -> 3x3
+        w, x, y, z = q
+        return [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+
+    def mul(p, q):
+        return [[sum(p[i][k] * q[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+
+    def transpose(p):
+        return [list(r) for r in zip(*p)]
+
+    def angle_deg(p):
+        return math.degrees(math.acos(max(-1.0, min(1.0, (p[0][0] + p[1][1] + p[2][2] - 1) / 2))))
+
+    worst = 0.0
+    for i in range(1, len(walk)):
+        def cam_from_floor(k):
+            return [[walk[k]["cam_from_floor"]["rotation"][3 * r + c] for c in range(3)] for r in range(3)]
+        true_turn = mul(cam_from_floor(i), transpose(cam_from_floor(i - 1)))  # cam_now_from_cam_before
+        measured = mul(transpose(rotation_of(sensors[i]["attitude"])), rotation_of(sensors[i - 1]["attitude"]))
+        worst = max(worst, angle_deg(mul(measured, transpose(true_turn))))
+    check(worst < 1.0, "the attitude's change is the camera's rotation (worst %.2f degrees)" % worst)
     # Determinism: same seed, other thread count -> identical bytes; other seed -> different.
     r = sim(b, "--jobs", "2")
     check(r.returncode == 0, "second run exits 0")

@@ -100,7 +100,7 @@ try:
     updates = []
     for i, s in enumerate(sensors):
         jpeg = open(os.path.join(work, "phone", SEQ, "%05d.jpg" % i), "rb").read()
-        ws.send_frame({"t": s["t"] * 1000.0, "gravity": s["gravity"]}, jpeg)
+        ws.send_frame({"t": s["t"] * 1000.0, "gravity": s["gravity"], "attitude": s["attitude"]}, jpeg)
         u = ws.recv_json()
         updates.append(u)
         if i == 2:
@@ -279,6 +279,10 @@ try:
     expect_error("BAD_FRAME", "t not a number")
     bad.send_frame({"t": 0, "gravity": [0, 0]}, jpeg0)
     expect_error("BAD_GRAVITY", "gravity of two numbers")
+    bad.send_frame({"t": 0, "attitude": [2, 0, 0, 0]}, jpeg0)
+    expect_error("BAD_ATTITUDE", "an attitude that is not a unit quaternion")
+    bad.send_frame({"t": 0, "attitude": [1, 0, 0]}, jpeg0)
+    expect_error("BAD_ATTITUDE", "an attitude of three numbers")
     bad.send_frame({"t": 0}, b"GIF89a not a jpeg")
     expect_error("BAD_JPEG", "not a JPEG")
     w, h = 100, 50
@@ -289,7 +293,7 @@ try:
     fake = b"\xff\xd8\xff\xc0\x00\x11\x08" + struct.pack(">HH", h, w) + b"\x03" + b"\x00" * 9 + b"\xff\xd9"
     bad.send_frame({"t": 0}, fake)
     expect_error("BAD_JPEG", "a JPEG that does not decode")
-    bad.send_frame({"t": 100, "gravity": sensors[0]["gravity"]}, jpeg0)
+    bad.send_frame({"t": 100, "gravity": sensors[0]["gravity"], "attitude": sensors[0]["attitude"]}, jpeg0)
     m = bad.recv_json()
     check(m["type"] == "update", "a good frame after the bad ones is processed")
     # Rate limits: 20 text messages and 30 frames per second (in bursts of as many).

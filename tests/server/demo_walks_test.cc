@@ -34,8 +34,8 @@ class DemoWalksTest : public ::testing::Test {
     Write("phone/w1/00000.jpg", "\xff\xd8 frame zero");
     Write("phone/w1/00001.jpg", "\xff\xd8 frame one");
     Write("phone/w1/sensors.jsonl",
-          "{\"frame\":0,\"t\":0,\"gravity\":[0,9.8,0.5]}\n"
-          "{\"frame\":1,\"t\":0.1,\"gravity\":[0.1,9.7,0.6]}\n");
+          "{\"frame\":0,\"t\":0,\"gravity\":[0,9.8,0.5],\"attitude\":[1,0,0,0]}\n"
+          "{\"frame\":1,\"t\":0.1,\"gravity\":[0.1,9.7,0.6],\"attitude\":[0.6,0.8,0,0]}\n");
     Write("truth/w1.jsonl", "{\"position\": [1, 2, 3]}\n");
     manifest_ = {{"format", "camnav.sim/1"},
                  {"building", "building.json"},
@@ -94,6 +94,7 @@ TEST_F(DemoWalksTest, LoadsTheWalksAndServesTheirFrames) {
   EXPECT_EQ(body["walks"][0]["frames"], 2);
   EXPECT_EQ(body["walks"][0]["intrinsics"]["fx"], 520.0);
   EXPECT_EQ(body["walks"][0]["gravity"][1][2], 0.6);
+  EXPECT_EQ(body["walks"][0]["attitude"][1][1], 0.8);
   EXPECT_EQ(list.body().find("truth"), std::string::npos);
 
   const auto frame = get("/api/v1/demo/walks/w1/frames/1");
@@ -149,6 +150,16 @@ TEST_F(DemoWalksTest, NamesWhatIsWrong) {
   manifest_["sequences"][0]["count"] = 3;  // the sensors file has 2 lines
   EXPECT_NE(Problem().find("2 lines for 3 frames"), std::string::npos);
   manifest_ = good;
+  Write("phone/w1/sensors.jsonl",
+        "{\"frame\":0,\"gravity\":[0,9.8,0.5],\"attitude\":[1,0,0,0]}\n"
+        "{\"frame\":1,\"gravity\":[0,9.8,0.5],\"attitude\":[2,0,0,0]}\n");
+  EXPECT_NE(Problem().find("sensors.jsonl:2: attitude: attitude must be a unit quaternion"),
+            std::string::npos)
+      << Problem();
+  Write("phone/w1/sensors.jsonl",
+        "{\"frame\":0,\"gravity\":[0,9.8,0.5],\"attitude\":[1,0,0,0]}\n"
+        "{\"frame\":1,\"gravity\":[0,9.8,0.5]}\n");
+  EXPECT_NE(Problem().find("1 lines with an attitude for 2 frames"), std::string::npos);
   Write("phone/intrinsics.json", R"({"width": 640, "height": 480, "fx": -5, "fy": 520,
                                      "cx": 320, "cy": 240})");
   EXPECT_NE(Problem().find("intrinsics.json"), std::string::npos);

@@ -98,6 +98,55 @@ TEST(RelativePose, RefusesBadOptions) {
   EXPECT_EQ(pose.failure, "BAD_OPTIONS");
 }
 
+TEST(TranslationGivenRotation, ExactCorrespondencesGiveTheDirection) {
+  const Pair p = MakePair(Phone(), Cctv(), 0.0, 0.0, 11);
+  const RelativePose pose = EstimateTranslationGivenRotation(p.p1, Phone(), p.p2, Cctv(), p.r);
+  ASSERT_TRUE(pose.ok) << pose.failure << ": " << pose.message;
+  EXPECT_LT((pose.translation - p.t.normalized()).norm(), 1e-6);
+  EXPECT_EQ(pose.inliers, 300);
+  // Two correspondences are enough.
+  const std::vector<Eigen::Vector2d> a(p.p1.begin(), p.p1.begin() + 2);
+  const std::vector<Eigen::Vector2d> b(p.p2.begin(), p.p2.begin() + 2);
+  RelativePoseOptions two;
+  two.min_inliers = 2;
+  const RelativePose few = EstimateTranslationGivenRotation(a, Phone(), b, Cctv(), p.r, two);
+  ASSERT_TRUE(few.ok) << few.message;
+  EXPECT_LT((few.translation - p.t.normalized()).norm(), 1e-6);
+}
+
+TEST(TranslationGivenRotation, NoiseOutliersAndAGyroscopesErrorStayWithinBounds) {
+  const Pair p = MakePair(Phone(), Cctv(), 0.7, 0.3, 12);
+  // The rotation off by 0.1 degrees, as a gyroscope's over a frame or two.
+  const Eigen::Matrix3d off =
+      Eigen::AngleAxisd(0.1 * M_PI / 180, Eigen::Vector3d(0.3, 1, 0.2).normalized()) * p.r;
+  const RelativePose pose = EstimateTranslationGivenRotation(p.p1, Phone(), p.p2, Cctv(), off);
+  ASSERT_TRUE(pose.ok) << pose.message;
+  EXPECT_LT(DirectionAngleDeg(pose.translation, p.t), 2.0);
+  EXPECT_GT(pose.inliers, 140);
+  EXPECT_LT(pose.median_error_px, 1.0);
+  // The sign is the one that puts the points in front: the opposite motion gives -t.
+  const Eigen::Matrix3d back = p.r.transpose();
+  const RelativePose reverse = EstimateTranslationGivenRotation(p.p2, Cctv(), p.p1, Phone(), back);
+  ASSERT_TRUE(reverse.ok) << reverse.message;
+  EXPECT_LT(DirectionAngleDeg(reverse.translation, -(back * p.t)), 2.0);
+}
+
+TEST(TranslationGivenRotation, RefusesTooFewMatchesNoiseAndBadOptions) {
+  const Pair p = MakePair(Phone(), Cctv(), 0.0, 0.0, 13);
+  const std::vector<Eigen::Vector2d> a(p.p1.begin(), p.p1.begin() + 10);
+  const std::vector<Eigen::Vector2d> b(p.p2.begin(), p.p2.begin() + 10);
+  EXPECT_EQ(EstimateTranslationGivenRotation(a, Phone(), b, Cctv(), p.r).failure,
+            "TOO_FEW_MATCHES");
+  const Pair noise = MakePair(Phone(), Cctv(), 0.0, 1.0, 14);
+  const RelativePose random =
+      EstimateTranslationGivenRotation(noise.p1, Phone(), noise.p2, Cctv(), noise.r);
+  EXPECT_FALSE(random.ok && random.inliers > 60) << random.inliers << " inliers from noise";
+  RelativePoseOptions bad;
+  bad.ransac_threshold_px = -1;
+  EXPECT_EQ(EstimateTranslationGivenRotation(p.p1, Phone(), p.p2, Cctv(), p.r, bad).failure,
+            "BAD_OPTIONS");
+}
+
 TEST(RelativePose, SampsonDistanceIsZeroOnTheEpipolarLine) {
   const Eigen::Matrix3d r = CamFromFloorRotation(10, 5, 0);
   const Eigen::Vector3d t(0.3, 0.1, -1.0);

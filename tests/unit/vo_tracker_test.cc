@@ -406,6 +406,65 @@ TEST(VoTracker, AUserLocatedWhereTheyStandIsFollowedThroughTheTurnAndAway) {
   EXPECT_LT(worst, 0.3) << "over 3 m walked from a standing fix";
 }
 
+// The phone's attitude with a pose: its orientation against a reference turned 40 degrees from
+// the floor's, drifting 0.5 degrees a second about the vertical, with 0.1 degrees of noise.
+Eigen::Quaterniond AttitudeOf(const Rigid3d& cam_from_floor, double t, std::mt19937& rng) {
+  std::normal_distribution<double> noise(0.0, 0.1 * M_PI / 180.0);
+  const Eigen::Vector3d wobble(noise(rng), noise(rng), noise(rng));
+  return Eigen::Quaterniond(
+             Eigen::AngleAxisd((40.0 + 0.5 * t) * M_PI / 180.0, Eigen::Vector3d::UnitZ())) *
+         Eigen::Quaterniond(Eigen::AngleAxisd(wobble.norm(), wobble.normalized())) *
+         Eigen::Quaterniond(cam_from_floor.rotation.transpose());
+}
+
+// Only `keep` of a frame's features (a blurred frame: few corners).
+Features Blurred(const Features& f, size_t keep) {
+  Features out;
+  for (size_t i = 0; i < std::min(keep, f.keypoints.size()); ++i) {
+    out.keypoints.push_back(f.keypoints[i]);
+  }
+  out.descriptors = f.descriptors.rowRange(0, static_cast<int>(out.keypoints.size())).clone();
+  return out;
+}
+
+// A user located where they stand who turns away fast: the frames of the turn are blurred (5
+// corners each, nothing to match). With the phone's attitude the turn is followed all the same,
+// and the steps after it; without it the track is lost in the turn.
+int FollowedThroughABlurredTurn(bool with_attitude, double& worst_m, double& worst_deg) {
+  std::mt19937 rng(11);
+  const World w = TiledFloor(rng, Corridor(rng, 3000));
+  Tracker tracker(kPhone, TrackerOptions{});
+  std::vector<Rigid3d> path;
+  for (int i = 0; i < 20; ++i) path.push_back(Pose({1.0, 1.5, 1.4}, -90.0));
+  for (int k = 1; k <= 8; ++k) path.push_back(Pose({1.0, 1.5, 1.4}, -90.0 + 15.0 * k));
+  for (int j = 1; j <= 25; ++j) path.push_back(Pose({1.0 + 0.12 * j, 1.5, 1.4}, 30.0 - 3.0 * j));
+  worst_m = worst_deg = 0.0;
+  for (size_t i = 0; i < path.size(); ++i) {
+    const Fix fix = FixAt(path[i]);
+    const double t = 0.1 * static_cast<double>(i);
+    const Features seen =
+        i >= 20 && i < 28 ? Blurred(See(w, path[i], rng), 5) : See(w, path[i], rng);
+    const TrackResult r =
+        tracker.Track(seen, t, GravityIn(path[i]), i < 20 ? &fix : nullptr,
+                      with_attitude ? std::optional(AttitudeOf(path[i], t, rng)) : std::nullopt);
+    tracker.Maintain();
+    if (!r.ok) return static_cast<int>(i);
+    worst_m = std::max(worst_m, (r.position_in_floor - CentreInFloor(path[i])).norm());
+    worst_deg = std::max(worst_deg, std::abs(HeadingDeg(r.cam_from_floor) - HeadingDeg(path[i])));
+  }
+  return static_cast<int>(path.size());
+}
+
+TEST(VoTracker, ABlurredTurnIsFollowedByThePhonesAttitude) {
+  double worst_m = 0.0, worst_deg = 0.0;
+  EXPECT_EQ(FollowedThroughABlurredTurn(true, worst_m, worst_deg), 53) << "every frame placed";
+  EXPECT_LT(worst_deg, 2.0);
+  EXPECT_LT(worst_m, 0.3);
+  const int without = FollowedThroughABlurredTurn(false, worst_m, worst_deg);
+  EXPECT_GE(without, 20);
+  EXPECT_LT(without, 30) << "without the attitude the turn is lost";
+}
+
 // The same without the floor in view (a phone held level in a corridor whose floor has no
 // texture): the steps have no length, so the track is lost once the user walks.
 TEST(VoTracker, AStandingUserWhoWalksOffWithNoFloorInViewIsLost) {

@@ -26,10 +26,11 @@ const check = checks.check.bind(checks);
 const manifest = JSON.parse(readFileSync(join(render, "manifest.json"), "utf8"));
 const walk = manifest.sequences.find((s) => s.kind === "walk");
 const intrinsics = JSON.parse(readFileSync(join(render, walk.intrinsics), "utf8"));
-const gravity = readFileSync(join(render, walk.sensors), "utf8")
+const sensorLines = readFileSync(join(render, walk.sensors), "utf8")
   .split("\n")
   .filter(Boolean)
-  .map((l) => JSON.parse(l).gravity);
+  .map((l) => JSON.parse(l));
+const gravity = sensorLines.map((l) => l.gravity);
 
 // Chromium plays an MJPEG file at 30 frames per second: each frame of the walk is repeated so
 // that the walk plays at its own rate, and it loops at the end.
@@ -74,8 +75,14 @@ async function navigate(name, start, { viewport = { width: 390, height: 844 }, a
   await page.addInitScript(recordSpeech);
   const updates = [];
   const sockets = [];
+  const headers = [];  // the JSON header of each frame the page sent
   page.on("websocket", (ws) => {
     sockets.push(ws.url());
+    ws.on("framesent", (f) => {
+      if (typeof f.payload === "string") return;
+      const n = f.payload.readUInt32BE(0);
+      headers.push(JSON.parse(f.payload.subarray(4, 4 + n).toString("utf8")));
+    });
     ws.on("framereceived", (f) => {
       if (typeof f.payload !== "string") return;
       const m = JSON.parse(f.payload);
@@ -124,6 +131,7 @@ async function navigate(name, start, { viewport = { width: 390, height: 844 }, a
   check(sockets.length === 1 && sockets[0].startsWith(wanted + "//"), name + ": one " + wanted + " session (" + sockets.join(", ") + ")");
   check((await page.evaluate(() => window.isSecureContext)) === true, name + ": a secure context (the camera is allowed)");
   await page.close();
+  updates.headers = headers;
   return updates;
 }
 
@@ -166,8 +174,41 @@ await runTest(checks, browser, [["camnavd", proc], ["camnavd with TLS", secure.p
     await page.click("#demo");
   }, { at: secureBase, muted: true });
   check(demoUpdates.length > 10, "demo walk: updates come (" + demoUpdates.length + ")");
+  // Each demo frame goes with the walk's own sensor readings (the frame is the one at t).
+  const sent = demoUpdates.headers;
+  const matching = sent.filter((h) => {
+    const line = sensorLines[Math.round((h.t / 1000) * walk.fps)];
+    return line && h.attitude && h.attitude.every((v, i) => Math.abs(v - line.attitude[i]) < 1e-9);
+  });
+  check(sent.length > 10 && matching.length === sent.length,
+    "demo walk: every frame sent has the walk's attitude (" + matching.length + " of " + sent.length + ")");
   // The page sends a frame only when the last one's update is back: the server never has to
   // drop one.
+  // The attitude a phone's deviceorientation gives, in the camera's axes: held upright in
+  // portrait (beta 90) the back camera looks along the reference's y and the image's down is
+  // its -z; turned by alpha 90, along -x; in landscape (the screen turned 90 degrees) the
+  // image's right is the reference's -z, its down the reference's -x.
+  const probe = await browser.newPage();
+  await probe.goto(base + "/");
+  const columns = await probe.evaluate(async () => {
+    const { attitudeFromOrientation } = await import("/js/sources.js");
+    const rotate = ([w, x, y, z], v) => {
+      // q v q* for a unit quaternion
+      const t = [2 * (y * v[2] - z * v[1]), 2 * (z * v[0] - x * v[2]), 2 * (x * v[1] - y * v[0])];
+      return [v[0] + w * t[0] + (y * t[2] - z * t[1]), v[1] + w * t[1] + (z * t[0] - x * t[2]), v[2] + w * t[2] + (x * t[1] - y * t[0])];
+    };
+    return [[0, 90, 0, 0], [90, 90, 0, 0], [0, 90, 0, 90]].map(([a, b, g, screen]) => {
+      const q = attitudeFromOrientation(a, b, g, screen);
+      return [rotate(q, [1, 0, 0]), rotate(q, [0, 1, 0]), rotate(q, [0, 0, 1])];
+    });
+  });
+  await probe.close();
+  const near = (u, v) => u.every((x, i) => Math.abs(x - v[i]) < 1e-9);
+  check(near(columns[0][2], [0, 1, 0]) && near(columns[0][1], [0, 0, -1]) && near(columns[0][0], [1, 0, 0]),
+    "attitude: upright in portrait " + JSON.stringify(columns[0]));
+  check(near(columns[1][2], [-1, 0, 0]) && near(columns[1][1], [0, 0, -1]), "attitude: turned by alpha " + JSON.stringify(columns[1]));
+  check(near(columns[2][2], [0, 1, 0]) && near(columns[2][0], [0, 0, -1]) && near(columns[2][1], [-1, 0, 0]),
+    "attitude: in landscape " + JSON.stringify(columns[2]));
   for (const [name, ups] of [["camera", cameraUpdates], ["demo walk", demoUpdates]]) {
     const dropped = ups.reduce((n, u) => n + u.dropped, 0);
     check(dropped === 0, name + ": no frame dropped by the server (" + dropped + ")");

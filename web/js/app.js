@@ -361,6 +361,7 @@ class App {
       }
       const header = { t: frame.t };
       if (frame.gravity) header.gravity = frame.gravity;
+      if (frame.attitude) header.attitude = frame.attitude;
       session.sendFrame(header, frame.jpeg);
       this.inFlight = true;
       this.sentAt = performance.now();

@@ -117,12 +117,96 @@ export class GravitySensor {
   }
 }
 
+/**
+ * The phone's attitude as camnavd takes it: a unit quaternion [w, x, y, z] turning the phone
+ * camera's axes (x right, y down, z out of the back camera, in the image as shown) into the
+ * frame of a deviceorientation event (alpha, beta, gamma in degrees: the device frame is
+ * Rz(alpha) Rx(beta) Ry(gamma) of it), with the screen turned by `screenAngle` degrees.
+ */
+export function attitudeFromOrientation(alpha, beta, gamma, screenAngle = 0) {
+  const d = Math.PI / 180;
+  const [ca, sa, cb, sb, cg, sg] = [Math.cos(alpha * d), Math.sin(alpha * d), Math.cos(beta * d), Math.sin(beta * d), Math.cos(gamma * d), Math.sin(gamma * d)];
+  // ref_from_device = Rz(alpha) Rx(beta) Ry(gamma)
+  const m = [
+    [ca * cg - sa * sb * sg, -sa * cb, ca * sg + sa * sb * cg],
+    [sa * cg + ca * sb * sg, ca * cb, sa * sg - ca * sb * cg],
+    [-cb * sg, sb, cb * cg],
+  ];
+  // device_from_cam: the image's right and down on the turned screen, the back camera's axis.
+  const r = screenAngle * d;
+  const right = [Math.cos(r), -Math.sin(r), 0];
+  const down = [-Math.sin(r), -Math.cos(r), 0];
+  const back = [0, 0, -1];
+  const col = (v) => [0, 1, 2].map((i) => m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2]);
+  const [x, y, z] = [col(right), col(down), col(back)];
+  // The rotation matrix with columns x, y, z as a quaternion (Shepperd's method).
+  const R = [[x[0], y[0], z[0]], [x[1], y[1], z[1]], [x[2], y[2], z[2]]];
+  const tr = R[0][0] + R[1][1] + R[2][2];
+  let q;
+  if (tr > 0) {
+    const s = 2 * Math.sqrt(1 + tr);
+    q = [s / 4, (R[2][1] - R[1][2]) / s, (R[0][2] - R[2][0]) / s, (R[1][0] - R[0][1]) / s];
+  } else if (R[0][0] > R[1][1] && R[0][0] > R[2][2]) {
+    const s = 2 * Math.sqrt(1 + R[0][0] - R[1][1] - R[2][2]);
+    q = [(R[2][1] - R[1][2]) / s, s / 4, (R[0][1] + R[1][0]) / s, (R[0][2] + R[2][0]) / s];
+  } else if (R[1][1] > R[2][2]) {
+    const s = 2 * Math.sqrt(1 + R[1][1] - R[0][0] - R[2][2]);
+    q = [(R[0][2] - R[2][0]) / s, (R[0][1] + R[1][0]) / s, s / 4, (R[1][2] + R[2][1]) / s];
+  } else {
+    const s = 2 * Math.sqrt(1 + R[2][2] - R[0][0] - R[1][1]);
+    q = [(R[1][0] - R[0][1]) / s, (R[0][2] + R[2][0]) / s, (R[1][2] + R[2][1]) / s, s / 4];
+  }
+  const n = Math.hypot(...q);
+  return q.map((v) => v / n);
+}
+
+/**
+ * The gyroscope's orientation (deviceorientation events: without a compass, a reference of
+ * arbitrary heading that drifts slowly; camnavd uses only its change from frame to frame).
+ */
+export class AttitudeSensor {
+  constructor() {
+    this.reading = null;
+    this.onOrientation = (ev) => {
+      if (ev.alpha == null || ev.beta == null || ev.gamma == null) return;
+      const angle = (screen.orientation && screen.orientation.angle) || window.orientation || 0;
+      this.reading = attitudeFromOrientation(ev.alpha, ev.beta, ev.gamma, angle);
+      this.at = performance.now();
+    };
+  }
+
+  /** Asks for the orientation sensor where the browser requires it (iOS); call from a tap. */
+  async start() {
+    if (typeof DeviceOrientationEvent === "undefined") return false;
+    if (typeof DeviceOrientationEvent.requestPermission === "function") {
+      try {
+        if ((await DeviceOrientationEvent.requestPermission()) !== "granted") return false;
+      } catch {
+        return false;
+      }
+    }
+    window.addEventListener("deviceorientation", this.onOrientation);
+    return true;
+  }
+
+  stop() {
+    window.removeEventListener("deviceorientation", this.onOrientation);
+    this.reading = null;
+  }
+
+  /** The latest reading when it is under a tenth of a second old (the phone may be turning). */
+  current() {
+    return this.reading && performance.now() - this.at < 100 ? this.reading : null;
+  }
+}
+
 /** The rear camera, shown in `video`; frames encoded through an offscreen canvas. */
 export class CameraSource {
   constructor(video) {
     this.video = video;
     this.canvas = document.createElement("canvas");
     this.gravity = new GravitySensor();
+    this.attitude = new AttitudeSensor();
     this.label = "camera";
   }
 
@@ -143,6 +227,7 @@ export class CameraSource {
     this.video.setAttribute("playsinline", "");
     await this.video.play();
     await this.gravity.start();
+    await this.attitude.start();
     const w = this.video.videoWidth;
     const h = this.video.videoHeight;
     const s = Math.min(1, MAX_SEND_SIDE / Math.max(w, h));
@@ -161,11 +246,17 @@ export class CameraSource {
     ctx.drawImage(this.video, 0, 0, this.canvas.width, this.canvas.height);
     const blob = await new Promise((resolve) => this.canvas.toBlob(resolve, "image/jpeg", JPEG_QUALITY));
     if (!blob) return null;
-    return { jpeg: await blob.arrayBuffer(), t: Math.round(performance.timeOrigin + performance.now()), gravity: this.gravity.current() };
+    return {
+      jpeg: await blob.arrayBuffer(),
+      t: Math.round(performance.timeOrigin + performance.now()),
+      gravity: this.gravity.current(),
+      attitude: this.attitude.current(),
+    };
   }
 
   stop() {
     this.gravity.stop();
+    this.attitude.stop();
     if (this.stream) this.stream.getTracks().forEach((t) => t.stop());
     this.video.srcObject = null;
   }
@@ -173,7 +264,8 @@ export class CameraSource {
 
 /**
  * A rendered walk from camnavd (GET /api/v1/demo/walks): played in real time from start(), the
- * frame of the current moment fetched and shown in `img`, with the walk's gravity readings.
+ * frame of the current moment fetched and shown in `img`, with the walk's gravity and attitude
+ * readings.
  */
 export class DemoSource {
   constructor(walk, img) {
@@ -211,7 +303,8 @@ export class DemoSource {
     this.url = URL.createObjectURL(new Blob([jpeg], { type: "image/jpeg" }));
     this.img.src = this.url;
     const gravity = this.walk.gravity ? this.walk.gravity[i] : null;
-    return { jpeg, t: Math.round((i / this.walk.fps) * 1000), gravity };
+    const attitude = this.walk.attitude ? this.walk.attitude[i] : null;
+    return { jpeg, t: Math.round((i / this.walk.fps) * 1000), gravity, attitude };
   }
 
   stop() {

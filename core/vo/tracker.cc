@@ -537,9 +537,8 @@ struct Tracker::State {
     if (static_cast<int>(ms.size()) >= o.min_tracked) {
       ro.min_inliers = o.min_tracked;
       const std::optional<Eigen::Matrix3d> rotation = Rotated(before, now);
-      const Travel travel = Travelled(before, now,
-                                      EstimateRelativePose(px_before, pinhole, px_now, pinhole, ro),
-                                      rotation, t);
+      const Travel travel = Travelled(
+          before, now, EstimateRelativePose(px_before, pinhole, px_now, pinhole, ro), rotation, t);
       if (travel.pose) return Bridged{*travel.pose, true};
       // Seen to move, with no length for the step: not a turn in place either.
       if (travel.unknown_length) return std::nullopt;

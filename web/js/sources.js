@@ -70,6 +70,24 @@ export function intrinsicsFor(width, height, profile) {
 }
 
 /**
+ * Listens to a sensor's window events (`eventClass` the browser's event type, undefined where it
+ * has none), first asking for the permission where the browser requires it (iOS: from a tap).
+ * True when listening.
+ */
+async function listenToSensor(eventClass, name, handler) {
+  if (eventClass === undefined) return false;
+  if (typeof eventClass.requestPermission === "function") {
+    try {
+      if ((await eventClass.requestPermission()) !== "granted") return false;
+    } catch {
+      return false;
+    }
+  }
+  window.addEventListener(name, handler);
+  return true;
+}
+
+/**
  * The accelerometer's reading, as the direction gravity pulls in the phone camera's axes
  * (OpenCV: x right, y down, z out of the back camera), m/s². The W3C device frame is x right,
  * y up the screen, z out of the screen, and accelerationIncludingGravity points up at rest, so
@@ -94,16 +112,7 @@ export class GravitySensor {
 
   /** Asks for the motion sensor where the browser requires it (iOS); call from a tap. */
   async start() {
-    if (typeof DeviceMotionEvent === "undefined") return false;
-    if (typeof DeviceMotionEvent.requestPermission === "function") {
-      try {
-        if ((await DeviceMotionEvent.requestPermission()) !== "granted") return false;
-      } catch {
-        return false;
-      }
-    }
-    window.addEventListener("devicemotion", this.onMotion);
-    return true;
+    return listenToSensor(typeof DeviceMotionEvent === "undefined" ? undefined : DeviceMotionEvent, "devicemotion", this.onMotion);
   }
 
   stop() {
@@ -177,16 +186,11 @@ export class AttitudeSensor {
 
   /** Asks for the orientation sensor where the browser requires it (iOS); call from a tap. */
   async start() {
-    if (typeof DeviceOrientationEvent === "undefined") return false;
-    if (typeof DeviceOrientationEvent.requestPermission === "function") {
-      try {
-        if ((await DeviceOrientationEvent.requestPermission()) !== "granted") return false;
-      } catch {
-        return false;
-      }
-    }
-    window.addEventListener("deviceorientation", this.onOrientation);
-    return true;
+    return listenToSensor(
+      typeof DeviceOrientationEvent === "undefined" ? undefined : DeviceOrientationEvent,
+      "deviceorientation",
+      this.onOrientation,
+    );
   }
 
   stop() {

@@ -342,13 +342,8 @@ struct Tracker::State {
     return made;
   }
 
-  // Where the motion model puts the camera at t; its rotation from the last pose is `turned`
-  // (cam_now_from_cam_last, the attitude's change) when the phone sends its attitude.
-  Rigid3d Predict(double t, const std::optional<Eigen::Matrix3d>& turned) const {
-    if (!prev_pose || !(last_t > prev_t)) {
-      if (!turned) return *last_pose;
-      return CamFromFloor(*turned * last_pose->rotation, CentreInFloor(*last_pose));
-    }
+  Rigid3d Predict(double t) const {
+    if (!prev_pose || !(last_t > prev_t)) return *last_pose;
     const double s = std::clamp((t - last_t) / (last_t - prev_t), 0.0, 3.0);
     // No faster than a person walks: a wrong last pose must not send the guess away.
     const Eigen::Vector3d step = CentreInFloor(*last_pose) - CentreInFloor(*prev_pose);
@@ -357,9 +352,7 @@ struct Tracker::State {
         speed > o.max_speed_mps ? Eigen::Vector3d(step * (o.max_speed_mps / speed)) : step;
     const Eigen::AngleAxisd d(last_pose->rotation * prev_pose->rotation.transpose());
     const Eigen::Matrix3d r =
-        turned ? Eigen::Matrix3d(*turned * last_pose->rotation)
-               : Eigen::Matrix3d(Eigen::AngleAxisd(d.angle() * s, d.axis()).toRotationMatrix() *
-                                 last_pose->rotation);
+        Eigen::AngleAxisd(d.angle() * s, d.axis()).toRotationMatrix() * last_pose->rotation;
     const Eigen::Vector3d c = CentreInFloor(*last_pose) + velocity_step * s;
     return CamFromFloor(r, c);
   }
@@ -856,7 +849,7 @@ TrackResult Tracker::Track(const Features& f, double t,
 
   // Tracking against the map: near the predicted pose, then wider.
   const KeypointGrid grid(f, s.k.width, s.k.height, 32.0 * s.scale);
-  const Rigid3d predicted = s.Predict(t, turned);
+  const Rigid3d predicted = s.Predict(t);
   const double radius = o.search_radius_px * s.scale;
   PoseEstimate e;
   r.source = PoseSource::kTracked;

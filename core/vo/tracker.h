@@ -103,10 +103,11 @@ struct TrackerOptions {
   double turn_inlier_deg = 1.0;
   double max_turn_s = 0.5;
   double bridge_position_sigma_m = 0.3;
-  // With the phone's attitude the rotation from the last placed frame is the attitude's change:
-  // the motion model predicts with it; a bridged frame with too few matches for the images' own
-  // motion (min_tracked) takes it, with the step's direction given it from
-  // bridge_attitude_min_inliers matches (two define it), else as a turn (with no matches at all).
+  // With the phone's attitude, a bridged frame with too few matches for the images' own motion
+  // (min_tracked: a blurred turn) takes the attitude's change since the last placed frame for its
+  // rotation, with the step's direction given it from bridge_attitude_min_inliers matches (two
+  // define it), else as a turn (with no matches at all). Only there: over a frame the attitude's
+  // noise is larger than the motion model's error, and predicting with it made the walks worse.
   int bridge_attitude_min_inliers = 8;
   FloorStepOptions floor_step;
   double stand_window_s = 1.0;

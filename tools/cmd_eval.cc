@@ -43,8 +43,9 @@ struct EvalArgs {
   std::vector<std::string> methods{"auto"};
   std::optional<uint64_t> seed;
   bool json = false;
-  bool gravity = true;  // give the pipeline the phone's simulated gravity readings
-  bool align = true;    // LocateOptions::align_poi
+  bool gravity = true;   // give the pipeline the phone's simulated gravity readings
+  bool attitude = true;  // give the walks' sessions the simulated attitude readings
+  bool align = true;     // LocateOptions::align_poi
   int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 };
 
@@ -221,6 +222,7 @@ int EvalWalks(const std::string& name, const fs::path& dir, const json& manifest
       r.to = seq.value("to", "");
       r.method = method;
       r.vocabulary = args.vocabulary;
+      r.attitude = args.attitude;
       r.out = (dir / (id + "." + method + ".track.jsonl")).string();
       r.semantic_out = (dir / (id + "." + method + ".semantic.json")).string();
       std::ostringstream log;
@@ -471,8 +473,10 @@ int RunEval(const EvalArgs& args) {
       ranges[a.method].push_back(&a);
     }
   }
-  json report = {{"features", args.features}, {"gravity", args.gravity}, {"align", args.align},
-                 {"groups", json::object()},  {"total", json::object()}, {"cases", json::array()}};
+  json report = {{"features", args.features}, {"gravity", args.gravity},
+                 {"attitude", args.attitude}, {"align", args.align},
+                 {"groups", json::object()},  {"total", json::object()},
+                 {"cases", json::array()}};
   for (const auto& [k, v] : groups) report["groups"][k] = Summarize(v);
   for (const auto& [k, v] : totals) report["total"][k] = Summarize(v);
   for (const auto& [k, v] : ranges) report["range_5_15m_15_45deg"][k] = Summarize(v);
@@ -587,6 +591,8 @@ void AddEvalCommand(CLI::App& app, CommandContext& context) {
   cmd->add_flag("!--no-align", a->align, "Skip the POI region alignment after the feature pose");
   cmd->add_flag("!--no-gravity", a->gravity,
                 "Withhold the phones' gravity readings (iSAT's upright-phone assumption)");
+  cmd->add_flag("!--no-attitude", a->attitude,
+                "Withhold the walks' attitude readings (phones without a gyroscope)");
   cmd->callback([&context, a] { context.exit_code = RunEval(*a); });
 }
 

@@ -200,7 +200,7 @@ int RunReplay(const ReplayArgs& a, std::ostream& log) {
     if (const auto it = sensors.find(i); it != sensors.end()) {
       if (it->second.t) frame.t_s = *it->second.t;
       frame.gravity_in_phone = it->second.gravity;
-      frame.attitude = it->second.attitude;
+      if (a.attitude) frame.attitude = it->second.attitude;
     }
     // Each camera's frame at the same moment.
     FrameRefs cameras;
@@ -293,6 +293,8 @@ void AddReplayCommand(CLI::App& app, CommandContext& context) {
       "JSON lines {frame, t, gravity, attitude} with each phone frame (camnav sim writes them)");
   cmd->add_option("--to", a->to, "Destination: landmark id, area id or name");
   cmd->add_flag("--accessible", a->accessible, "Step-free routes only");
+  cmd->add_flag("!--no-attitude", a->attitude,
+                "Withhold the sensors file's attitude readings (a phone without a gyroscope)");
   cmd->add_option("--out", a->out, "Write the JSON lines here (default: stdout)");
   cmd->add_option("--fps", a->fps, "The phone video's rate when --sensors gives no times")
       ->capture_default_str();

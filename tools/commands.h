@@ -50,6 +50,7 @@ struct ReplayArgs {
   double fps = 10.0;
   double camera_start_s = 0.0;
   bool accessible = false;
+  bool attitude = true;  // give the session the sensors file's attitude readings
 };
 
 // One navigation session offline; failures are reported on stderr (ReportFailure), the

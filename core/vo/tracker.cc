@@ -490,11 +490,11 @@ struct Tracker::State {
     Rigid3d cam_from_floor;
     bool travelled = false;  // the direction of travel was seen (else: rotation only)
   };
-  // `turned` is the attitude's change from the last pose (cam_now_from_cam_last), when the
+  // `cam_now_from_last` is the attitude's change since the last pose, when the
   // phone sends its attitude: the rotation is then known and a turn needs no matches.
   std::optional<Bridged> Bridge(const Features& f, const std::vector<Eigen::Vector3d>& rays,
                                 const Rigid3d& predicted, double t,
-                                const std::optional<Eigen::Matrix3d>& turned) const {
+                                const std::optional<Eigen::Matrix3d>& cam_now_from_last) const {
     if (!last_pose) return std::nullopt;
     const auto turn = [&](const Eigen::Matrix3d& now_from_before) {
       return Bridged{CamFromFloor(now_from_before * last_pose->rotation, CentreInFloor(predicted)),
@@ -537,19 +537,20 @@ struct Tracker::State {
       if (travel.unknown_length) return std::nullopt;
       if (rotation) return turn(*rotation);
     }
-    if (!turned) return std::nullopt;
+    if (!cam_now_from_last) return std::nullopt;
     // Too few matches for the images' motion (a blurred frame): the attitude's rotation, and
     // the step's direction given it.
     if (static_cast<int>(ms.size()) >= o.bridge_attitude_min_inliers) {
       ro.min_inliers = o.bridge_attitude_min_inliers;
-      const Travel travel = Travelled(
-          before, now,
-          EstimateTranslationGivenRotation(px_before, pinhole, px_now, pinhole, *turned, ro),
-          turned, t);
+      const Travel travel =
+          Travelled(before, now,
+                    EstimateTranslationGivenRotation(px_before, pinhole, px_now, pinhole,
+                                                     *cam_now_from_last, ro),
+                    cam_now_from_last, t);
       if (travel.pose) return Bridged{*travel.pose, true};
       if (travel.unknown_length) return std::nullopt;
     }
-    return turn(*turned);
+    return turn(*cam_now_from_last);
   }
 
   // The motion `rp` between the previous frame and this one (its rotation the attitude's or
@@ -565,9 +566,9 @@ struct Tracker::State {
                    const std::optional<Eigen::Matrix3d>& rotation, double t) const {
     const double dt = std::max(0.0, t - last_t);
     if (!rp.ok) return {};
-    // The parallax left by the best pure rotation (the essential matrix's own rotation fits
-    // the noise of a turn with some translation); a step forward shows it on the near points
-    // only (the floor, the walls beside).
+    // The parallax left by `rotation` (the best pure rotation, or the attitude's: the essential
+    // matrix's own rotation fits the noise of a turn with some translation); a step forward
+    // shows it on the near points only (the floor, the walls beside).
     const Eigen::Matrix3d& turn = rotation ? *rotation : rp.rotation;
     std::vector<double> parallax;
     for (size_t i = 0; i < before.size(); ++i) {
@@ -741,9 +742,10 @@ TrackResult Tracker::Track(const Features& f, double t,
   const std::vector<Eigen::Vector3d> rays = binary ? s.Rays(f) : std::vector<Eigen::Vector3d>{};
   std::optional<State::Bridged> bridged;  // this frame's pose is bridged from the last one
   // The attitude's change since the last placed frame: cam_now_from_cam_last.
-  std::optional<Eigen::Matrix3d> turned;
+  std::optional<Eigen::Matrix3d> cam_now_from_last;
   if (ref_from_cam && s.last_attitude && s.last_pose) {
-    turned = (ref_from_cam->conjugate() * *s.last_attitude).normalized().toRotationMatrix();
+    cam_now_from_last =
+        (ref_from_cam->conjugate() * *s.last_attitude).normalized().toRotationMatrix();
   }
   const auto finish = [&](TrackResult& out) {
     // The turn fallback needs the previous frame with its pose.
@@ -879,7 +881,7 @@ TrackResult Tracker::Track(const Features& f, double t,
       if (!s.bridging_since) s.bridge_began_standing = s.Standing();
       const double turn_limit_s =
           s.bridge_began_standing ? std::max(o.max_turn_s, o.max_bridge_s) : o.max_turn_s;
-      bridged = s.Bridge(f, rays, predicted, t, turned);
+      bridged = s.Bridge(f, rays, predicted, t, cam_now_from_last);
       if (bridged && (bridged->travelled ? travelling > o.max_bridge_s : turning > turn_limit_s)) {
         bridged.reset();
       }

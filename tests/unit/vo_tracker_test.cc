@@ -604,6 +604,9 @@ TEST(VoTracker, OptionsAreChecked) {
   o = TrackerOptions{};
   o.floor_step.min_points = 2;
   EXPECT_EQ(*o.Check(), "floor_step: min_points must be >= 3");
+  o = TrackerOptions{};
+  o.bridge_attitude_min_inliers = 1;
+  EXPECT_EQ(*o.Check(), "bridge_attitude_min_inliers must be >= 2");
 }
 
 TEST(VoBundle, PullsAKeyframeToItsPriorAndRecoversPoints) {

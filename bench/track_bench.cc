@@ -21,6 +21,7 @@
 
 #include "bench/sim_output.h"
 #include "config/building_loader.h"
+#include "config/nav_json.h"
 #include "core/locate/camera_frame.h"
 #include "core/nav/session.h"
 #include "core/route/route.h"
@@ -31,10 +32,7 @@ namespace fs = std::filesystem;
 using namespace camnav;
 
 struct WalkFrame {
-  cv::Mat phone;
-  double t_s = 0.0;
-  std::optional<Eigen::Vector3d> gravity;
-  std::optional<Eigen::Vector4d> attitude;
+  PhoneFrame phone;  // the image, its time and the sensors' readings, as a session gets them
   std::map<size_t, size_t> camera_frame;  // camera -> index of its footage frame at that moment
 };
 
@@ -86,7 +84,7 @@ Times RunWalks(const std::shared_ptr<const Building>& b, const std::shared_ptr<c
         }
         refs.push_back(&prepared[cam].second);
       }
-      const NavUpdate u = session.Process({f.t_s, f.phone, f.gravity, f.attitude}, refs);
+      const NavUpdate u = session.Process(f.phone, refs);
       out.frame.push_back(u.features_ms + u.locate_ms + u.track_ms);
       out.features.push_back(u.features_ms);
       out.locate.push_back(u.locate_ms);
@@ -125,12 +123,12 @@ int Run(const fs::path& dir, int repeats) {
       const auto truth = nlohmann::json::parse(tl);
       const auto sensors = nlohmann::json::parse(sl);
       WalkFrame f;
-      f.phone = cv::imread((dir / truth["file"].get<std::string>()).string());
-      f.t_s = sensors["t"].get<double>();
-      const auto& gv = sensors["gravity"];
-      f.gravity = Eigen::Vector3d(gv[0], gv[1], gv[2]);
-      if (const auto q = sensors.find("attitude"); q != sensors.end() && q->is_array()) {
-        f.attitude = Eigen::Vector4d((*q)[0], (*q)[1], (*q)[2], (*q)[3]);
+      f.phone.image = cv::imread((dir / truth["file"].get<std::string>()).string());
+      f.phone.t_s = sensors["t"].get<double>();
+      if (const auto bad = config::ReadPhoneSensors(sensors, f.phone)) {
+        std::cerr << seq["sensors"].get<std::string>() << ": " << bad->field << ": " << bad->message
+                  << "\n";
+        return 2;
       }
       for (const auto& [cam_id, index] : truth["camera_frames"].items()) {
         if (const auto cam = b->FindCamera(cam_id)) f.camera_frame[*cam] = index.get<size_t>();

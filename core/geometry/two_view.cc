@@ -326,16 +326,19 @@ RelativePose EstimateTranslationGivenRotation(const std::vector<Eigen::Vector2d>
   // The sign: the one that puts the inliers in front of both cameras, by majority
   // (rotation * x1 * d1 + t = x2 * d2), of those with more parallax than the median (a point
   // with none has depths of either sign).
-  std::vector<double> parallax;
+  std::vector<double> parallax(n, 0.0);  // sine of the angle between rotation * x1 and x2
+  std::vector<double> inlier_parallax;
   for (size_t i = 0; i < n; ++i) {
-    if (mask[i]) parallax.push_back(normal[i].norm() / (x1[i].norm() * x2[i].norm()));
+    if (!mask[i]) continue;
+    parallax[i] = normal[i].norm() / (x1[i].norm() * x2[i].norm());
+    inlier_parallax.push_back(parallax[i]);
   }
-  std::nth_element(parallax.begin(), parallax.begin() + static_cast<long>(parallax.size() / 2),
-                   parallax.end());
-  const double median_parallax = parallax[parallax.size() / 2];
+  const auto middle = inlier_parallax.begin() + static_cast<long>(inlier_parallax.size() / 2);
+  std::nth_element(inlier_parallax.begin(), middle, inlier_parallax.end());
+  const double median_parallax = *middle;
   int front = 0, behind = 0;
   for (size_t i = 0; i < n; ++i) {
-    if (!mask[i] || normal[i].norm() / (x1[i].norm() * x2[i].norm()) < median_parallax) continue;
+    if (!mask[i] || parallax[i] < median_parallax) continue;
     Eigen::Matrix<double, 3, 2> a;
     a << rotation * x1[i], -x2[i];
     const Eigen::Vector2d d = a.colPivHouseholderQr().solve(-t);

@@ -743,7 +743,7 @@ TrackResult Tracker::Track(const Features& f, double t,
   std::optional<State::Bridged> bridged;  // this frame's pose is bridged from the last one
   // The attitude's change since the last placed frame: cam_now_from_cam_last.
   std::optional<Eigen::Matrix3d> cam_now_from_last;
-  if (ref_from_cam && s.last_attitude && s.last_pose) {
+  if (ref_from_cam && s.last_attitude) {  // (set and cleared with last_pose)
     cam_now_from_last =
         (ref_from_cam->conjugate() * *s.last_attitude).normalized().toRotationMatrix();
   }

@@ -100,12 +100,15 @@ try:
     bad["building"] = os.path.join(SRC, "floorplans", "demo", "building.json")
     bad["phone"]["intrinsics"]["fx"] = -1
     bad["walks"][0]["waypoints"] = [[1, 1]]
+    bad["phone"]["attitude_lag_s"] = 0.5  # the simulated attitude's limits: lag up to 0.2 s
+    bad["phone"]["attitude_drift_deg_s"] = -1
     bad_path = os.path.join(tmp, "bad.scenario.json")
     json.dump(bad, open(bad_path, "w"))
     r = subprocess.run([CAMNAV, "sim", "--scenario", bad_path, "--out", os.path.join(tmp, "d")],
                        capture_output=True, text=True)
     check(r.returncode == 2, "bad scenario: exit 2")
-    check("/phone/intrinsics/fx" in r.stderr and "/walks/0/waypoints" in r.stderr,
+    check("/phone/intrinsics/fx" in r.stderr and "/walks/0/waypoints" in r.stderr and
+          "/phone/attitude_lag_s" in r.stderr and "/phone/attitude_drift_deg_s" in r.stderr,
           "bad scenario: every problem named by path: " + r.stderr[-400:])
     # A walk that first looks at a POI the building does not have.
     bad = json.load(open(SCENARIO))

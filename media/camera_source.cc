@@ -21,7 +21,8 @@ std::string Lower(std::string s) {
 }  // namespace
 
 void SetStreamDefaults() {
-  ::setenv("OPENCV_FFMPEG_CAPTURE_OPTIONS", "rtsp_transport;tcp|probesize;500000", 0);
+  ::setenv("OPENCV_FFMPEG_CAPTURE_OPTIONS", "rtsp_transport;tcp|probesize;500000|fpsprobesize;0",
+           0);
 }
 
 bool IsStillImage(const std::string& source) {

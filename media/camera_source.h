@@ -24,8 +24,9 @@ struct SourceOptions {
 
 // Sets FFmpeg's options for network streams, unless the environment already gives them
 // (OPENCV_FFMPEG_CAPTURE_OPTIONS): RTSP over TCP (large frames are not lost as UDP datagrams)
-// and a 500 KB probe, so that opening takes a fraction of a second rather than seconds. Call
-// once at start, before any thread opens a source.
+// and a 500 KB probe with no frames read to guess the rate (the camera's `fps` paces the
+// ingest), so that opening takes a fraction of a second rather than seconds: a 2 fps stream's
+// rate guess alone took 1.5 s. Call once at start, before any thread opens a source.
 void SetStreamDefaults();
 
 // A file: source naming one still image (no printf-style % pattern, an image extension).

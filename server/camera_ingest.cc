@@ -218,7 +218,9 @@ void CameraIngest::State::Run() {
       } else {
         SetConnected(true);
         Log(LogLevel::kInfo, "camera connected",
-            {{"camera", cam.id}, {"source", cam.source_redacted}});
+            {{"camera", cam.id},
+             {"source", cam.source_redacted},
+             {"open_s", std::round(Seconds(Clock::now() - open_start) * 1000.0) / 1000.0}});
         auto next_keep = Clock::now();
         cv::Mat image;
         while (!stop) {

@@ -109,10 +109,11 @@ try:
         ok = took is not None and took <= step + 2.0
         worst = max(worst, (took if took is not None else 99) - step)
         slowest = max(slowest, took if took is not None else 99)
-        check(ok, "cycle %d: online %.2f s after the restart (backoff step %.2f s + 2 s)" %
-              (cycle, took if took is not None else -1, step))
-    print("restarts: %d, slowest recovery %.2f s, at most %.2f s beyond its backoff step" %
-          (CYCLES, slowest, worst))
+        check(ok, "cycle %d: online %.2f s after the restart (backoff step %.2f s + 2 s; camera %s)" %
+              (cycle, took if took is not None else -1, step, "" if ok else json.dumps(c)))
+    opens = [json.loads(l)["open_s"] for l in logs if '"camera connected"' in l]
+    print("restarts: %d, slowest recovery %.2f s, at most %.2f s beyond its backoff step; "
+          "openings %d, the slowest %.2f s" % (CYCLES, slowest, worst, len(opens), max(opens)))
     check(camera()["reconnects"] >= CYCLES, "reconnects counted (%d)" % camera()["reconnects"])
 
     # Frozen: stalled within 10 s; back online after SIGCONT.

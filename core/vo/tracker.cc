@@ -157,6 +157,7 @@ std::optional<std::string> TrackerOptions::Check() const {
   if (!(max_bridge_s >= 0)) return "max_bridge_s must be >= 0";
   if (!(turn_inlier_deg > 0)) return "turn_inlier_deg must be > 0";
   if (!(max_turn_s >= 0)) return "max_turn_s must be >= 0";
+  if (!(max_blind_s >= 0)) return "max_blind_s must be >= 0";
   if (!(bridge_position_sigma_m > 0)) return "bridge_position_sigma_m must be > 0";
   if (bridge_attitude_min_inliers < 2) return "bridge_attitude_min_inliers must be >= 2";
   if (!(stand_window_s > 0 && std::isfinite(stand_window_s))) return "stand_window_s must be > 0";
@@ -182,10 +183,11 @@ struct Tracker::State {
   std::optional<Keyframe> latest_fixed;  // the last fixed frame while there is no map
 
   // The previous frame's features and rays when it had a pose, for bridging; since when frames
-  // have been bridged.
+  // have been bridged (both clocks stop on blind frames, which count in blind_s instead).
   Features prev_features;
   std::vector<Eigen::Vector3d> prev_rays;
   std::optional<double> bridging_since, travelling_since;
+  double blind_s = 0.0;
   bool bridge_began_standing = false;
   // The centres of the last placed frames (about stand_window_s of them), to tell whether the
   // user stands: fixes jitter by centimetres from frame to frame, a walking speed from them
@@ -246,6 +248,7 @@ struct Tracker::State {
     distance_since_fix = 0.0;
     bridging_since.reset();
     travelling_since.reset();
+    blind_s = 0.0;
     prev_features = Features();
     prev_rays.clear();
     last_fix_keyframe_t = -std::numeric_limits<double>::infinity();
@@ -489,6 +492,7 @@ struct Tracker::State {
   struct Bridged {
     Rigid3d cam_from_floor;
     bool travelled = false;  // the direction of travel was seen (else: rotation only)
+    bool blind = false;      // nothing matched: the attitude's rotation on the motion model
   };
   // `cam_now_from_last` is the attitude's change since the last pose, when the
   // phone sends its attitude: the rotation is then known and a turn needs no matches.
@@ -550,7 +554,12 @@ struct Tracker::State {
       if (travel.pose) return Bridged{*travel.pose, true};
       if (travel.unknown_length) return std::nullopt;
     }
-    return turn(*cam_now_from_last);
+    // Nothing to see: carried along the motion model only while it has the user's velocity
+    // (the previous frame was placed too) or the user stands.
+    Bridged turned = turn(*cam_now_from_last);
+    turned.blind = static_cast<int>(ms.size()) < o.bridge_attitude_min_inliers &&
+                   (prev_pose.has_value() || Standing());
+    return turned;
   }
 
   // The motion `rp` between the previous frame and this one (its rotation the attitude's or
@@ -882,8 +891,17 @@ TrackResult Tracker::Track(const Features& f, double t,
       const double turn_limit_s =
           s.bridge_began_standing ? std::max(o.max_turn_s, o.max_bridge_s) : o.max_turn_s;
       bridged = s.Bridge(f, rays, predicted, t, cam_now_from_last);
-      if (bridged && (bridged->travelled ? travelling > o.max_bridge_s : turning > turn_limit_s)) {
+      const double dt = std::max(0.0, t - s.last_t);
+      if (bridged && (bridged->blind       ? s.blind_s + dt > o.max_blind_s
+                      : bridged->travelled ? travelling > o.max_bridge_s
+                                           : turning > turn_limit_s)) {
         bridged.reset();
+      }
+      if (bridged && bridged->blind) {
+        // Time with nothing in view counts against max_blind_s only: the bridge's clocks stop.
+        s.blind_s += dt;
+        if (s.bridging_since) *s.bridging_since += dt;
+        if (s.travelling_since) *s.travelling_since += dt;
       }
       if (bridged) {
         e.ok = true;
@@ -902,6 +920,7 @@ TrackResult Tracker::Track(const Features& f, double t,
   } else if (e.ok) {
     s.bridging_since.reset();
     s.travelling_since.reset();
+    s.blind_s = 0.0;
   }
   if (!e.ok) {
     // The map is of no use here: with a fix, start again from it.

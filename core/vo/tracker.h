@@ -109,6 +109,12 @@ struct TrackerOptions {
   // define it), else as a turn (with no matches at all). Only there: over a frame the attitude's
   // noise is larger than the motion model's error, and predicting with it made the walks worse.
   int bridge_attitude_min_inliers = 8;
+  // A frame that shows almost nothing (fewer than bridge_attitude_min_inliers matches: a plain
+  // wall close by, the lens covered) is carried by the attitude's rotation along the motion
+  // model for at most max_blind_s of the bridge, also for a walking user (that time does not
+  // count against max_turn_s or max_bridge_s); the first frames that show the scene again are
+  // bridged from there and grow the map.
+  double max_blind_s = 3.0;
   FloorStepOptions floor_step;
   double stand_window_s = 1.0;
   double stand_speed_mps = 0.2;

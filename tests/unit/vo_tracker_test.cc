@@ -465,6 +465,48 @@ TEST(VoTracker, ABlurredTurnIsFollowedByThePhonesAttitude) {
   EXPECT_LT(without, 30) << "without the attitude the turn is lost";
 }
 
+// Down the corridor at 1 m/s past a plain wall close by: frames 31-45 show almost nothing (3
+// corners each). Returns the frames placed before the first that is not (60: all), with the
+// worst position error and whether the map tracks the last frame again.
+int WalkedPastAPlainWall(const TrackerOptions& o, bool with_attitude, double& worst_m,
+                         bool& tracked_at_end) {
+  std::mt19937 rng(12);
+  const World w = Corridor(rng, 3000);
+  Tracker tracker(kPhone, o);
+  worst_m = 0.0;
+  tracked_at_end = false;
+  for (int i = 0; i < 60; ++i) {
+    const Rigid3d pose = CorridorPose(i);
+    const Fix fix = FixAt(pose);
+    const double t = 0.1 * i;
+    const Features seen = i > 30 && i <= 45 ? Blurred(See(w, pose, rng), 3) : See(w, pose, rng);
+    const TrackResult r =
+        tracker.Track(seen, t, GravityIn(pose), i <= 10 ? &fix : nullptr,
+                      with_attitude ? std::optional(AttitudeOf(pose, t, rng)) : std::nullopt);
+    tracker.Maintain();
+    if (!r.ok) return i;
+    worst_m = std::max(worst_m, (r.position_in_floor - CentreInFloor(pose)).norm());
+    tracked_at_end = r.source == PoseSource::kTracked && !r.bridged;
+  }
+  return 60;
+}
+
+TEST(VoTracker, AWalkPastAPlainWallIsCarriedByTheAttitudeForMaxBlindS) {
+  double worst_m = 0.0;
+  bool tracked_at_end = false;
+  EXPECT_EQ(WalkedPastAPlainWall(TrackerOptions{}, true, worst_m, tracked_at_end), 60)
+      << "1.5 s with nothing to see, within max_blind_s";
+  EXPECT_LT(worst_m, 0.3);
+  EXPECT_TRUE(tracked_at_end) << "the map places the frames after the wall again";
+  // Without the attitude, or with less time than the wall takes: lost on the wall.
+  EXPECT_EQ(WalkedPastAPlainWall(TrackerOptions{}, false, worst_m, tracked_at_end), 31);
+  TrackerOptions short_blind;
+  short_blind.max_blind_s = 1.0;
+  const int lost_at = WalkedPastAPlainWall(short_blind, true, worst_m, tracked_at_end);
+  EXPECT_GE(lost_at, 40);
+  EXPECT_LE(lost_at, 42);
+}
+
 // The same without the floor in view (a phone held level in a corridor whose floor has no
 // texture): the steps have no length, so the track is lost once the user walks.
 TEST(VoTracker, AStandingUserWhoWalksOffWithNoFloorInViewIsLost) {
@@ -607,6 +649,9 @@ TEST(VoTracker, OptionsAreChecked) {
   o = TrackerOptions{};
   o.bridge_attitude_min_inliers = 1;
   EXPECT_EQ(*o.Check(), "bridge_attitude_min_inliers must be >= 2");
+  o = TrackerOptions{};
+  o.max_blind_s = -0.5;
+  EXPECT_EQ(*o.Check(), "max_blind_s must be >= 0");
 }
 
 TEST(VoBundle, PullsAKeyframeToItsPriorAndRecoversPoints) {

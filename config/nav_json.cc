@@ -85,6 +85,7 @@ json NavUpdateJson(const Building& b, const NavUpdate& u) {
       {"fix", u.fix ? FixOutcome(b, *u.fix) : json(nullptr)},
       {"source", u.source.empty() ? json(nullptr) : json(u.source)},
       {"tracked_points", u.tracked_points},
+      {"cameras_tried", u.cameras_tried},
       {"stages_ms", {{"features", u.features_ms}, {"locate", u.locate_ms}, {"track", u.track_ms}}}};
   if (u.position) out["position"] = {u.position->x(), u.position->y()};
   if (u.guidance) {

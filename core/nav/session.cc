@@ -117,6 +117,7 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
       PhoneFix located = LocatePhoneImage(*building_, frame.image, phone_, tried,
                                           frame.gravity_in_phone, options_.method, options_.locate);
       if (tried.size() == cameras.size()) last_locate_t_s_ = frame.t_s;
+      u.cameras_tried = static_cast<int>(tried.size());
       u.features_ms = located.features_ms;
       u.locate_ms = located.locate_ms;
       u.fix = std::move(located.fix);

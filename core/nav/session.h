@@ -89,6 +89,10 @@ struct NavUpdate {
   // frame); empty while there is none.
   std::string source;
   int tracked_points = 0;  // map points the odometry matched in this frame
+  // The cameras this frame was located against: all of those with a frame, but while the map
+  // tracks the phone only those that see a POI its last pose could see (and all again every
+  // locate_interval_s).
+  int cameras_tried = 0;
 
   // This frame's localization, when it was tried.
   std::optional<Fix> fix;

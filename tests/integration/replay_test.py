@@ -86,6 +86,25 @@ check(sum(l["tracked_points"] >= 15 for l, _ in tracked) >= 2,
 for l, t in tracked:
     e = ((l["position"][0] - t["position"][0]) ** 2 + (l["position"][1] - t["position"][1]) ** 2) ** 0.5
     check(e < 0.6, "odometry frame %d within 0.6 m (%.2f m, %d points)" % (l["frame"], e, l["tracked_points"]))
+# The cameras each frame is located against: all of them unless the map placed the frame before
+# (15 points or more), and all of them at least once a second (SessionOptions'
+# locate_interval_s); between, only those that see a POI in view. Measured on this walk: 10 of
+# its 16 frames tried one camera of 3.
+n_cameras = len(json.load(open(os.path.join(work, "building.json")))["cameras"])
+tried = [l["cameras_tried"] for l in lines]
+check(all(0 <= c <= n_cameras for c in tried), "cameras_tried within 0..%d (%s)" % (n_cameras, tried))
+check(tried[0] == n_cameras, "the first frame tries every camera (%d)" % tried[0])
+for prev, l in zip(lines, lines[1:]):
+    if prev["tracked_points"] < 15:
+        check(l["cameras_tried"] == n_cameras,
+              "frame %d, after one the map did not place, tries every camera (%d)" %
+              (l["frame"], l["cameras_tried"]))
+    if l["cameras_tried"] < n_cameras:
+        last_all = max(o["t"] for o in lines[:l["frame"]] if o["cameras_tried"] == n_cameras)
+        check(l["t"] - last_all < 1.0, "frame %d: every camera tried within the last second (at %.2f s)" %
+              (l["frame"], last_all))
+check(sum(c < n_cameras for c in tried) >= 3,
+      "while the map tracks, only the cameras with a POI in view are tried (%s)" % tried)
 
 # A camera video of the wrong size (the phone's own frames): said once, its frames skipped,
 # and with no other camera nothing is located: the session says so, it does not guess.

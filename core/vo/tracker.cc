@@ -199,6 +199,10 @@ struct Tracker::State {
   std::optional<Eigen::Quaterniond> last_attitude;  // the phone's attitude with last_pose
   double last_t = 0.0, prev_t = 0.0;
   double walking_speed = 0.0;
+  // The motion model's velocity was measured (a frame placed by the map, a fix or a step seen
+  // in the images) since the last frame that was not placed: a turn's guessed centre after
+  // that frame carries no velocity.
+  bool velocity_known = false;
   // Fixes.
   double last_fix_keyframe_t = -std::numeric_limits<double>::infinity();
   double distance_since_fix = 0.0;
@@ -242,6 +246,7 @@ struct Tracker::State {
     recent.clear();
     last_pose.reset();
     prev_pose.reset();
+    velocity_known = false;
     last_attitude.reset();
     walking_speed = 0.0;
     disagreeing_in_floor.reset();
@@ -555,10 +560,10 @@ struct Tracker::State {
       if (travel.unknown_length) return std::nullopt;
     }
     // Nothing to see: carried along the motion model only while it has the user's velocity
-    // (the previous frame was placed too) or the user stands.
+    // or the user stands.
     Bridged turned = turn(*cam_now_from_last);
     turned.blind = static_cast<int>(ms.size()) < o.bridge_attitude_min_inliers &&
-                   (prev_pose.has_value() || Standing());
+                   (velocity_known || Standing());
     return turned;
   }
 
@@ -777,6 +782,7 @@ TrackResult Tracker::Track(const Features& f, double t,
       while (s.recent.size() > 2 && t - s.recent.front().first > o.stand_window_s) {
         s.recent.pop_front();
       }
+      if (!bridged || bridged->travelled) s.velocity_known = true;
       s.prev_pose = s.last_pose;
       s.prev_t = s.last_t;
       s.last_pose = out.cam_from_floor;
@@ -931,6 +937,7 @@ TrackResult Tracker::Track(const Features& f, double t,
     // points (one started from a single fixed frame, lost before it grew) has nothing to
     // come back to: the next fix starts another.
     s.prev_pose.reset();
+    s.velocity_known = false;
     if (s.points.empty()) s.ClearMap();
     return finish(r);
   }

@@ -112,7 +112,8 @@ struct TrackerOptions {
   // A frame that shows almost nothing (fewer than bridge_attitude_min_inliers matches: a plain
   // wall close by, the lens covered) is carried by the attitude's rotation along the motion
   // model for at most max_blind_s of the bridge, also for a walking user, while the motion model
-  // has the user's velocity (the frame before was placed) or the user stands; that time does not
+  // has the user's velocity (measured since the last frame that was not placed: a turn's guessed
+  // centre after a lost frame carries none) or the user stands; that time does not
   // count against max_turn_s or max_bridge_s, so the first frames that show the scene again are
   // bridged from there and grow the map.
   double max_blind_s = 3.0;

@@ -111,9 +111,12 @@ try:
         slowest = max(slowest, took if took is not None else 99)
         check(ok, "cycle %d: online %.2f s after the restart (backoff step %.2f s + 2 s; camera %s)" %
               (cycle, took if took is not None else -1, step, "" if ok else json.dumps(c)))
-    opens = [json.loads(l)["open_s"] for l in logs if '"camera connected"' in l]
+    opens = [json.loads(l).get("open_s") for l in logs if '"camera connected"' in l]
+    check(len(opens) > CYCLES and all(isinstance(o, float) for o in opens),
+          "every opening is logged with its time (%s)" % opens)
     print("restarts: %d, slowest recovery %.2f s, at most %.2f s beyond its backoff step; "
-          "openings %d, the slowest %.2f s" % (CYCLES, slowest, worst, len(opens), max(opens)))
+          "openings %d, the slowest %.2f s" % (CYCLES, slowest, worst, len(opens),
+                                                max((o for o in opens if o is not None), default=-1)))
     check(camera()["reconnects"] >= CYCLES, "reconnects counted (%d)" % camera()["reconnects"])
 
     # Frozen: stalled within 10 s; back online after SIGCONT.

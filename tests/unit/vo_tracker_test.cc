@@ -1,6 +1,7 @@
 // The visual odometry's logic on a synthetic world: points with random binary descriptors seen
 // by a walking camera (keypoints where the points project, with pixel noise and a few flipped
 // descriptor bits). The accuracy on rendered walks is measured by `camnav eval` instead.
+#include <algorithm>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -466,45 +467,64 @@ TEST(VoTracker, ABlurredTurnIsFollowedByThePhonesAttitude) {
 }
 
 // Down the corridor at 1 m/s past a plain wall close by: frames 31-45 show almost nothing (3
-// corners each). Returns the frames placed before the first that is not (60: all), with the
-// worst position error and whether the map tracks the last frame again.
-int WalkedPastAPlainWall(const TrackerOptions& o, bool with_attitude, double& worst_m,
-                         bool& tracked_at_end) {
+// corners each). The phone sends its attitude with every frame but `no_attitude_at`.
+struct PastAPlainWall {
+  std::vector<bool> placed;  // per frame
+  double worst_m = 0.0;      // over the placed frames
+  bool tracked_at_end = false;
+  int FirstNotPlaced() const {
+    return static_cast<int>(std::find(placed.begin(), placed.end(), false) - placed.begin());
+  }
+};
+
+PastAPlainWall WalkPastAPlainWall(const TrackerOptions& o, bool with_attitude,
+                                  int no_attitude_at = -1) {
   std::mt19937 rng(12);
   const World w = Corridor(rng, 3000);
   Tracker tracker(kPhone, o);
-  worst_m = 0.0;
-  tracked_at_end = false;
+  PastAPlainWall out;
   for (int i = 0; i < 60; ++i) {
     const Rigid3d pose = CorridorPose(i);
     const Fix fix = FixAt(pose);
     const double t = 0.1 * i;
     const Features seen = i > 30 && i <= 45 ? Blurred(See(w, pose, rng), 3) : See(w, pose, rng);
+    const bool attitude = with_attitude && i != no_attitude_at;
     const TrackResult r =
         tracker.Track(seen, t, GravityIn(pose), i <= 10 ? &fix : nullptr,
-                      with_attitude ? std::optional(AttitudeOf(pose, t, rng)) : std::nullopt);
+                      attitude ? std::optional(AttitudeOf(pose, t, rng)) : std::nullopt);
     tracker.Maintain();
-    if (!r.ok) return i;
-    worst_m = std::max(worst_m, (r.position_in_floor - CentreInFloor(pose)).norm());
-    tracked_at_end = r.source == PoseSource::kTracked && !r.bridged;
+    out.placed.push_back(r.ok);
+    if (!r.ok) continue;
+    out.worst_m = std::max(out.worst_m, (r.position_in_floor - CentreInFloor(pose)).norm());
+    out.tracked_at_end = r.source == PoseSource::kTracked && !r.bridged;
   }
-  return 60;
+  return out;
 }
 
 TEST(VoTracker, AWalkPastAPlainWallIsCarriedByTheAttitudeForMaxBlindS) {
-  double worst_m = 0.0;
-  bool tracked_at_end = false;
-  EXPECT_EQ(WalkedPastAPlainWall(TrackerOptions{}, true, worst_m, tracked_at_end), 60)
-      << "1.5 s with nothing to see, within max_blind_s";
-  EXPECT_LT(worst_m, 0.3);
-  EXPECT_TRUE(tracked_at_end) << "the map places the frames after the wall again";
+  const PastAPlainWall walk = WalkPastAPlainWall(TrackerOptions{}, true);
+  EXPECT_EQ(walk.FirstNotPlaced(), 60) << "1.5 s with nothing to see, within max_blind_s";
+  EXPECT_LT(walk.worst_m, 0.3);
+  EXPECT_TRUE(walk.tracked_at_end) << "the map places the frames after the wall again";
   // Without the attitude, or with less time than the wall takes: lost on the wall.
-  EXPECT_EQ(WalkedPastAPlainWall(TrackerOptions{}, false, worst_m, tracked_at_end), 31);
+  EXPECT_EQ(WalkPastAPlainWall(TrackerOptions{}, false).FirstNotPlaced(), 31);
   TrackerOptions short_blind;
   short_blind.max_blind_s = 1.0;
-  const int lost_at = WalkedPastAPlainWall(short_blind, true, worst_m, tracked_at_end);
+  const int lost_at = WalkPastAPlainWall(short_blind, true).FirstNotPlaced();
   EXPECT_GE(lost_at, 40);
   EXPECT_LE(lost_at, 42);
+}
+
+// The wall's first frame comes without the attitude, so it is lost, and the motion model loses
+// the user's velocity with it: the frames after are not carried through the wall (a centre
+// that stands still while the user walks on), only turned about the last pose for max_turn_s.
+TEST(VoTracker, AWallAfterALostFrameIsNotCarried) {
+  const TrackerOptions o;
+  const PastAPlainWall walk = WalkPastAPlainWall(o, true, 31);
+  EXPECT_FALSE(walk.placed[31]);
+  const auto wall_placed = std::count(walk.placed.begin() + 32, walk.placed.begin() + 46, true);
+  EXPECT_LE(wall_placed, static_cast<long>(std::lround(o.max_turn_s / 0.1)) + 1)
+      << "of the wall's 14 frames after the lost one";
 }
 
 // The same without the floor in view (a phone held level in a corridor whose floor has no

@@ -7,6 +7,7 @@ camnav_executable(camnav_unit_tests
     unit/building_test.cc
     unit/sim_render_test.cc
     unit/two_view_test.cc
+    unit/image_pair_test.cc
     unit/locate_test.cc
     unit/vocabulary_test.cc
     unit/route_test.cc
@@ -95,6 +96,10 @@ camnav_executable(camnav_data_tests SOURCES data/strecha_intrinsics_test.cc
   LIBS camnav_core_features nlohmann_json::nlohmann_json opencv_imgcodecs GTest::gtest_main)
 target_compile_definitions(camnav_data_tests PRIVATE CAMNAV_SHARED_DATA="${CAMNAV_SHARED_DATA}")
 gtest_discover_tests(camnav_data_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 600)
+add_test(NAME strecha_rescaled_all_pairs
+         COMMAND camnav_data_tests --gtest_filter=StrechaDifferentIntrinsics.RelativePoseOfRescaledCroppedPairs)
+set_tests_properties(strecha_rescaled_all_pairs PROPERTIES LABELS accuracy TIMEOUT 1200
+                     ENVIRONMENT CAMNAV_STRECHA_MAX_ANGLE_DEG=180)
 
 add_test(NAME camnav_eval_smoke
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/integration/eval_smoke_test.py

@@ -22,6 +22,7 @@ struct RelposeArgs {
   int max_features = ImagePairOptions().features.max_features;
   double threshold_px = ImagePairOptions().pose.ransac_threshold_px;
   bool no_refine = false;
+  bool no_views = false;
   bool json = false;
 };
 
@@ -56,6 +57,7 @@ int RunRelpose(const RelposeArgs& a) {
   options.features.max_features = a.max_features;
   options.pose.ransac_threshold_px = a.threshold_px;
   options.pose.refine = !a.no_refine;
+  if (a.no_views) options.view_tilts.clear();
   if (const auto bad = options.Check()) return Fail(a.json, kBadInput, "BAD_OPTION", *bad);
   const ImagePairPose result = EstimateRelativePoseFromImages(img1, *k1, img2, *k2, options);
   const RelativePose& pose = result.pose;
@@ -74,6 +76,7 @@ int RunRelpose(const RelposeArgs& a) {
       {"inliers", pose.inliers},
       {"median_error_px", pose.median_error_px},
       {"features", {result.features1, result.features2}},
+      {"views", result.views},
       {"elapsed_ms", ms}};
   if (a.json) {
     std::cout << out.dump() << "\n";
@@ -98,6 +101,8 @@ void AddRelposeCommand(CLI::App& app, CommandContext& context) {
   cmd->add_option("--max-features", a->max_features, "Features per image")->capture_default_str();
   cmd->add_option("--threshold-px", a->threshold_px, "RANSAC threshold")->capture_default_str();
   cmd->add_flag("--no-refine", a->no_refine, "Skip the Sampson-error refinement");
+  cmd->add_flag("--no-views", a->no_views,
+                "Never fall back on sideways-compressed views of the images (wide baselines)");
   cmd->add_flag("--json", a->json, "Print one JSON document");
   cmd->callback([&context, a] { context.exit_code = RunRelpose(*a); });
 }

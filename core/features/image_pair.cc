@@ -1,9 +1,12 @@
 #include "core/features/image_pair.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 namespace camnav {
 namespace {
@@ -62,29 +65,37 @@ std::vector<std::pair<size_t, size_t>> GuidedMatches(const Features& f1, const I
   return out;
 }
 
-}  // namespace
-
-std::optional<std::string> ImagePairOptions::Check() const {
-  if (auto bad = features.Check()) return "features: " + *bad;
-  if (auto bad = matching.Check()) return "matching: " + *bad;
-  if (auto bad = pose.Check()) return "pose: " + *bad;
-  if (guided_rounds < 0 || guided_rounds > 5) return "guided_rounds must be in [0, 5]";
-  if (!(guided_px > 0)) return "guided_px must be > 0";
-  if (!(guided_ratio > 0 && guided_ratio <= 1)) return "guided_ratio must be in (0, 1]";
-  return std::nullopt;
+// Features of `image` compressed sideways by `tilt` (ASIFT's simulated tilt: blurred along x by
+// 0.8 sqrt(t^2 - 1) first, against aliasing), with the keypoints mapped back to the image's pixels.
+Features SidewaysView(const cv::Mat& image, double tilt, const FeatureOptions& options) {
+  cv::Mat blurred, view;
+  cv::GaussianBlur(image, blurred, cv::Size(0, 0), 0.8 * std::sqrt(tilt * tilt - 1.0), 1e-3);
+  const int width = std::max(1, static_cast<int>(std::lround(image.cols / tilt)));
+  cv::resize(blurred, view, cv::Size(width, image.rows), 0, 0, cv::INTER_LINEAR);
+  Features out = ExtractFeatures(view, options);
+  const float scale = static_cast<float>(image.cols) / static_cast<float>(width);
+  for (cv::KeyPoint& k : out.keypoints) k.pt.x = (k.pt.x + 0.5f) * scale - 0.5f;
+  return out;
 }
 
-ImagePairPose EstimateRelativePoseFromImages(const cv::Mat& image1, const Intrinsics& k1,
-                                             const cv::Mat& image2, const Intrinsics& k2,
-                                             const ImagePairOptions& options) {
-  ImagePairPose out;
-  if (const auto bad = options.Check()) {
-    out.pose.failure = "BAD_OPTIONS";
-    out.pose.message = *bad;
-    return out;
+Features Concatenate(const std::vector<Features>& views) {
+  Features out;
+  out.type = views.front().type;
+  std::vector<cv::Mat> descriptors;
+  for (const Features& v : views) {
+    out.keypoints.insert(out.keypoints.end(), v.keypoints.begin(), v.keypoints.end());
+    if (!v.descriptors.empty()) descriptors.push_back(v.descriptors);
   }
-  const Features f1 = ExtractFeatures(image1, options.features);
-  const Features f2 = ExtractFeatures(image2, options.features);
+  if (!descriptors.empty()) cv::vconcat(descriptors, out.descriptors);
+  return out;
+}
+
+// Matches the features (of every view) of image 1 against those of image 2 in one pass, so the
+// ratio test also rejects a match another view of the image explains as well, estimates the
+// pose, then matches again along its epipolar lines.
+ImagePairPose PoseFromFeatures(const Features& f1, const Intrinsics& k1, const Features& f2,
+                               const Intrinsics& k2, const ImagePairOptions& options) {
+  ImagePairPose out;
   out.features1 = f1.size();
   out.features2 = f2.size();
   std::vector<Eigen::Vector2d> p1, p2;
@@ -106,6 +117,49 @@ ImagePairPose EstimateRelativePoseFromImages(const cv::Mat& image1, const Intrin
     if (!guided.ok || guided.inliers <= out.pose.inliers) break;
     out.pose = std::move(guided);
   }
+  return out;
+}
+
+}  // namespace
+
+std::optional<std::string> ImagePairOptions::Check() const {
+  if (auto bad = features.Check()) return "features: " + *bad;
+  if (auto bad = matching.Check()) return "matching: " + *bad;
+  if (auto bad = pose.Check()) return "pose: " + *bad;
+  if (guided_rounds < 0 || guided_rounds > 5) return "guided_rounds must be in [0, 5]";
+  if (!(guided_px > 0)) return "guided_px must be > 0";
+  if (!(guided_ratio > 0 && guided_ratio <= 1)) return "guided_ratio must be in (0, 1]";
+  if (view_tilts.size() > 4) return "view_tilts: at most 4";
+  for (double t : view_tilts) {
+    if (!(t > 1 && t <= 8)) return "view_tilts must each be in (1, 8]";
+  }
+  if (views_below_inliers < 0) return "views_below_inliers must be >= 0";
+  return std::nullopt;
+}
+
+ImagePairPose EstimateRelativePoseFromImages(const cv::Mat& image1, const Intrinsics& k1,
+                                             const cv::Mat& image2, const Intrinsics& k2,
+                                             const ImagePairOptions& options) {
+  if (const auto bad = options.Check()) {
+    ImagePairPose out;
+    out.pose.failure = "BAD_OPTIONS";
+    out.pose.message = *bad;
+    return out;
+  }
+  std::vector<Features> views1{ExtractFeatures(image1, options.features)};
+  std::vector<Features> views2{ExtractFeatures(image2, options.features)};
+  ImagePairPose out = PoseFromFeatures(views1[0], k1, views2[0], k2, options);
+  if (options.view_tilts.empty() ||
+      (out.pose.ok && out.pose.inliers >= options.views_below_inliers)) {
+    return out;
+  }
+  for (double tilt : options.view_tilts) {
+    views1.push_back(SidewaysView(image1, tilt, options.features));
+    views2.push_back(SidewaysView(image2, tilt, options.features));
+  }
+  ImagePairPose wide = PoseFromFeatures(Concatenate(views1), k1, Concatenate(views2), k2, options);
+  wide.views = static_cast<int>(views1.size());
+  if (wide.pose.ok && (!out.pose.ok || wide.pose.inliers > out.pose.inliers)) return wide;
   return out;
 }
 

@@ -2,6 +2,8 @@
 // What `camnav relpose` runs.
 #pragma once
 
+#include <vector>
+
 #include <opencv2/core/mat.hpp>
 
 #include "core/features/features.h"
@@ -19,18 +21,29 @@ struct ImagePairOptions {
   int guided_rounds = 1;
   double guided_px = 3.0;
   double guided_ratio = 0.9;
+  // Wide baselines (ASIFT's simulated tilts, about the vertical axis only): when the images as
+  // they are give fewer than views_below_inliers inliers or no pose, each image is also seen
+  // compressed sideways by each of view_tilts, as an upright camera turned about the vertical
+  // sees a facade foreshortened. The views' features, their keypoints mapped back to the image,
+  // are matched all together (the ratio test then also rejects what two views of one image
+  // explain alike) and the pose estimated again; it is kept when it explains more matches.
+  // Empty view_tilts: off.
+  std::vector<double> view_tilts = {1.4142135623730951, 2.0};
+  int views_below_inliers = 150;
 
   ImagePairOptions() {
     features.max_features = 8000;
     pose.ransac_threshold_px = 2.0;
+    pose.ransac_restarts = 8;
   }
   std::optional<std::string> Check() const;
 };
 
 struct ImagePairPose {
   RelativePose pose;
-  size_t features1 = 0;
+  size_t features1 = 0;  // over every view used
   size_t features2 = 0;
+  int views = 1;  // views of each image the pose came from (1: the images as they are)
 };
 
 ImagePairPose EstimateRelativePoseFromImages(const cv::Mat& image1, const Intrinsics& k1,

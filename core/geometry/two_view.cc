@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <optional>
+#include <string>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -97,6 +100,7 @@ std::optional<std::string> RelativePoseOptions::Check() const {
   if (!(confidence > 0 && confidence < 1)) return "confidence must be in (0, 1)";
   if (max_iterations < 1) return "max_iterations must be >= 1";
   if (min_inliers < 5) return "min_inliers must be >= 5";
+  if (ransac_restarts < 1 || ransac_restarts > 64) return "ransac_restarts must be in [1, 64]";
   return std::nullopt;
 }
 
@@ -138,32 +142,37 @@ double DirectionAngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::acos(c) * 180.0 / M_PI;
 }
 
-RelativePose EstimateRelativePose(const std::vector<Eigen::Vector2d>& pixels1, const Intrinsics& k1,
-                                  const std::vector<Eigen::Vector2d>& pixels2, const Intrinsics& k2,
-                                  const RelativePoseOptions& options) {
-  RelativePose out;
-  out.matches = static_cast<int>(std::min(pixels1.size(), pixels2.size()));
-  if (const auto bad = options.Check()) {
-    out.failure = "BAD_OPTIONS";
-    out.message = *bad;
-    return out;
+namespace {
+
+// One RANSAC run on the matches in an order shuffled by `seed` (0: as given), the pose
+// decomposed with the cheirality check and refined.
+struct PoseCandidate {
+  bool ok = false;
+  std::string failure, message;
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+  std::vector<bool> inlier_mask;
+  int inliers = 0;
+  double score = 0.0;
+};
+
+PoseCandidate RansacAndRefine(const std::vector<Eigen::Vector3d>& x1,
+                              const std::vector<Eigen::Vector3d>& x2, double threshold,
+                              const RelativePoseOptions& options, uint64_t seed) {
+  PoseCandidate out;
+  std::vector<size_t> order(x1.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  if (seed != 0) {
+    cv::RNG rng(seed);
+    for (size_t i = order.size(); i > 1; --i) {
+      std::swap(order[i - 1], order[static_cast<size_t>(rng.uniform(0, static_cast<int>(i)))]);
+    }
   }
-  if (pixels1.size() != pixels2.size() || out.matches < std::max(5, options.min_inliers)) {
-    out.failure = "TOO_FEW_MATCHES";
-    out.message = std::to_string(out.matches) + " matches, at least " +
-                  std::to_string(std::max(5, options.min_inliers)) + " needed";
-    return out;
-  }
-  std::vector<Eigen::Vector3d> x1, x2;
   std::vector<cv::Point2d> n1, n2;
-  for (size_t i = 0; i < pixels1.size(); ++i) {
-    x1.push_back(RayThroughPixel(k1, pixels1[i]));
-    x2.push_back(RayThroughPixel(k2, pixels2[i]));
-    n1.emplace_back(x1.back().x(), x1.back().y());
-    n2.emplace_back(x2.back().x(), x2.back().y());
+  for (size_t i : order) {
+    n1.emplace_back(x1[i].x(), x1[i].y());
+    n2.emplace_back(x2[i].x(), x2[i].y());
   }
-  const double focal = 0.25 * (k1.fx + k1.fy + k2.fx + k2.fy);
-  const double threshold = options.ransac_threshold_px / focal;
   cv::Mat mask;
   const cv::Mat e =
       cv::findEssentialMat(n1, n2, cv::Mat::eye(3, 3, CV_64F), cv::RANSAC, options.confidence,
@@ -181,12 +190,12 @@ RelativePose EstimateRelativePose(const std::vector<Eigen::Vector2d>& pixels1, c
   cv::cv2eigen(r_cv, r);
   cv::cv2eigen(t_cv, t);
   std::vector<Eigen::Vector3d> in1, in2;
-  out.inlier_mask.assign(pixels1.size(), false);
-  for (size_t i = 0; i < pixels1.size(); ++i) {
-    if (mask.at<uint8_t>(static_cast<int>(i))) {
-      out.inlier_mask[i] = true;
-      in1.push_back(x1[i]);
-      in2.push_back(x2[i]);
+  out.inlier_mask.assign(x1.size(), false);
+  for (size_t k = 0; k < order.size(); ++k) {
+    if (mask.at<uint8_t>(static_cast<int>(k))) {
+      out.inlier_mask[order[k]] = true;
+      in1.push_back(x1[order[k]]);
+      in2.push_back(x2[order[k]]);
     }
   }
   if (good < options.min_inliers) {
@@ -214,6 +223,86 @@ RelativePose EstimateRelativePose(const std::vector<Eigen::Vector2d>& pixels1, c
     }
     good = static_cast<int>(in1.size());
   }
+  out.ok = true;
+  out.rotation = r;
+  out.translation = t;
+  out.inliers = good;
+  return out;
+}
+
+// Sum over all matches of the squared Sampson distance, each capped at cap^2 (MSAC's score).
+double TruncatedCost(const std::vector<Eigen::Vector3d>& x1, const std::vector<Eigen::Vector3d>& x2,
+                     const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation,
+                     double cap) {
+  const Eigen::Matrix3d e = Skew(translation) * rotation;
+  double cost = 0.0;
+  for (size_t i = 0; i < x1.size(); ++i) {
+    const double d = SampsonDistance(e, x1[i], x2[i]);
+    cost += std::min(d * d, cap * cap);
+  }
+  return cost;
+}
+
+}  // namespace
+
+RelativePose EstimateRelativePose(const std::vector<Eigen::Vector2d>& pixels1, const Intrinsics& k1,
+                                  const std::vector<Eigen::Vector2d>& pixels2, const Intrinsics& k2,
+                                  const RelativePoseOptions& options) {
+  RelativePose out;
+  out.matches = static_cast<int>(std::min(pixels1.size(), pixels2.size()));
+  if (const auto bad = options.Check()) {
+    out.failure = "BAD_OPTIONS";
+    out.message = *bad;
+    return out;
+  }
+  if (pixels1.size() != pixels2.size() || out.matches < std::max(5, options.min_inliers)) {
+    out.failure = "TOO_FEW_MATCHES";
+    out.message = std::to_string(out.matches) + " matches, at least " +
+                  std::to_string(std::max(5, options.min_inliers)) + " needed";
+    return out;
+  }
+  std::vector<Eigen::Vector3d> x1, x2;
+  for (size_t i = 0; i < pixels1.size(); ++i) {
+    x1.push_back(RayThroughPixel(k1, pixels1[i]));
+    x2.push_back(RayThroughPixel(k2, pixels2[i]));
+  }
+  const double focal = 0.25 * (k1.fx + k1.fy + k2.fx + k2.fy);
+  const double threshold = options.ransac_threshold_px / focal;
+  std::optional<PoseCandidate> best;
+  PoseCandidate failed;
+  for (int restart = 0; restart < options.ransac_restarts; ++restart) {
+    PoseCandidate c = RansacAndRefine(x1, x2, threshold, options, static_cast<uint64_t>(restart));
+    if (!c.ok) {
+      // A set the first run finds no pose in is not worth the others' time (each then runs to
+      // max_iterations).
+      if (restart == 0) {
+        failed = std::move(c);
+        break;
+      }
+      continue;
+    }
+    if (options.ransac_restarts > 1) {
+      c.score = TruncatedCost(x1, x2, c.rotation, c.translation, 0.5 * threshold);
+    }
+    if (!best || c.score < best->score) best = std::move(c);
+  }
+  if (!best) {
+    out.failure = failed.failure;
+    out.message = failed.message;
+    out.inlier_mask = std::move(failed.inlier_mask);
+    return out;
+  }
+  const Eigen::Matrix3d r = best->rotation;
+  const Eigen::Vector3d t = best->translation;
+  out.inlier_mask = best->inlier_mask;
+  std::vector<Eigen::Vector3d> in1, in2;
+  for (size_t i = 0; i < x1.size(); ++i) {
+    if (out.inlier_mask[i]) {
+      in1.push_back(x1[i]);
+      in2.push_back(x2[i]);
+    }
+  }
+  const int good = best->inliers;
   const Eigen::Matrix3d essential = Skew(t) * r;
   std::vector<double> errors;
   for (size_t i = 0; i < in1.size(); ++i) {

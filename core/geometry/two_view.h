@@ -20,6 +20,14 @@ struct RelativePoseOptions {
   int max_iterations = 10000;
   int min_inliers = 15;
   bool refine = true;  // Sampson-error refinement of R, t on the RANSAC inliers
+  // RANSAC runs on the matches in this many orders (the first as given, the others shuffled with
+  // fixed seeds, so the result is repeatable), each refined; the pose kept is the one with the
+  // lowest truncated squared Sampson error over all matches, truncated at half the threshold.
+  // A wide baseline over a near-planar scene has several poses that each explain about as many
+  // matches at the threshold; the tighter score tells the right one (and, unlike the inlier
+  // count, does not reward matches that only just fit). When the first run finds no pose, the
+  // others are not run.
+  int ransac_restarts = 1;
 
   std::optional<std::string> Check() const;
 };

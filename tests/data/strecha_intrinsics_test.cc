@@ -1,8 +1,11 @@
 // Relative pose on the real Strecha Herz-Jesu-P8 photos when the two cameras differ: the second
 // image of each pair is rescaled and cropped, and its intrinsics changed to match. Skipped when
 // the data set is not beside the project.
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include <Eigen/Core>
 #include <gtest/gtest.h>
@@ -61,33 +64,86 @@ View Rescaled(const View& v, double s, const cv::Rect& crop) {
   return out;
 }
 
+json Cameras() {
+  std::ifstream in(DataDir() + "/cameras.json");
+  return json::parse(in)["cameras"];
+}
+
+struct PairError {
+  bool ok = false;
+  double rot_deg = 0.0, dir_deg = 0.0;
+  int inliers = 0, views = 0;
+};
+
+PairError Solve(const View& v1, const View& v2, const ImagePairOptions& options = {}) {
+  const ImagePairPose result =
+      EstimateRelativePoseFromImages(v1.image, v1.k, v2.image, v2.k, options);
+  PairError e;
+  e.ok = result.pose.ok;
+  if (!e.ok) return e;
+  e.rot_deg =
+      RotationAngleDeg(result.pose.rotation, v2.cam_from_world * v1.cam_from_world.transpose());
+  e.dir_deg =
+      DirectionAngleDeg(result.pose.translation, v2.cam_from_world * (v1.center - v2.center));
+  e.inliers = result.pose.inliers;
+  e.views = result.views;
+  return e;
+}
+
+// The pairs rotated from 15 degrees to CAMNAV_STRECHA_MAX_ANGLE_DEG apart (22 by default: 7 of
+// the 28 pairs; `ctest -L accuracy` runs all 16 of 15 degrees or more, up to 42).
+double MaxAngleDeg() {
+  const char* env = std::getenv("CAMNAV_STRECHA_MAX_ANGLE_DEG");
+  return env != nullptr ? std::atof(env) : 22.0;
+}
+
 TEST(StrechaDifferentIntrinsics, RelativePoseOfRescaledCroppedPairs) {
   if (!std::filesystem::exists(DataDir() + "/cameras.json")) {
     GTEST_SKIP() << "no data set at " << DataDir();
   }
-  std::ifstream in(DataDir() + "/cameras.json");
-  const json cams = json::parse(in)["cameras"];
-  // Pairs rotated 15-22 degrees apart (the wider ones are reported by the accuracy run).
-  const std::pair<const char*, const char*> pairs[] = {
-      {"0000", "0003"}, {"0001", "0003"}, {"0001", "0004"}, {"0002", "0005"},
-      {"0002", "0006"}, {"0003", "0006"}, {"0004", "0007"}};
-  for (const auto& [a, b] : pairs) {
-    const View v1 = Load(cams, a);
-    const View v2 = Rescaled(Load(cams, b), 0.7, cv::Rect(60, 40, 900, 620));
-    const ImagePairPose result = EstimateRelativePoseFromImages(v1.image, v1.k, v2.image, v2.k);
-    ASSERT_TRUE(result.pose.ok) << a << "-" << b << ": " << result.pose.message;
-    const Eigen::Matrix3d r_gt = v2.cam_from_world * v1.cam_from_world.transpose();
-    const Eigen::Vector3d t_gt = v2.cam_from_world * (v1.center - v2.center);
-    const double rot_err = RotationAngleDeg(result.pose.rotation, r_gt);
-    const double dir_err = DirectionAngleDeg(result.pose.translation, t_gt);
-    RecordProperty(std::string(a) + "-" + b,
-                   std::to_string(rot_err) + "/" + std::to_string(dir_err));
-    std::cout << a << "-" << b << " (second image 0.7x, cropped): rotation error " << rot_err
-              << " deg, direction error " << dir_err << " deg, " << result.pose.inliers
-              << " inliers\n";
-    EXPECT_LE(rot_err, 0.5) << a << "-" << b;
-    EXPECT_LE(dir_err, 1.5) << a << "-" << b;
+  const json cams = Cameras();
+  std::vector<std::string> ids;
+  for (const auto& [id, unused] : cams.items()) ids.push_back(id);
+  int pairs = 0;
+  for (size_t i = 0; i < ids.size(); ++i) {
+    for (size_t j = i + 1; j < ids.size(); ++j) {
+      const View v1 = Load(cams, ids[i]);
+      const View plain2 = Load(cams, ids[j]);
+      const double angle = RotationAngleDeg(plain2.cam_from_world * v1.cam_from_world.transpose(),
+                                            Eigen::Matrix3d::Identity());
+      if (angle < 15.0 || angle > MaxAngleDeg()) continue;
+      ++pairs;
+      const std::string name = ids[i] + "-" + ids[j];
+      const PairError e = Solve(v1, Rescaled(plain2, 0.7, cv::Rect(60, 40, 900, 620)));
+      ASSERT_TRUE(e.ok) << name;
+      RecordProperty(name, std::to_string(e.rot_deg) + "/" + std::to_string(e.dir_deg));
+      std::cout << name << " (second image 0.7x, cropped): rotation error " << e.rot_deg
+                << " deg, direction error " << e.dir_deg << " deg, " << e.inliers << " inliers, "
+                << e.views << " view(s)\n";
+      EXPECT_LE(e.rot_deg, 0.5) << name;
+      EXPECT_LE(e.dir_deg, 1.5) << name;
+    }
   }
+  EXPECT_GT(pairs, 0) << "no pair rotated 15 to " << MaxAngleDeg() << " degrees apart";
+}
+
+// The widest pair (42 degrees) needs the sideways-compressed views: without them it finds no
+// pose, or a wrong one.
+TEST(StrechaDifferentIntrinsics, TheWidestPairNeedsTheCompressedViews) {
+  if (!std::filesystem::exists(DataDir() + "/cameras.json")) {
+    GTEST_SKIP() << "no data set at " << DataDir();
+  }
+  const json cams = Cameras();
+  const View v1 = Load(cams, "0000"), v2 = Load(cams, "0007");
+  const PairError with = Solve(v1, v2);
+  ASSERT_TRUE(with.ok);
+  EXPECT_EQ(with.views, 3);
+  EXPECT_LE(with.rot_deg, 0.5);
+  EXPECT_LE(with.dir_deg, 1.5);
+  ImagePairOptions plain;
+  plain.view_tilts.clear();
+  const PairError without = Solve(v1, v2, plain);
+  EXPECT_TRUE(!without.ok || without.rot_deg > 0.5);
 }
 
 }  // namespace

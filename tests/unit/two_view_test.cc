@@ -1,5 +1,6 @@
 #include "core/geometry/two_view.h"
 
+#include <algorithm>
 #include <random>
 
 #include <Eigen/Geometry>
@@ -96,6 +97,51 @@ TEST(RelativePose, RefusesBadOptions) {
   options.confidence = 2.0;
   const RelativePose pose = EstimateRelativePose(p.p1, Phone(), p.p2, Cctv(), options);
   EXPECT_EQ(pose.failure, "BAD_OPTIONS");
+}
+
+// What ransac_restarts minimises: squared Sampson distances in pixels, each capped at cap_px^2.
+double TruncatedCostPx(const Pair& p, const Intrinsics& k1, const Intrinsics& k2,
+                       const RelativePose& pose, double cap_px) {
+  const double focal = 0.25 * (k1.fx + k1.fy + k2.fx + k2.fy);
+  const Eigen::Matrix3d e = Skew(pose.translation) * pose.rotation;
+  double cost = 0.0;
+  for (size_t i = 0; i < p.p1.size(); ++i) {
+    const double d =
+        focal * SampsonDistance(e, RayThroughPixel(k1, p.p1[i]), RayThroughPixel(k2, p.p2[i]));
+    cost += std::min(d * d, cap_px * cap_px);
+  }
+  return cost;
+}
+
+TEST(RelativePose, RestartsKeepTheLowestTruncatedCostAndRepeat) {
+  RelativePoseOptions one, eight;
+  one.ransac_threshold_px = eight.ransac_threshold_px = 2.0;
+  eight.ransac_restarts = 8;
+  const Pair exact = MakePair(Phone(), Cctv(), 0.0, 0.0, 21);
+  const RelativePose e8 = EstimateRelativePose(exact.p1, Phone(), exact.p2, Cctv(), eight);
+  ASSERT_TRUE(e8.ok) << e8.message;
+  EXPECT_LT(RotationAngleDeg(e8.rotation, exact.r), 1e-6);
+  EXPECT_LT(DirectionAngleDeg(e8.translation, exact.t), 1e-6);
+  for (uint64_t seed = 22; seed < 27; ++seed) {
+    const Pair p = MakePair(Phone(), Cctv(), 0.8, 0.5, seed);
+    const RelativePose a = EstimateRelativePose(p.p1, Phone(), p.p2, Cctv(), one);
+    const RelativePose b = EstimateRelativePose(p.p1, Phone(), p.p2, Cctv(), eight);
+    ASSERT_TRUE(a.ok && b.ok) << a.message << b.message;
+    // The first run is one of the eight, so the kept pose costs no more than it.
+    EXPECT_LE(TruncatedCostPx(p, Phone(), Cctv(), b, 1.0),
+              TruncatedCostPx(p, Phone(), Cctv(), a, 1.0) + 1e-9)
+        << seed;
+    EXPECT_LT(RotationAngleDeg(b.rotation, p.r), 0.5) << seed;
+    EXPECT_LT(DirectionAngleDeg(b.translation, p.t), 2.0) << seed;
+    const RelativePose again = EstimateRelativePose(p.p1, Phone(), p.p2, Cctv(), eight);
+    EXPECT_EQ(again.rotation, b.rotation) << seed;
+    EXPECT_EQ(again.inliers, b.inliers) << seed;
+  }
+  RelativePoseOptions bad;
+  bad.ransac_restarts = 0;
+  EXPECT_TRUE(bad.Check().has_value());
+  bad.ransac_restarts = 65;
+  EXPECT_TRUE(bad.Check().has_value());
 }
 
 TEST(TranslationGivenRotation, ExactCorrespondencesGiveTheDirection) {

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 
 #include <opencv2/core.hpp>
@@ -149,7 +148,7 @@ ImagePairPose EstimateRelativePoseFromImages(const cv::Mat& image1, const Intrin
   std::vector<Features> views1{ExtractFeatures(image1, options.features)};
   std::vector<Features> views2{ExtractFeatures(image2, options.features)};
   ImagePairPose out = PoseFromFeatures(views1[0], k1, views2[0], k2, options);
-  if (options.view_tilts.empty() ||
+  if (options.view_tilts.empty() || image1.empty() || image2.empty() ||
       (out.pose.ok && out.pose.inliers >= options.views_below_inliers)) {
     return out;
   }

@@ -47,6 +47,9 @@ TEST(ImagePair, ImagesWithNothingToMatchFailWithAReason) {
     EXPECT_FALSE(result.pose.message.empty());
     EXPECT_EQ(result.views, 1) << "a failed fallback reports the images as they are";
   }
+  const ImagePairPose empty = EstimateRelativePoseFromImages(cv::Mat(), k, noise1, k);
+  EXPECT_FALSE(empty.pose.ok);
+  EXPECT_EQ(empty.pose.failure, "TOO_FEW_MATCHES");
 }
 
 }  // namespace

@@ -158,6 +158,9 @@ std::optional<std::string> TrackerOptions::Check() const {
   if (!(turn_inlier_deg > 0)) return "turn_inlier_deg must be > 0";
   if (!(max_turn_s >= 0)) return "max_turn_s must be >= 0";
   if (!(max_blind_s >= 0)) return "max_blind_s must be >= 0";
+  if (!(blind_turn_agreement_deg >= 0 && blind_turn_agreement_deg <= 45)) {
+    return "blind_turn_agreement_deg must be in [0, 45]";
+  }
   if (!(bridge_position_sigma_m > 0)) return "bridge_position_sigma_m must be > 0";
   if (bridge_attitude_min_inliers < 2) return "bridge_attitude_min_inliers must be >= 2";
   if (!(stand_window_s > 0 && std::isfinite(stand_window_s))) return "stand_window_s must be > 0";
@@ -544,7 +547,16 @@ struct Tracker::State {
       if (travel.pose) return Bridged{*travel.pose, true};
       // Seen to move, with no length for the step: not a turn in place either.
       if (travel.unknown_length) return std::nullopt;
-      if (rotation) return turn(*rotation);
+      if (rotation) {
+        // A walking user's frame that shows no step, turned as the attitude says: carried along
+        // the motion model as a blind frame is (a passer-by filling the view moves with them).
+        Bridged turned = turn(*rotation);
+        turned.blind =
+            cam_now_from_last && velocity_known &&
+            RotationAngleDeg(*rotation, *cam_now_from_last) <= o.blind_turn_agreement_deg;
+        if (turned.blind) turned.cam_from_floor = Carried(turned.cam_from_floor, predicted, t);
+        return turned;
+      }
     }
     if (!cam_now_from_last) return std::nullopt;
     // Too few matches for the images' motion (a blurred frame): the attitude's rotation, and
@@ -564,7 +576,19 @@ struct Tracker::State {
     Bridged turned = turn(*cam_now_from_last);
     turned.blind = static_cast<int>(ms.size()) < o.bridge_attitude_min_inliers &&
                    (velocity_known || Standing());
+    if (turned.blind) turned.cam_from_floor = Carried(turned.cam_from_floor, predicted, t);
     return turned;
+  }
+
+  // A blind frame's pose: the motion model's step taken at the smoothed walking speed (the last
+  // step alone is noisy: two fixes a frame apart), unless the user stands.
+  Rigid3d Carried(const Rigid3d& turned, const Rigid3d& predicted, double t) const {
+    const Eigen::Vector3d from = CentreInFloor(*last_pose);
+    Eigen::Vector3d step = CentreInFloor(predicted) - from;
+    const double dt = std::max(0.0, t - last_t);
+    if (Standing() || walking_speed < o.stand_speed_mps || step.norm() < 1e-6) return turned;
+    step *= std::min(walking_speed, o.max_speed_mps) * dt / step.norm();
+    return CamFromFloor(turned.rotation, from + step);
   }
 
   // The motion `rp` between the previous frame and this one (its rotation the attitude's or
@@ -794,7 +818,10 @@ TrackResult Tracker::Track(const Features& f, double t,
     return out;
   };
   const auto restart = [&] {
+    // The user's pace outlives the map.
+    const double walking_speed = s.walking_speed;
     s.ClearMap();
+    s.walking_speed = walking_speed;
     TrackResult restarted = Track(f, t, gravity, fix, ref_from_cam);
     restarted.map_restarted = true;
     return restarted;

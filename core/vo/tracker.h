@@ -115,8 +115,13 @@ struct TrackerOptions {
   // has the user's velocity (measured since the last frame that was not placed: a turn's guessed
   // centre after a lost frame carries none) or the user stands; that time does not
   // count against max_turn_s or max_bridge_s, so the first frames that show the scene again are
-  // bridged from there and grow the map.
+  // bridged from there and grow the map. So is a frame whose matches show no step and the
+  // attitude's turn (within blind_turn_agreement_deg) while the motion model has the velocity: a
+  // passer-by filling the view moves with the user. Carried frames step at the smoothed walking
+  // speed (which a map restarted by a fix keeps) along the motion model's direction, unless the
+  // user stands.
   double max_blind_s = 3.0;
+  double blind_turn_agreement_deg = 3.0;
   FloorStepOptions floor_step;
   double stand_window_s = 1.0;
   double stand_speed_mps = 0.2;

@@ -477,8 +477,31 @@ struct PastAPlainWall {
   }
 };
 
+// What a passer-by filling the view shows: the same 200 corners in every frame (they move with
+// the phone), none of them in the map.
+Features PasserBy(std::mt19937& rng) {
+  static const Features person = [] {
+    std::mt19937 r(99);
+    std::uniform_real_distribution<float> x(20.0f, 620.0f), y(20.0f, 460.0f);
+    Features f;
+    for (int i = 0; i < 200; ++i) f.keypoints.emplace_back(x(r), y(r), 12.0f);
+    f.descriptors = cv::Mat(200, 64, CV_8U);
+    for (int row = 0; row < 200; ++row) {
+      for (int col = 0; col < 64; ++col)
+        f.descriptors.at<uchar>(row, col) = static_cast<uchar>(r());
+    }
+    return f;
+  }();
+  Features f = person;
+  f.descriptors = person.descriptors.clone();
+  std::normal_distribution<float> noise(0.0f, 0.3f);
+  for (cv::KeyPoint& k : f.keypoints) k.pt += cv::Point2f(noise(rng), noise(rng));
+  return f;
+}
+
+// A walk at 1 m/s whose frames 31-45 show a plain wall (3 corners), or a passer-by.
 PastAPlainWall WalkPastAPlainWall(const TrackerOptions& o, bool with_attitude,
-                                  int no_attitude_at = -1) {
+                                  int no_attitude_at = -1, bool passer_by = false) {
   std::mt19937 rng(12);
   const World w = Corridor(rng, 3000);
   Tracker tracker(kPhone, o);
@@ -487,7 +510,10 @@ PastAPlainWall WalkPastAPlainWall(const TrackerOptions& o, bool with_attitude,
     const Rigid3d pose = CorridorPose(i);
     const Fix fix = FixAt(pose);
     const double t = 0.1 * i;
-    const Features seen = i > 30 && i <= 45 ? Blurred(See(w, pose, rng), 3) : See(w, pose, rng);
+    const bool hidden = i > 30 && i <= 45;
+    const Features seen = !hidden     ? See(w, pose, rng)
+                          : passer_by ? PasserBy(rng)
+                                      : Blurred(See(w, pose, rng), 3);
     const bool attitude = with_attitude && i != no_attitude_at;
     const TrackResult r =
         tracker.Track(seen, t, GravityIn(pose), i <= 10 ? &fix : nullptr,
@@ -513,6 +539,19 @@ TEST(VoTracker, AWalkPastAPlainWallIsCarriedByTheAttitudeForMaxBlindS) {
   const int lost_at = WalkPastAPlainWall(short_blind, true).FirstNotPlaced();
   EXPECT_GE(lost_at, 40);
   EXPECT_LE(lost_at, 42);
+}
+
+// A passer-by fills the view for 1.5 s: the matches between frames show no step and no turn
+// but the attitude's, so the frames are carried along the motion model at the walking speed, as
+// a blind frame is. Without the attitude they are a turn in place (max_turn_s), then lost.
+TEST(VoTracker, APasserByFillingTheViewIsCarriedAtTheWalkingSpeed) {
+  const PastAPlainWall walk = WalkPastAPlainWall(TrackerOptions{}, true, -1, true);
+  EXPECT_EQ(walk.FirstNotPlaced(), 60);
+  EXPECT_LT(walk.worst_m, 0.3);
+  EXPECT_TRUE(walk.tracked_at_end);
+  const int lost_at = WalkPastAPlainWall(TrackerOptions{}, false, -1, true).FirstNotPlaced();
+  EXPECT_GE(lost_at, 31);
+  EXPECT_LE(lost_at, 38);
 }
 
 // The wall's first frame comes without the attitude, so it is lost, and the motion model loses
@@ -672,6 +711,9 @@ TEST(VoTracker, OptionsAreChecked) {
   o = TrackerOptions{};
   o.max_blind_s = -0.5;
   EXPECT_EQ(*o.Check(), "max_blind_s must be >= 0");
+  o = TrackerOptions{};
+  o.blind_turn_agreement_deg = 90.0;
+  EXPECT_EQ(*o.Check(), "blind_turn_agreement_deg must be in [0, 45]");
 }
 
 TEST(VoBundle, PullsAKeyframeToItsPriorAndRecoversPoints) {

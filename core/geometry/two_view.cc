@@ -232,15 +232,8 @@ PoseCandidate RansacAndRefine(const std::vector<Eigen::Vector3d>& x1,
 
 // Sum over all matches of the squared Sampson distance, each capped at cap^2 (MSAC's score).
 double TruncatedCost(const std::vector<Eigen::Vector3d>& x1, const std::vector<Eigen::Vector3d>& x2,
-                     const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation,
-                     double cap) {
-  const Eigen::Matrix3d e = Skew(translation) * rotation;
-  double cost = 0.0;
-  for (size_t i = 0; i < x1.size(); ++i) {
-    const double d = SampsonDistance(e, x1[i], x2[i]);
-    cost += std::min(d * d, cap * cap);
-  }
-  return cost;
+                     const PoseCandidate& c, double cap) {
+  return SampsonResiduals(x1, x2, c.rotation, c.translation).array().square().min(cap * cap).sum();
 }
 
 }  // namespace
@@ -268,33 +261,26 @@ RelativePose EstimateRelativePose(const std::vector<Eigen::Vector2d>& pixels1, c
   }
   const double focal = 0.25 * (k1.fx + k1.fy + k2.fx + k2.fy);
   const double threshold = options.ransac_threshold_px / focal;
-  std::optional<PoseCandidate> best;
-  PoseCandidate failed;
-  for (int restart = 0; restart < options.ransac_restarts; ++restart) {
-    PoseCandidate c = RansacAndRefine(x1, x2, threshold, options, static_cast<uint64_t>(restart));
-    if (!c.ok) {
-      // A set the first run finds no pose in is not worth the others' time (each then runs to
-      // max_iterations).
-      if (restart == 0) {
-        failed = std::move(c);
-        break;
-      }
-      continue;
-    }
-    if (options.ransac_restarts > 1) {
-      c.score = TruncatedCost(x1, x2, c.rotation, c.translation, 0.5 * threshold);
-    }
-    if (!best || c.score < best->score) best = std::move(c);
-  }
-  if (!best) {
-    out.failure = failed.failure;
-    out.message = failed.message;
-    out.inlier_mask = std::move(failed.inlier_mask);
+  // The first run as the matches come; a set it finds no pose in is not worth the others' time
+  // (each would run to max_iterations).
+  PoseCandidate best = RansacAndRefine(x1, x2, threshold, options, 0);
+  if (!best.ok) {
+    out.failure = best.failure;
+    out.message = best.message;
+    out.inlier_mask = std::move(best.inlier_mask);
     return out;
   }
-  const Eigen::Matrix3d r = best->rotation;
-  const Eigen::Vector3d t = best->translation;
-  out.inlier_mask = best->inlier_mask;
+  const double cap = 0.5 * threshold;
+  if (options.ransac_restarts > 1) best.score = TruncatedCost(x1, x2, best, cap);
+  for (int restart = 1; restart < options.ransac_restarts; ++restart) {
+    PoseCandidate c = RansacAndRefine(x1, x2, threshold, options, static_cast<uint64_t>(restart));
+    if (!c.ok) continue;
+    c.score = TruncatedCost(x1, x2, c, cap);
+    if (c.score < best.score) best = std::move(c);
+  }
+  const Eigen::Matrix3d r = best.rotation;
+  const Eigen::Vector3d t = best.translation;
+  out.inlier_mask = std::move(best.inlier_mask);
   std::vector<Eigen::Vector3d> in1, in2;
   for (size_t i = 0; i < x1.size(); ++i) {
     if (out.inlier_mask[i]) {
@@ -302,7 +288,7 @@ RelativePose EstimateRelativePose(const std::vector<Eigen::Vector2d>& pixels1, c
       in2.push_back(x2[i]);
     }
   }
-  const int good = best->inliers;
+  const int good = best.inliers;
   const Eigen::Matrix3d essential = Skew(t) * r;
   std::vector<double> errors;
   for (size_t i = 0; i < in1.size(); ++i) {

@@ -508,9 +508,11 @@ struct Tracker::State {
                                 const Rigid3d& predicted, double t,
                                 const std::optional<Eigen::Matrix3d>& cam_now_from_last) const {
     if (!last_pose) return std::nullopt;
-    const auto turn = [&](const Eigen::Matrix3d& now_from_before) {
-      return Bridged{CamFromFloor(now_from_before * last_pose->rotation, CentreInFloor(predicted)),
-                     false};
+    // A turn about the motion model's centre; a blind one steps at the walking speed (Carried).
+    const auto turn = [&](const Eigen::Matrix3d& now_from_before, bool blind) {
+      return Bridged{CamFromFloor(now_from_before * last_pose->rotation,
+                                  blind ? Carried(predicted, t) : CentreInFloor(predicted)),
+                     false, blind};
     };
     std::vector<Match> ms;
     if (prev_features.size() > 0 && f.size() > 0) {
@@ -550,12 +552,9 @@ struct Tracker::State {
       if (rotation) {
         // A walking user's frame that shows no step, turned as the attitude says: carried along
         // the motion model as a blind frame is (a passer-by filling the view moves with them).
-        Bridged turned = turn(*rotation);
-        turned.blind =
-            cam_now_from_last && velocity_known &&
-            RotationAngleDeg(*rotation, *cam_now_from_last) <= o.blind_turn_agreement_deg;
-        if (turned.blind) turned.cam_from_floor = Carried(turned.cam_from_floor, predicted, t);
-        return turned;
+        return turn(*rotation, cam_now_from_last && velocity_known &&
+                                   RotationAngleDeg(*rotation, *cam_now_from_last) <=
+                                       o.blind_turn_agreement_deg);
       }
     }
     if (!cam_now_from_last) return std::nullopt;
@@ -573,22 +572,20 @@ struct Tracker::State {
     }
     // Nothing to see: carried along the motion model only while it has the user's velocity
     // or the user stands.
-    Bridged turned = turn(*cam_now_from_last);
-    turned.blind = static_cast<int>(ms.size()) < o.bridge_attitude_min_inliers &&
-                   (velocity_known || Standing());
-    if (turned.blind) turned.cam_from_floor = Carried(turned.cam_from_floor, predicted, t);
-    return turned;
+    return turn(*cam_now_from_last, static_cast<int>(ms.size()) < o.bridge_attitude_min_inliers &&
+                                        (velocity_known || Standing()));
   }
 
-  // A blind frame's pose: the motion model's step taken at the smoothed walking speed (the last
-  // step alone is noisy: two fixes a frame apart), unless the user stands.
-  Rigid3d Carried(const Rigid3d& turned, const Rigid3d& predicted, double t) const {
+  // A blind frame's centre: the motion model's step taken at the smoothed walking speed (the
+  // last step alone is noisy: two fixes a frame apart), unless the user stands.
+  Eigen::Vector3d Carried(const Rigid3d& predicted, double t) const {
     const Eigen::Vector3d from = CentreInFloor(*last_pose);
-    Eigen::Vector3d step = CentreInFloor(predicted) - from;
+    const Eigen::Vector3d step = CentreInFloor(predicted) - from;
+    if (Standing() || walking_speed < o.stand_speed_mps || step.norm() < 1e-6) {
+      return CentreInFloor(predicted);
+    }
     const double dt = std::max(0.0, t - last_t);
-    if (Standing() || walking_speed < o.stand_speed_mps || step.norm() < 1e-6) return turned;
-    step *= std::min(walking_speed, o.max_speed_mps) * dt / step.norm();
-    return CamFromFloor(turned.rotation, from + step);
+    return from + step * (std::min(walking_speed, o.max_speed_mps) * dt / step.norm());
   }
 
   // The motion `rp` between the previous frame and this one (its rotation the attitude's or

@@ -100,7 +100,9 @@ for prev, l in zip(lines, lines[1:]):
               "frame %d, after one the map did not place, tries every camera (%d)" %
               (l["frame"], l["cameras_tried"]))
     if l["cameras_tried"] < n_cameras:
-        last_all = max(o["t"] for o in lines[:l["frame"]] if o["cameras_tried"] == n_cameras)
+        # (no such frame before: -inf, so the check below fails with its message)
+        last_all = max((o["t"] for o in lines[:l["frame"]] if o["cameras_tried"] == n_cameras),
+                       default=float("-inf"))
         check(l["t"] - last_all < 1.0, "frame %d: every camera tried within the last second (at %.2f s)" %
               (l["frame"], last_all))
 check(sum(c < n_cameras for c in tried) >= 3,

@@ -9,6 +9,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -79,6 +80,7 @@ json SummarizeWalks(const std::vector<const WalkAttempt*>& walks) {
   std::vector<double> errors, drift;
   int arrived = 0, in_range = 0, checkpoints = 0, right = 0, sem_points = 0, sem_right = 0;
   int false_arrivals = 0, frames = 0, placed = 0;
+  std::optional<int> sem_on_people;  // unset when no walk's rendering has people masks
   for (const WalkAttempt* w : walks) {
     errors.insert(errors.end(), w->walk.errors_m.begin(), w->walk.errors_m.end());
     drift.insert(drift.end(), w->walk.drift_pct.begin(), w->walk.drift_pct.end());
@@ -93,6 +95,7 @@ json SummarizeWalks(const std::vector<const WalkAttempt*>& walks) {
     }
     sem_points += w->semantic.points;
     sem_right += w->semantic.right;
+    if (w->semantic.on_people) sem_on_people = sem_on_people.value_or(0) + *w->semantic.on_people;
   }
   const auto share = [](int a, int b) {
     return b ? json(static_cast<double>(a) / b) : json(nullptr);
@@ -110,7 +113,8 @@ json SummarizeWalks(const std::vector<const WalkAttempt*>& walks) {
           {"checkpoints", checkpoints},
           {"checkpoints_right", right},
           {"semantic_points", sem_points},
-          {"semantic_accuracy", share(sem_right, sem_points)}};
+          {"semantic_accuracy", share(sem_right, sem_points)},
+          {"semantic_points_on_people", sem_on_people ? json(*sem_on_people) : json(nullptr)}};
 }
 
 json Summarize(const std::vector<const Attempt*>& attempts) {
@@ -243,7 +247,9 @@ int EvalWalks(const std::string& name, const fs::path& dir, const json& manifest
       w.sequence = id;
       w.method = method;
       w.walk = ScoreWalk(b, truth, track, reference && reference->ok ? &*reference : nullptr);
-      if (!semantic.is_discarded()) w.semantic = ScoreSemantic(b, *phone, truth, semantic);
+      if (!semantic.is_discarded()) {
+        w.semantic = ScoreSemantic(b, *phone, truth, semantic, dir.string());
+      }
       out.push_back(std::move(w));
     }
   }

@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "core/geometry/polygon.h"
 #include "tools/commands.h"
@@ -161,10 +162,29 @@ WalkScore ScoreWalk(const Building& b, const std::vector<json>& truth,
   return s;
 }
 
+namespace {
+
+// Whether the people mask (16-bit labels, 0 = no person) has a person within `radius` px of px.
+bool NearPerson(const cv::Mat& mask, const Eigen::Vector2d& px, int radius) {
+  const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
+  for (int v = std::max(0, y - radius); v <= std::min(mask.rows - 1, y + radius); ++v) {
+    for (int u = std::max(0, x - radius); u <= std::min(mask.cols - 1, x + radius); ++u) {
+      if (mask.at<uint16_t>(v, u) != 0) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
 SemanticScore ScoreSemantic(const Building& b, const Intrinsics& k, const std::vector<json>& truth,
-                            const json& semantic_map) {
+                            const json& semantic_map, const std::string& render_dir) {
   SemanticScore s;
   std::vector<double> distances;
+  // Points come in the order they were made, so one mask at a time is read.
+  std::string mask_path;
+  cv::Mat mask;
+  bool masks_readable = true;  // one that cannot be read leaves the count unset
   for (const json& p : semantic_map["points"]) {
     // The truth line nearest in time to the keyframe the point was made in (lines are in time
     // order).
@@ -194,7 +214,19 @@ SemanticScore ScoreSemantic(const Building& b, const Intrinsics& k, const std::v
     s.right += want == got;
     ++s.confusion[want][got];
     distances.push_back((at - Xyz(p["position"])).norm());
+    if (render_dir.empty() || !line->contains("people_mask")) continue;
+    const std::string path = render_dir + "/" + (*line)["people_mask"].get<std::string>();
+    if (path != mask_path) {
+      mask_path = path;
+      mask = cv::imread(path, cv::IMREAD_UNCHANGED);
+    }
+    if (mask.type() != CV_16UC1) {
+      masks_readable = false;
+      continue;
+    }
+    s.on_people = s.on_people.value_or(0) + NearPerson(mask, px, 2);
   }
+  if (!masks_readable) s.on_people.reset();
   if (s.points) s.accuracy = static_cast<double>(s.right) / s.points;
   if (!distances.empty()) s.position_error_median_m = Percentile(distances, 0.5);
   return s;

@@ -57,16 +57,21 @@ struct SemanticScore {
   int right = 0;
   std::optional<double> accuracy;
   std::optional<double> position_error_median_m;
+  // Of `points`, those made from a pixel on a person (or within 2 px of one) in the rendering's
+  // people mask: a passer-by, not the building. Unset when the rendering has no masks.
+  std::optional<int> on_people;
   // True area -> labelled area -> points ("-" for no area).
   std::map<std::string, std::map<std::string, int>> confusion;
 };
 
 // Each map point's true position is where the ray through the pixel it was made from, cast from
 // the phone's true pose at that moment, first meets the building (floor, ceiling, walls, POI
-// boards); its true label is the area there, 1 cm on the camera's side.
+// boards); its true label is the area there, 1 cm on the camera's side. With `render_dir`, the
+// truth lines' people masks (paths relative to it) are read to count the points on people
+// (left unset when a mask cannot be read as 16-bit labels).
 SemanticScore ScoreSemantic(const Building& building, const Intrinsics& phone,
                             const std::vector<nlohmann::json>& truth,
-                            const nlohmann::json& semantic_map);
+                            const nlohmann::json& semantic_map, const std::string& render_dir = "");
 
 // JSON lines of a file (blank lines skipped); an error names the file and line.
 std::optional<std::string> ReadJsonLines(const std::string& path, std::vector<nlohmann::json>& out);

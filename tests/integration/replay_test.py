@@ -50,6 +50,13 @@ check(scored.get("semantic_points", 0) >= 50,
       "the semantic map has the odometry's points (%d)" % scored.get("semantic_points", 0))
 check((scored.get("semantic_accuracy") or 0) >= 0.8,
       "semantic labels: %.1f %% right (at least 80 %%)" % (100 * (scored.get("semantic_accuracy") or 0)))
+# Points on passers-by are counted from the rendering's people masks, which only a rendering
+# with people has.
+masked = any("people_mask" in l for l in truth)
+on_people = scored.get("semantic_points_on_people")
+check((on_people is None) != masked and (on_people is None or 0 <= on_people <= scored["semantic_points"]),
+      "semantic points on people: %s (the rendering %s people masks)" %
+      (on_people, "has" if masked else "has no"))
 check(scored.get("arrived") == 1 and scored.get("false_arrivals") == 0,
       "eval: arrived, never falsely")
 semantic = json.load(open(semantic_out))

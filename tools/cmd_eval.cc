@@ -248,7 +248,7 @@ int EvalWalks(const std::string& name, const fs::path& dir, const json& manifest
       w.method = method;
       w.walk = ScoreWalk(b, truth, track, reference && reference->ok ? &*reference : nullptr);
       if (!semantic.is_discarded()) {
-        w.semantic = ScoreSemantic(b, *phone, truth, semantic, dir.string());
+        w.semantic = ScoreSemantic(b, *phone, truth, semantic, dir);
       }
       out.push_back(std::move(w));
     }

@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/geometry/polygon.h"
@@ -166,19 +167,17 @@ namespace {
 
 // Whether the people mask (16-bit labels, 0 = no person) has a person within `radius` px of px.
 bool NearPerson(const cv::Mat& mask, const Eigen::Vector2d& px, int radius) {
-  const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
-  for (int v = std::max(0, y - radius); v <= std::min(mask.rows - 1, y + radius); ++v) {
-    for (int u = std::max(0, x - radius); u <= std::min(mask.cols - 1, x + radius); ++u) {
-      if (mask.at<uint16_t>(v, u) != 0) return true;
-    }
-  }
-  return false;
+  const cv::Rect around(static_cast<int>(std::lround(px.x())) - radius,
+                        static_cast<int>(std::lround(px.y())) - radius, 2 * radius + 1,
+                        2 * radius + 1);
+  const cv::Rect inside = around & cv::Rect(0, 0, mask.cols, mask.rows);
+  return !inside.empty() && cv::countNonZero(mask(inside)) > 0;
 }
 
 }  // namespace
 
 SemanticScore ScoreSemantic(const Building& b, const Intrinsics& k, const std::vector<json>& truth,
-                            const json& semantic_map, const std::string& render_dir) {
+                            const json& semantic_map, const std::filesystem::path& render_dir) {
   SemanticScore s;
   std::vector<double> distances;
   // Points come in the order they were made, so one mask at a time is read.
@@ -215,7 +214,7 @@ SemanticScore ScoreSemantic(const Building& b, const Intrinsics& k, const std::v
     ++s.confusion[want][got];
     distances.push_back((at - Xyz(p["position"])).norm());
     if (render_dir.empty() || !line->contains("people_mask")) continue;
-    const std::string path = render_dir + "/" + (*line)["people_mask"].get<std::string>();
+    const std::string path = (render_dir / (*line)["people_mask"].get<std::string>()).string();
     if (path != mask_path) {
       mask_path = path;
       mask = cv::imread(path, cv::IMREAD_UNCHANGED);

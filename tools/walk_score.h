@@ -3,6 +3,7 @@
 // scorer reads. The measures are iSAT's (docs/scenario-format.md, "Scoring a walk").
 #pragma once
 
+#include <filesystem>
 #include <map>
 #include <optional>
 #include <string>
@@ -71,7 +72,8 @@ struct SemanticScore {
 // (left unset when a mask cannot be read as 16-bit labels).
 SemanticScore ScoreSemantic(const Building& building, const Intrinsics& phone,
                             const std::vector<nlohmann::json>& truth,
-                            const nlohmann::json& semantic_map, const std::string& render_dir = "");
+                            const nlohmann::json& semantic_map,
+                            const std::filesystem::path& render_dir = {});
 
 // JSON lines of a file (blank lines skipped); an error names the file and line.
 std::optional<std::string> ReadJsonLines(const std::string& path, std::vector<nlohmann::json>& out);

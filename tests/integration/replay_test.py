@@ -53,6 +53,7 @@ check((scored.get("semantic_accuracy") or 0) >= 0.8,
 # Points on passers-by are counted from the rendering's people masks, which only a rendering
 # with people has.
 masked = any("people_mask" in l for l in truth)
+check("semantic_points_on_people" in scored, "eval gives semantic_points_on_people")
 on_people = scored.get("semantic_points_on_people")
 check((on_people is None) != masked and (on_people is None or 0 <= on_people <= scored["semantic_points"]),
       "semantic points on people: %s (the rendering %s people masks)" %

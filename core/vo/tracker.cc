@@ -49,6 +49,17 @@ double AngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return Eigen::AngleAxisd(a * b.transpose()).angle() / kDeg;
 }
 
+// The camera without its distortion, and the pixel of an undistorted ray in it: matches are
+// handed to the two-view solvers in such pixels.
+Intrinsics Pinhole(const Intrinsics& k) {
+  Intrinsics pinhole = k;
+  pinhole.distortion = {};
+  return pinhole;
+}
+Eigen::Vector2d PinholePixel(const Intrinsics& k, const Eigen::Vector3d& ray) {
+  return {k.fx * ray.x() / ray.z() + k.cx, k.fy * ray.y() / ray.z() + k.cy};
+}
+
 // a * exp(w * log(a^T b)): from rotation a towards b by the share w.
 Eigen::Matrix3d Slerp(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b, double w) {
   const Eigen::AngleAxisd d(a.transpose() * b);
@@ -315,6 +326,43 @@ struct Tracker::State {
     return x;
   }
 
+  // The map's start from two fixed keyframes: the second's pose relative to the first from the
+  // images (the essential matrix: its rotation and direction of travel), the step's length the
+  // fixes' baseline along that direction. Fixes a few tenths of a metre apart jitter by as much
+  // as the step: triangulating between the fixes' own poses bends the whole map. No pose when
+  // the images do not show the motion (the fixes' poses are used as they are), and `wait` when
+  // they show a step more than 60 degrees off the fixes' baseline (its length is not known yet:
+  // a later fix farther away tells it).
+  struct Start {
+    std::optional<Rigid3d> cam_from_floor;
+    bool wait = false;
+  };
+  Start StartPose(const Keyframe& a, const Keyframe& b,
+                  const Eigen::Vector3d& baseline_in_floor) const {
+    MatchOptions mo;
+    mo.max_hamming = o.max_hamming;
+    const std::vector<Match> ms = MatchFeatures(a.features, b.features, mo);
+    if (static_cast<int>(ms.size()) < o.min_init_points) return {};
+    std::vector<Eigen::Vector2d> pa, pb;
+    for (const Match& m : ms) {
+      pa.push_back(PinholePixel(k, a.rays[static_cast<size_t>(m.query)]));
+      pb.push_back(PinholePixel(k, b.rays[static_cast<size_t>(m.train)]));
+    }
+    const Intrinsics pinhole = Pinhole(k);
+    RelativePoseOptions ro;
+    ro.ransac_threshold_px = o.bridge_ransac_px * scale;
+    ro.max_iterations = 1000;
+    ro.min_inliers = o.min_init_points;
+    const RelativePose rp = EstimateRelativePose(pa, pinhole, pb, pinhole, ro);
+    if (!rp.ok) return {};
+    const Eigen::Matrix3d rotation = rp.rotation * a.cam_from_floor.rotation;
+    const Eigen::Vector3d direction_in_floor = -(rotation.transpose() * rp.translation);
+    const double step_m = baseline_in_floor.dot(direction_in_floor);
+    if (step_m < 0.5 * baseline_in_floor.norm()) return {std::nullopt, true};
+    return {
+        Rigid3d{rotation, rp.rotation * a.cam_from_floor.translation + step_m * rp.translation}};
+  }
+
   // New points from the unmatched keypoints of two keyframes. Returns how many.
   int Grow(Keyframe& a, Keyframe& b) {
     std::vector<size_t> ra, rb;
@@ -523,19 +571,15 @@ struct Tracker::State {
     // Unit directions of each match in the previous and in this frame.
     std::vector<Eigen::Vector3d> before, now;
     std::vector<Eigen::Vector2d> px_before, px_now;  // undistorted pixels
-    const auto pixel = [&](const Eigen::Vector3d& ray) {
-      return Eigen::Vector2d(k.fx * ray.x() / ray.z() + k.cx, k.fy * ray.y() / ray.z() + k.cy);
-    };
     for (const Match& m : ms) {
       const Eigen::Vector3d& a = prev_rays[static_cast<size_t>(m.query)];
       const Eigen::Vector3d& b = rays[static_cast<size_t>(m.train)];
       before.push_back(a.normalized());
       now.push_back(b.normalized());
-      px_before.push_back(pixel(a));
-      px_now.push_back(pixel(b));
+      px_before.push_back(PinholePixel(k, a));
+      px_now.push_back(PinholePixel(k, b));
     }
-    Intrinsics pinhole = k;
-    pinhole.distortion = {};
+    const Intrinsics pinhole = Pinhole(k);
     RelativePoseOptions ro;
     ro.ransac_threshold_px = o.bridge_ransac_px * scale;
     ro.max_iterations = 500;
@@ -867,19 +911,25 @@ TrackResult Tracker::Track(const Features& f, double t,
     const double baseline =
         (CentreInFloor(s.pending->cam_from_floor) - fix->position_in_floor).norm();
     if (baseline < o.init_baseline_m) return finish(r);
+    const State::Start start = s.StartPose(
+        *s.pending, kf, fix->position_in_floor - CentreInFloor(s.pending->cam_from_floor));
+    if (start.wait) return finish(r);
     Keyframe first = std::move(*s.pending);
     s.pending.reset();
     s.latest_fixed.reset();
+    if (start.cam_from_floor) kf.cam_from_floor = *start.cam_from_floor;
     const int made = s.Grow(first, kf);
     if (made < o.min_init_points) {
       s.points.clear();
       kf.point_of.assign(kf.point_of.size(), -1);
+      kf.cam_from_floor = fix->cam_from_floor;
       s.latest_fixed = kf;
       s.pending = std::move(kf);
       return finish(r);
     }
     first.grown = kf.grown = true;
     kf.tracked = made;
+    r.cam_from_floor = kf.cam_from_floor;  // where the map has it
     s.keyframes.push_back(std::move(first));
     s.keyframes.push_back(std::move(kf));
     s.last_fix_keyframe_t = t;

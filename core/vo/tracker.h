@@ -40,7 +40,10 @@ struct TrackerOptions {
   double inlier_px = 3.0;
   int max_pose_points = 300;  // matches used for the pose, spread over all of them
   // The map starts from two fixed frames at least this far apart (and at most init_window_s
-  // apart), with at least min_init_points triangulated between them.
+  // apart), with at least min_init_points triangulated between them. The second frame's pose
+  // relative to the first comes from the images (the essential matrix, on at least
+  // min_init_points matches), the step's length from the fixes' baseline along it: fixes jitter
+  // by as much as such a baseline, and a map triangulated between their own poses bends with it.
   double init_baseline_m = 0.3;
   double init_window_s = 4.0;
   int min_init_points = 40;

@@ -148,6 +148,36 @@ TEST(VoTracker, TracksBetweenFixesWithLittleDrift) {
   EXPECT_LT(worst_after_fixes, 0.3);
 }
 
+// Fixes that jitter by as much as the user moves between them (0.15 m sideways, alternately,
+// at 0.12 m a frame): the map starts from the images' motion between the first two fixed
+// frames, with the fixes for its scale and place, not from the fixes' poses (the map would
+// bend with their jitter, and the odometry after the fixes would go astray).
+TEST(VoTracker, AMapStartedFromJitteringFixesIsTrueToTheImages) {
+  std::mt19937 rng(7);
+  const World w = Corridor(rng, 2500);
+  Tracker tracker(kPhone, TrackerOptions{});
+  double worst_after_fixes = 0.0;
+  int tracked = 0;
+  for (int i = 0; i <= 50; ++i) {
+    const double x = 0.12 * i;
+    const Rigid3d pose = Pose({x, 1.5, 1.4}, 0.0);
+    const bool with_fix = x <= 1.0;
+    const Fix fix = FixAt(pose, Eigen::Vector3d(0.03 * (i % 3 - 1), i % 2 ? 0.15 : -0.15, 0.0));
+    const TrackResult r =
+        tracker.Track(See(w, pose, rng), i * 0.1, GravityIn(pose), with_fix ? &fix : nullptr);
+    tracker.Maintain();
+    if (i == 0) continue;
+    ASSERT_TRUE(r.ok) << "frame " << i << " " << r.failure;
+    if (with_fix) continue;
+    ++tracked;
+    EXPECT_EQ(r.source, PoseSource::kTracked);
+    worst_after_fixes =
+        std::max(worst_after_fixes, (r.position_in_floor - Eigen::Vector3d(x, 1.5, 1.4)).norm());
+  }
+  EXPECT_GT(tracked, 40);
+  EXPECT_LT(worst_after_fixes, 0.3);  // 0.46 m from the fixes' poses
+}
+
 TEST(VoTracker, LostOnABlankFrameThenRelocalizedAgainstItsKeyframes) {
   std::mt19937 rng(3);
   const World w = Corridor(rng, 2500);

@@ -159,7 +159,7 @@ std::optional<std::string> TrackerOptions::Check() const {
   if (!(max_prediction_error_m > 0)) return "max_prediction_error_m must be > 0";
   if (!(max_speed_mps > 0)) return "max_speed_mps must be > 0";
   if (!(speed_time_constant_s > 0)) return "speed_time_constant_s must be > 0";
-  if (!(max_acceleration_mps >= 0)) return "max_acceleration_mps must be >= 0";
+  if (!(max_velocity_error_mps >= 0)) return "max_velocity_error_mps must be >= 0";
   if (!(bridge_min_parallax_deg > 0)) return "bridge_min_parallax_deg must be > 0";
   if (!(bridge_ransac_px > 0)) return "bridge_ransac_px must be > 0";
   if (!(max_bridge_turn_deg > 0 && max_bridge_turn_deg <= 180)) {
@@ -954,7 +954,7 @@ TrackResult Tracker::Track(const Features& f, double t,
     // A pose far from where the motion model expected it is a wrong one (too few or wrong
     // matches), not a jump of the user.
     const double max_error_m =
-        o.max_prediction_error_m + o.max_acceleration_mps * std::max(0.0, t - s.last_t);
+        o.max_prediction_error_m + o.max_velocity_error_mps * std::max(0.0, t - s.last_t);
     if (e.ok && (CentreInFloor(e.cam_from_floor) - CentreInFloor(predicted)).norm() > max_error_m) {
       e = PoseEstimate();
     }

@@ -76,10 +76,15 @@ struct TrackerOptions {
   // with each other restart the map from them. An agreeing fix moves the map (a rigid
   // correction) to the fused pose.
   double max_fix_disagreement_m = 0.75;
-  // A tracked pose farther than max_prediction_error_m + max_acceleration_mps * dt from where
-  // the motion model expected it is refused.
+  // A tracked pose farther than max_prediction_error_m + max_velocity_error_mps * dt from where
+  // the motion model expected it is refused: the motion model's velocity may be this far off
+  // (m/s) over the time since the last pose. A map that puts the user 0.3-0.4 m ahead of a
+  // steady walk from one frame to the next (points ahead triangulated at too short a depth) is
+  // wrong, not the walk: 2 m/s let such jumps through at 10 fps, and over the walks suite on two
+  // renderings 1 m/s gave 20 of 24 walks arrived against 18, error p95 1.87 / 1.18 m against
+  // 3.51 / 1.97 m (README, "The walk evaluation"); 0.5 m/s with 0.1 m refused too much (15).
   double max_prediction_error_m = 0.2;
-  double max_acceleration_mps = 2.0;
+  double max_velocity_error_mps = 1.0;
   // The motion model's speed is capped at this (a person walking fast). The walking speed that
   // bridged steps are scaled with is smoothed over about speed_time_constant_s.
   double max_speed_mps = 2.0;

@@ -675,21 +675,27 @@ TEST(VoTracker, ABridgedStepAgainstTheWayWalkedIsRefused) {
 
 // A frame that shows the corridor from 1 m aside of where the user can be (a bad match in a
 // repetitive place, here made exact): the tracker does not jump there.
+// A frame whose view puts the user 1 m aside, or 0.35 m ahead of a steady walk at 1 m/s (10 fps:
+// beyond 0.2 m + 1 m/s x 0.1 s), is not placed there.
 TEST(VoTracker, APoseFarFromTheMotionModelIsNotBelieved) {
-  std::mt19937 rng(8);
-  const World w = Corridor(rng, 2500);
-  Tracker tracker(kPhone, TrackerOptions{});
-  int i = WalkDownTheCorridor(tracker, w, rng, 20, 10);
-  const auto pose_at = CorridorPose;
-  const Rigid3d aside = Pose({0.1 * i, 0.5, 1.4}, 0.0);
-  const TrackResult r = tracker.Track(See(w, aside, rng), i * 0.1, GravityIn(aside), nullptr);
-  EXPECT_TRUE(!r.ok || (r.position_in_floor - CentreInFloor(aside)).norm() > 0.5);
-  // The next true frame is tracked again.
-  ++i;
-  const TrackResult next =
-      tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), nullptr);
-  ASSERT_TRUE(next.ok) << next.failure;
-  EXPECT_LT((next.position_in_floor - CentreInFloor(pose_at(i))).norm(), 0.15);
+  for (const Eigen::Vector3d& jump :
+       {Eigen::Vector3d(0.0, -1.0, 0.0), Eigen::Vector3d(0.35, 0.0, 0.0)}) {
+    std::mt19937 rng(8);
+    const World w = Corridor(rng, 2500);
+    Tracker tracker(kPhone, TrackerOptions{});
+    int i = WalkDownTheCorridor(tracker, w, rng, 20, 10);
+    const auto pose_at = CorridorPose;
+    const Rigid3d jumped = CamFromFloor(pose_at(i).rotation, CentreInFloor(pose_at(i)) + jump);
+    const TrackResult r = tracker.Track(See(w, jumped, rng), i * 0.1, GravityIn(jumped), nullptr);
+    EXPECT_TRUE(!r.ok || (r.position_in_floor - CentreInFloor(jumped)).norm() > 0.5 * jump.norm())
+        << "jump " << jump.transpose() << ": placed at " << r.position_in_floor.transpose();
+    // The next true frame is tracked again.
+    ++i;
+    const TrackResult next =
+        tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), nullptr);
+    ASSERT_TRUE(next.ok) << next.failure;
+    EXPECT_LT((next.position_in_floor - CentreInFloor(pose_at(i))).norm(), 0.15);
+  }
 }
 
 TEST(VoTracker, MapIsBounded) {

@@ -674,9 +674,9 @@ TEST(VoTracker, ABridgedStepAgainstTheWayWalkedIsRefused) {
 }
 
 // A frame that shows the corridor from 1 m aside of where the user can be (a bad match in a
-// repetitive place, here made exact): the tracker does not jump there.
-// A frame whose view puts the user 1 m aside, or 0.35 m ahead of a steady walk at 1 m/s (10 fps:
-// beyond 0.2 m + 1 m/s x 0.1 s), is not placed there.
+// repetitive place, here made exact), or 0.35 m ahead of a steady walk at 1 m/s (a map's points
+// ahead at too short a depth; at 10 fps beyond 0.2 m + 1 m/s x 0.1 s): the tracker does not jump
+// there.
 TEST(VoTracker, APoseFarFromTheMotionModelIsNotBelieved) {
   for (const Eigen::Vector3d& jump :
        {Eigen::Vector3d(0.0, -1.0, 0.0), Eigen::Vector3d(0.35, 0.0, 0.0)}) {

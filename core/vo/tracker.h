@@ -80,9 +80,8 @@ struct TrackerOptions {
   // the motion model expected it is refused: the motion model's velocity may be this far off
   // (m/s) over the time since the last pose. A map that puts the user 0.3-0.4 m ahead of a
   // steady walk from one frame to the next (points ahead triangulated at too short a depth) is
-  // wrong, not the walk: 2 m/s let such jumps through at 10 fps, and over the walks suite on two
-  // renderings 1 m/s gave 20 of 24 walks arrived against 18, error p95 1.87 / 1.18 m against
-  // 3.51 / 1.97 m (README, "The walk evaluation"); 0.1 m + 0.5 m/s refused too much (15 of 24).
+  // wrong, not the walk: 2 m/s let such jumps through at 10 fps (README, "The walk evaluation",
+  // has the values measured).
   double max_prediction_error_m = 0.2;
   double max_velocity_error_mps = 1.0;
   // The motion model's speed is capped at this (a person walking fast). The walking speed that

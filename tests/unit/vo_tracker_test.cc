@@ -166,6 +166,14 @@ TEST(VoTracker, AMapStartedFromJitteringFixesIsTrueToTheImages) {
     const TrackResult r =
         tracker.Track(See(w, pose, rng), i * 0.1, GravityIn(pose), with_fix ? &fix : nullptr);
     tracker.Maintain();
+    // Frames 0 and 1 are 0.32 m apart by their fixes, 68 degrees off the way walked: the map
+    // waits for frame 2 (0.27 m along it) to start.
+    if (i == 1) {
+      EXPECT_FALSE(tracker.initialized());
+    }
+    if (i == 2) {
+      EXPECT_TRUE(tracker.initialized());
+    }
     if (i == 0) continue;
     ASSERT_TRUE(r.ok) << "frame " << i << " " << r.failure;
     if (with_fix) continue;

@@ -13,10 +13,14 @@
 #include <set>
 #include <sstream>
 #include <thread>
+#include <utility>
 
+#include <fcntl.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include "config/building_loader.h"
 #include "config/scenario.h"
@@ -172,12 +176,54 @@ std::string Cell(const json& v, int precision = 2) {
   return out.str();
 }
 
-// Renders `scenario` into the work folder unless a rendering of the same file and seed is there.
-std::optional<std::string> Rendered(const std::string& scenario, const EvalArgs& args,
-                                    const config::ScenarioSpec& spec) {
+// The folder a scenario's rendering (and its walks' tracks) is cached in.
+fs::path RenderingFolder(const EvalArgs& args, const config::ScenarioSpec& spec) {
   const uint64_t seed = args.seed.value_or(spec.seed);
   const std::string work = args.work.empty() ? "build-eval" : args.work;
-  const fs::path out = fs::path(work) / (spec.name + "-seed" + std::to_string(seed));
+  return fs::path(work) / (spec.name + "-seed" + std::to_string(seed));
+}
+
+// An exclusive lock on a rendering folder while one eval renders into it and replays its walks:
+// two evals writing the same tracks would read each other's half-written files.
+class FolderLock {
+ public:
+  explicit FolderLock(int fd) : fd_(fd) {}
+  FolderLock(FolderLock&& other) noexcept : fd_(std::exchange(other.fd_, -1)) {}
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+  FolderLock& operator=(FolderLock&&) = delete;
+  ~FolderLock() {
+    if (fd_ >= 0) ::close(fd_);  // also releases the lock
+  }
+
+  // The lock, or why it cannot be had (another eval holds it: no waiting).
+  static std::optional<FolderLock> Take(const fs::path& folder, std::string& error) {
+    std::error_code ec;
+    fs::create_directories(folder, ec);
+    const std::string path = (folder / ".eval.lock").string();
+    const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0) {
+      error = "cannot open " + path;
+      return std::nullopt;
+    }
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd);
+      error = folder.string() +
+              " is in use by another camnav eval: wait for it to end, or give this one "
+              "another --work folder";
+      return std::nullopt;
+    }
+    return FolderLock(fd);
+  }
+
+ private:
+  int fd_;
+};
+
+// Renders `scenario` into `out` unless a rendering of the same file and seed is there.
+std::optional<std::string> Rendered(const std::string& scenario, const EvalArgs& args,
+                                    const config::ScenarioSpec& spec, const fs::path& out) {
+  const uint64_t seed = args.seed.value_or(spec.seed);
   const fs::path manifest = out / "manifest.json";
   if (fs::exists(manifest)) {
     std::ifstream in(manifest);
@@ -263,7 +309,14 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
     for (const auto& e : loaded.errors) std::cerr << scenario << ": " << e.ToString() << "\n";
     return kBadInput;
   }
-  const auto dir = Rendered(scenario, args, *loaded.scenario);
+  const fs::path folder = RenderingFolder(args, *loaded.scenario);
+  std::string busy;
+  const std::optional<FolderLock> lock = FolderLock::Take(folder, busy);
+  if (!lock) {
+    std::cerr << "camnav eval: " << busy << "\n";
+    return kCannotDo;
+  }
+  const auto dir = Rendered(scenario, args, *loaded.scenario, folder);
   if (!dir) return kBadInput;
   // Locate on one thread, as a session does (OpenCV's own pool makes BRISK several times slower
   // here, and times would not compare with scripts/bench-locate).

@@ -2,7 +2,7 @@
 """camnav eval end to end on a small rendered scenario: three frames showing a POI a camera
 sees and one showing a look-alike sign that no camera sees. Fails when a frame with a POI gets
 no fix or a fix more than 0.5 m off, or when the look-alike gets any fix."""
-import json, os, shutil, subprocess, sys, tempfile
+import fcntl, json, os, shutil, subprocess, sys, tempfile
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from checks import Checks  # noqa: E402
 
@@ -48,6 +48,15 @@ try:
     r = run_eval()
     check(r.returncode == 0 and "TOTAL auto" in r.stdout, "table output")
     check("rendering" not in r.stderr, "second run reuses the rendering")
+    # Another eval holding the rendering (its tracks half written): refused at once, exit 3.
+    folders = [d for d in os.listdir(work) if os.path.isdir(os.path.join(work, d))]
+    check(len(folders) == 1, "one rendering folder: %s" % folders)
+    with open(os.path.join(work, folders[0], ".eval.lock"), "w") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        r = run_eval("--json", timeout=60)
+        check(r.returncode == 3 and "in use by another camnav eval" in r.stderr,
+              "a rendering in use: exit 3 (%d: %s)" % (r.returncode, r.stderr[-300:]))
+        check(r.stdout == "", "nothing printed on stdout when refused")
     # Synthesised steep views of the POIs: still every POI frame fixed, the look-alike refused.
     r = run_eval("--json", "--poi-tilt", "-60", "--poi-tilt", "60")
     check(r.returncode == 0, "eval --poi-tilt exits 0: " + r.stderr[-300:])

@@ -2,7 +2,9 @@
 // scenarios (cached), runs the localization on every single-pose frame through the same code as
 // `camnav locate`, and scores it against the ground truth, which only this scorer reads.
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -196,29 +198,34 @@ class FolderLock {
     if (fd_ >= 0) ::close(fd_);  // also releases the lock
   }
 
-  // The lock, or why it cannot be had (another eval holds it: no waiting).
-  static std::optional<FolderLock> Take(const fs::path& folder, std::string& error) {
-    std::error_code ec;
-    fs::create_directories(folder, ec);
-    const std::string path = (folder / ".eval.lock").string();
-    const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (fd < 0) {
-      error = "cannot open " + path;
-      return std::nullopt;
-    }
-    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
-      ::close(fd);
-      error = folder.string() +
-              " is in use by another camnav eval: wait for it to end, or give this one "
-              "another --work folder";
-      return std::nullopt;
-    }
-    return FolderLock(fd);
-  }
-
  private:
   int fd_;
 };
+
+// The lock on `folder`, or why it cannot be had: the exit code (kBadInput for a folder that
+// cannot be made or written, kCannotDo when another eval holds it: no waiting) and the message.
+struct TakenLock {
+  std::optional<FolderLock> lock;
+  int exit_code = kOk;
+  std::string message;
+};
+TakenLock TakeFolderLock(const fs::path& folder) {
+  std::error_code ec;
+  fs::create_directories(folder, ec);
+  if (ec) return {std::nullopt, kBadInput, folder.string() + ": " + ec.message()};
+  const std::string path = (folder / ".eval.lock").string();
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) return {std::nullopt, kBadInput, path + ": " + std::strerror(errno)};
+  FolderLock lock(fd);
+  if (::flock(fd, LOCK_EX | LOCK_NB) == 0) return {std::move(lock), kOk, ""};
+  if (errno != EWOULDBLOCK) {
+    return {std::nullopt, kInternalError, "cannot lock " + path + ": " + std::strerror(errno)};
+  }
+  return {std::nullopt, kCannotDo,
+          folder.string() +
+              " is in use by another camnav eval: wait for it to end, or give this one another "
+              "--work folder"};
+}
 
 // Renders `scenario` into `out` unless a rendering of the same file and seed is there.
 std::optional<std::string> Rendered(const std::string& scenario, const EvalArgs& args,
@@ -310,11 +317,10 @@ int EvalScenario(const std::string& scenario, const EvalArgs& args, std::vector<
     return kBadInput;
   }
   const fs::path folder = RenderingFolder(args, *loaded.scenario);
-  std::string busy;
-  const std::optional<FolderLock> lock = FolderLock::Take(folder, busy);
-  if (!lock) {
-    std::cerr << "camnav eval: " << busy << "\n";
-    return kCannotDo;
+  const TakenLock taken = TakeFolderLock(folder);
+  if (!taken.lock) {
+    std::cerr << "camnav eval: --work: " << taken.message << "\n";
+    return taken.exit_code;
   }
   const auto dir = Rendered(scenario, args, *loaded.scenario, folder);
   if (!dir) return kBadInput;

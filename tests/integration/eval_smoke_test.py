@@ -57,6 +57,13 @@ try:
         check(r.returncode == 3 and "in use by another camnav eval" in r.stderr,
               "a rendering in use: exit 3 (%d: %s)" % (r.returncode, r.stderr[-300:]))
         check(r.stdout == "", "nothing printed on stdout when refused")
+    # A --work that is a file, not a folder: bad input, named.
+    not_a_folder = os.path.join(work, "not-a-folder")
+    open(not_a_folder, "w").close()
+    r = subprocess.run([CAMNAV, "eval", "--work", not_a_folder, "--scenario", SCENARIO],
+                       capture_output=True, text=True, timeout=60)
+    check(r.returncode == 2 and "--work" in r.stderr and not_a_folder in r.stderr,
+          "--work on a file: exit 2 naming it (%d: %s)" % (r.returncode, r.stderr[-300:]))
     # Synthesised steep views of the POIs: still every POI frame fixed, the look-alike refused.
     r = run_eval("--json", "--poi-tilt", "-60", "--poi-tilt", "60")
     check(r.returncode == 0, "eval --poi-tilt exits 0: " + r.stderr[-300:])

@@ -69,12 +69,30 @@ struct RotationPriorCost {
   }
 };
 
+// The camera centre's height (z of -R^T t) above a point on the floor against the height the
+// phone is held at.
+struct FloorHeightCost {
+  double height_m;
+  double inv_sigma_m;
+
+  template <typename T>
+  bool operator()(const T* const pose, const T* const point, T* residual) const {
+    const T minus_aa[3] = {-pose[0], -pose[1], -pose[2]};
+    const T t[3] = {pose[3], pose[4], pose[5]};
+    T rt_t[3];
+    ceres::AngleAxisRotatePoint(minus_aa, t, rt_t);
+    residual[0] = (-rt_t[2] - point[2] - T(height_m)) * T(inv_sigma_m);
+    return true;
+  }
+};
+
 }  // namespace
 
 std::vector<double> AdjustBundle(std::vector<BundleKeyframe>& keyframes,
                                  std::vector<Eigen::Vector3d>& points,
                                  const std::vector<BundleObservation>& observations,
-                                 const BundleOptions& options) {
+                                 const BundleOptions& options,
+                                 const std::vector<BundleFloorPoint>& floor) {
   std::vector<PoseParameters> poses;
   poses.reserve(keyframes.size());
   for (const BundleKeyframe& kf : keyframes) poses.push_back(ToPoseParameters(kf.cam_from_floor));
@@ -114,6 +132,17 @@ std::vector<double> AdjustBundle(std::vector<BundleKeyframe>& keyframes,
                                    *kf.down_in_cam, 180.0 / (M_PI * options.gravity_sigma_deg)}),
                                nullptr, poses[i].data());
     }
+  }
+  ceres::HuberLoss floor_loss(2.0);  // in sigmas
+  for (const BundleFloorPoint& f : floor) {
+    if (!(options.floor_sigma_m > 0)) break;
+    if (!problem.HasParameterBlock(poses[f.keyframe].data()) ||
+        !problem.HasParameterBlock(points[f.point].data())) {
+      continue;
+    }
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<FloorHeightCost, 1, 6, 3>(
+                                 new FloorHeightCost{f.height_m, 1.0 / options.floor_sigma_m}),
+                             &floor_loss, poses[f.keyframe].data(), points[f.point].data());
   }
   if (!gauge) {
     for (size_t i = 0; i < keyframes.size(); ++i) {

@@ -31,19 +31,32 @@ struct BundleObservation {
   Eigen::Vector2d normalized = Eigen::Vector2d::Zero();  // undistorted, z = 1
 };
 
+// A point taken to lie on the floor under a keyframe, with the keyframe's camera height_m above
+// it: the floor gives the map its scale where no fix does.
+struct BundleFloorPoint {
+  size_t keyframe = 0;
+  size_t point = 0;
+  double height_m = 0.0;
+};
+
 struct BundleOptions {
   double fx = 500.0, fy = 500.0;  // to state errors in pixels
   double huber_px = 2.0;
   double gravity_sigma_deg = 1.0;
+  // The height of a keyframe's camera above a point on the floor (BundleFloorPoint), to within
+  // this (1 sigma; a Huber loss at 2 sigma: some such points are not on the floor; 0: unused).
+  double floor_sigma_m = 0.1;
   int max_iterations = 10;
 };
 
-// Refines the keyframes (those not fixed) and all points in place. When no keyframe is fixed
-// or has a prior, the first is held to fix the gauge. Returns each observation's reprojection
-// error in pixels after the adjustment.
+// Refines the keyframes (those not fixed) and all points in place, `floor` holding the points on
+// the floor at their height below their keyframes. When no keyframe is fixed or has a prior, the
+// first is held to fix the gauge. Returns each observation's reprojection error in pixels after the
+// adjustment.
 std::vector<double> AdjustBundle(std::vector<BundleKeyframe>& keyframes,
                                  std::vector<Eigen::Vector3d>& points_in_floor,
                                  const std::vector<BundleObservation>& observations,
-                                 const BundleOptions& options);
+                                 const BundleOptions& options,
+                                 const std::vector<BundleFloorPoint>& floor = {});
 
 }  // namespace camnav

@@ -35,8 +35,8 @@ std::optional<FloorStep> StepFromFloor(const std::vector<Eigen::Vector3d>& befor
   const double max_cos = std::cos(options.min_parallax_deg * kDeg);
   const Eigen::Vector3d& t = direction_in_now;
   // Heights below the first camera of the points triangulated with a step of 1 (the midpoint
-  // of the closest approach of the two rays), in logarithms.
-  std::vector<double> log_heights;
+  // of the closest approach of the two rays).
+  std::vector<double> heights;
   for (size_t i = 0; i < before.size(); ++i) {
     const Eigen::Vector3d a = before[i].normalized();
     if (a.dot(down_in_before) < min_down) continue;
@@ -51,31 +51,44 @@ std::optional<FloorStep> StepFromFloor(const std::vector<Eigen::Vector3d>& befor
     const Eigen::Vector3d x_before =
         0.5 * (depth_before * a + now_from_before.transpose() * (depth_now * v - t));
     const double h = x_before.dot(down_in_before);
-    if (h > 0) log_heights.push_back(std::log(h));
+    if (h > 0) heights.push_back(h);
   }
   FloorStep out;
-  out.candidates = static_cast<int>(log_heights.size());
+  out.candidates = static_cast<int>(heights.size());
   if (out.candidates < options.min_points) return std::nullopt;
-  // The largest group within the tolerance; of groups as large, the lowest (the floor is under
-  // every wall and table).
+  const std::vector<size_t> group = FloorGroup(heights, options.height_tolerance);
+  out.floor_points = static_cast<int>(group.size());
+  if (out.floor_points < options.min_points ||
+      out.floor_points < options.min_share * out.candidates) {
+    return std::nullopt;
+  }
+  std::vector<double> floor_heights;
+  for (size_t i : group) floor_heights.push_back(heights[i]);
+  const auto middle = floor_heights.begin() + static_cast<std::ptrdiff_t>(floor_heights.size() / 2);
+  std::nth_element(floor_heights.begin(), middle, floor_heights.end());
+  out.step_m = height_m / *middle;
+  return out;
+}
+
+std::vector<size_t> FloorGroup(const std::vector<double>& heights_m, double tolerance) {
+  // In logarithms, so that the tolerance is a share at every height.
+  std::vector<std::pair<double, size_t>> log_heights;
+  for (size_t i = 0; i < heights_m.size(); ++i) {
+    if (heights_m[i] > 0) log_heights.emplace_back(std::log(heights_m[i]), i);
+  }
   std::sort(log_heights.begin(), log_heights.end());
-  const double width = 2.0 * std::log1p(options.height_tolerance);
+  const double width = 2.0 * std::log1p(tolerance);
   size_t best_begin = 0, best_end = 0;
   for (size_t i = 0, j = 0; i < log_heights.size(); ++i) {
-    while (j < log_heights.size() && log_heights[j] - log_heights[i] <= width) ++j;
+    while (j < log_heights.size() && log_heights[j].first - log_heights[i].first <= width) ++j;
     if (j - i >= best_end - best_begin) {
       best_begin = i;
       best_end = j;
     }
   }
-  out.floor_points = static_cast<int>(best_end - best_begin);
-  if (out.floor_points < options.min_points ||
-      out.floor_points < options.min_share * out.candidates) {
-    return std::nullopt;
-  }
-  const double median_log = log_heights[(best_begin + best_end) / 2];
-  out.step_m = height_m / std::exp(median_log);
-  return out;
+  std::vector<size_t> group;
+  for (size_t i = best_begin; i < best_end; ++i) group.push_back(log_heights[i].second);
+  return group;
 }
 
 }  // namespace camnav

@@ -47,4 +47,9 @@ std::optional<FloorStep> StepFromFloor(const std::vector<Eigen::Vector3d>& befor
                                        const Eigen::Vector3d& down_in_before, double height_m,
                                        const FloorStepOptions& options = {});
 
+// Of heights below a camera (metres; those <= 0 never belong), the largest group within
+// `tolerance` (a share) of each other; of groups as large, the lowest: the floor is under every
+// wall and table. The indices of its members, in no order.
+std::vector<size_t> FloorGroup(const std::vector<double>& heights_m, double tolerance);
+
 }  // namespace camnav

@@ -177,6 +177,10 @@ std::optional<std::string> TrackerOptions::Check() const {
   if (!(stand_window_s > 0 && std::isfinite(stand_window_s))) return "stand_window_s must be > 0";
   if (!(stand_speed_mps >= 0)) return "stand_speed_mps must be >= 0";
   if (auto e = floor_step.Check()) return "floor_step: " + *e;
+  if (!(floor_sigma_m >= 0 && std::isfinite(floor_sigma_m))) return "floor_sigma_m must be >= 0";
+  if (floor_min_points < 3) return "floor_min_points must be >= 3";
+  if (!(floor_band > 1 && std::isfinite(floor_band))) return "floor_band must be > 1";
+  if (floor_height_fixes < 1) return "floor_height_fixes must be >= 1";
   if (reloc_keyframes < 0) return "reloc_keyframes must be >= 0";
   if (reloc_min_inliers < 6) return "reloc_min_inliers must be >= 6";
   if (max_keyframes < local_keyframes) return "max_keyframes must be >= local_keyframes";
@@ -213,6 +217,10 @@ struct Tracker::State {
   std::optional<Eigen::Quaterniond> last_attitude;  // the phone's attitude with last_pose
   double last_t = 0.0, prev_t = 0.0;
   double walking_speed = 0.0;
+  // The heights of the last fixes' cameras above the floor (at most floor_height_fixes): their
+  // median is the height the user holds the phone at. They outlive the map.
+  std::deque<double> fix_heights;
+  std::optional<double> phone_height;
   // The motion model's velocity was measured (a frame placed by the map, a fix or a step seen
   // in the images) since the last frame that was not placed: a turn's guessed centre after
   // that frame carries no velocity.
@@ -246,6 +254,14 @@ struct Tracker::State {
     const double span = recent.back().first - recent.front().first;
     if (span < 0.5 * o.stand_window_s) return std::nullopt;
     return (recent.back().second - recent.front().second) / span;
+  }
+  void AddFixHeight(double z) {
+    fix_heights.push_back(z);
+    while (static_cast<int>(fix_heights.size()) > o.floor_height_fixes) fix_heights.pop_front();
+    std::vector<double> zs(fix_heights.begin(), fix_heights.end());
+    const auto middle = zs.begin() + static_cast<std::ptrdiff_t>(zs.size() / 2);
+    std::nth_element(zs.begin(), middle, zs.end());
+    phone_height = *middle;
   }
   bool Standing() const {
     const auto v = NetVelocity();
@@ -763,6 +779,40 @@ struct Tracker::State {
     return refined.ok && refined.inliers.size() >= best.inliers.size() ? refined : best;
   }
 
+  // The floor under each keyframe of the bundle that is not held: the largest group of the points
+  // it sees well below the horizon at one height below it (TrackerOptions, the floor's scale),
+  // each to lie the phone's height below it.
+  std::vector<BundleFloorPoint> FloorUnder(
+      const std::vector<BundleKeyframe>& bkfs, const std::vector<size_t>& kf_of_bundle,
+      const std::unordered_map<int64_t, size_t>& point_index) const {
+    std::vector<BundleFloorPoint> on_floor;
+    if (!(o.floor_sigma_m > 0) || !phone_height) return on_floor;
+    const double min_down = std::sin(o.floor_step.min_below_horizon_deg * kDeg);
+    for (size_t b = 0; b < bkfs.size(); ++b) {
+      if (bkfs[b].fixed) continue;
+      const Keyframe& kf = keyframes[kf_of_bundle[b]];
+      const Eigen::Vector3d down = kf.cam_from_floor.rotation * Eigen::Vector3d(0, 0, -1);
+      const double cam_z = CentreInFloor(kf.cam_from_floor).z();
+      std::vector<double> heights;
+      std::vector<size_t> which;
+      for (size_t j = 0; j < kf.point_of.size(); ++j) {
+        if (!Has(kf.point_of[j]) || kf.rays[j].normalized().dot(down) < min_down) continue;
+        const double h = cam_z - points.at(kf.point_of[j]).position.z();
+        if (h < *phone_height / o.floor_band || h > *phone_height * o.floor_band) continue;
+        heights.push_back(h);
+        which.push_back(point_index.at(kf.point_of[j]));
+      }
+      const std::vector<size_t> group = FloorGroup(heights, o.floor_step.height_tolerance);
+      if (static_cast<int>(group.size()) < o.floor_min_points ||
+          static_cast<double>(group.size()) <
+              o.floor_step.min_share * static_cast<double>(heights.size())) {
+        continue;
+      }
+      for (size_t g : group) on_floor.push_back({b, which[g], *phone_height});
+    }
+    return on_floor;
+  }
+
   void AddKeyframe(Keyframe kf, const std::vector<PointMatch>& seen) {
     for (const PointMatch& m : seen) {
       auto it = points.find(m.point);
@@ -842,7 +892,10 @@ TrackResult Tracker::Track(const Features& f, double t,
               w * (std::min(step / (t - s.last_t), o.max_speed_mps) - s.walking_speed);
         }
       }
-      if (out.source == PoseSource::kFix) s.distance_since_fix = 0.0;
+      if (out.source == PoseSource::kFix) {
+        s.distance_since_fix = 0.0;
+        s.AddFixHeight(out.position_in_floor.z());
+      }
       s.recent.emplace_back(t, out.position_in_floor);
       while (s.recent.size() > 2 && t - s.recent.front().first > o.stand_window_s) {
         s.recent.pop_front();
@@ -1158,6 +1211,7 @@ MaintenanceStats Tracker::Maintain() {
     bkfs.push_back(bk);
     kf_of_bundle.push_back(i);
   }
+  const std::vector<BundleFloorPoint> on_floor = s.FloorUnder(bkfs, kf_of_bundle, point_index);
   std::vector<Eigen::Vector3d> xs;
   xs.reserve(point_ids.size());
   for (int64_t id : point_ids) xs.push_back(s.points.at(id).position);
@@ -1168,7 +1222,8 @@ MaintenanceStats Tracker::Maintain() {
     bo.huber_px = o.ba_huber_px * s.scale;
     bo.gravity_sigma_deg = o.refine.gravity_sigma_deg;
     bo.max_iterations = o.ba_iterations;
-    const std::vector<double> errors = AdjustBundle(bkfs, xs, obs, bo);
+    bo.floor_sigma_m = o.floor_sigma_m;
+    const std::vector<double> errors = AdjustBundle(bkfs, xs, obs, bo, on_floor);
     for (size_t b = 0; b < bkfs.size(); ++b) {
       s.keyframes[kf_of_bundle[b]].cam_from_floor = bkfs[b].cam_from_floor;
     }

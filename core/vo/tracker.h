@@ -64,6 +64,19 @@ struct TrackerOptions {
   int local_keyframes = 10;
   int ba_iterations = 10;
   double ba_huber_px = 2.0;
+  // The floor gives the map its scale between fixes, as it does for a car's monocular odometry:
+  // a map's scale drifts (after a quick turn, points triangulated short make the steps short,
+  // and the map made from those steps is as short), and the floor then rises towards the
+  // camera. In the bundle adjustment, each local keyframe's floor points (the largest group of
+  // the points it sees at least floor_step.min_below_horizon_deg below the horizon at one height
+  // below it, within floor_step.height_tolerance; at least floor_min_points of them and
+  // floor_step.min_share of those within floor_band times the phone's height either way) lie
+  // the phone's height below its camera, to within floor_sigma_m (0: not used). The phone's
+  // height is the median of the last floor_height_fixes fixes' camera heights.
+  double floor_sigma_m = 0.1;
+  int floor_min_points = 8;
+  double floor_band = 1.5;
+  int floor_height_fixes = 200;
   // The prior of a fix on its keyframe: the fix's covariance, but at least this (fixes report
   // less than their real error at distance); the rotation to within prior_rotation_deg.
   double min_fix_sigma_m = 0.10;

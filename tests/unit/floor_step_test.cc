@@ -2,6 +2,7 @@
 // walls and a table top seen from two poses of a phone 1.4 m above the floor.
 #include "core/vo/floor_step.h"
 
+#include <algorithm>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -124,6 +125,24 @@ TEST(FloorStep, LookingUpOrHeldLowOrMismatchedGivesNoStep) {
   fewer.pop_back();
   EXPECT_FALSE(StepFromFloor(v.before, fewer, v.now_from_before, v.direction_in_now,
                              v.down_in_before, kHeight));
+}
+
+TEST(FloorStep, TheFloorGroupIsTheLargestAndOfTiesTheLowest) {
+  // Heights below a camera: 6 at a table top (0.65-0.68 m), 5 on the floor (1.38-1.42 m), 2
+  // stray, 2 not below the camera at all.
+  const std::vector<double> heights = {0.65, 1.40, 0.66, 1.38, -0.2, 0.67, 1.41, 2.9,
+                                       0.68, 1.42, 0.66, 0.0,  1.39, 0.67, 0.3};
+  std::vector<size_t> group = FloorGroup(heights, 0.08);
+  std::sort(group.begin(), group.end());
+  EXPECT_EQ(group, (std::vector<size_t>{0, 2, 5, 8, 10, 13}));
+  // One more floor point: as many at both heights, and the floor is the lower one.
+  std::vector<double> tie = heights;
+  tie.push_back(1.40);
+  group = FloorGroup(tie, 0.08);
+  std::sort(group.begin(), group.end());
+  EXPECT_EQ(group, (std::vector<size_t>{1, 3, 6, 9, 12, 15}));
+  EXPECT_TRUE(FloorGroup({}, 0.08).empty());
+  EXPECT_TRUE(FloorGroup({-1.0, 0.0}, 0.08).empty());
 }
 
 TEST(FloorStep, OptionsAreChecked) {

@@ -758,6 +758,18 @@ TEST(VoTracker, OptionsAreChecked) {
   o = TrackerOptions{};
   o.blind_turn_agreement_deg = 90.0;
   EXPECT_EQ(*o.Check(), "blind_turn_agreement_deg must be in [0, 45]");
+  o = TrackerOptions{};
+  o.floor_sigma_m = -0.1;
+  EXPECT_EQ(*o.Check(), "floor_sigma_m must be >= 0");
+  o = TrackerOptions{};
+  o.floor_min_points = 2;
+  EXPECT_EQ(*o.Check(), "floor_min_points must be >= 3");
+  o = TrackerOptions{};
+  o.floor_band = 1.0;
+  EXPECT_EQ(*o.Check(), "floor_band must be > 1");
+  o = TrackerOptions{};
+  o.floor_height_fixes = 0;
+  EXPECT_EQ(*o.Check(), "floor_height_fixes must be >= 1");
 }
 
 TEST(VoBundle, PullsAKeyframeToItsPriorAndRecoversPoints) {
@@ -792,6 +804,59 @@ TEST(VoBundle, PullsAKeyframeToItsPriorAndRecoversPoints) {
   EXPECT_LT((c - Eigen::Vector3d(1.0, 0, 1.4)).norm(), 0.01);
   for (size_t i = 0; i < points.size(); ++i) EXPECT_LT((points[i] - truth[i]).norm(), 0.02);
   for (double e : errors) EXPECT_LT(e, 0.5);
+}
+
+TEST(VoBundle, TheFloorUnderTheCameraGivesAShrunkMapItsScale) {
+  // Two keyframes 1 m apart along x, 1.4 m above the floor, see points on the floor and the
+  // walls. The map is shrunk about the first keyframe (held fixed) to 0.7 of the truth, as a
+  // monocular map's scale drifts: its reprojections are exact, and nothing else tells.
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Rigid3d a = Pose({0, 0, 1.4}, 0), b = Pose({1.0, 0, 1.4}, 0);
+  const Eigen::Vector3d origin(0, 0, 1.4);
+  const double shrink = 0.7;
+  std::vector<Eigen::Vector3d> truth;
+  std::vector<size_t> on_floor;
+  for (size_t i = 0; i < 80; ++i) {
+    if (i % 2 == 0) {
+      truth.emplace_back(5.0 + 2 * u(rng), 1.2 * u(rng), 0.0);
+      on_floor.push_back(i);
+    } else {
+      truth.emplace_back(5.0 + 3 * u(rng), i % 4 == 1 ? 1.5 : -1.5, 1.3 + u(rng));
+    }
+  }
+  std::vector<BundleObservation> obs;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    for (size_t k = 0; k < 2; ++k) {
+      const Eigen::Vector3d q = (k == 0 ? a : b) * truth[i];
+      obs.push_back({k, i, q.head<2>() / q.z()});
+    }
+  }
+  const auto adjusted = [&](bool with_floor) {
+    std::vector<Eigen::Vector3d> points;
+    for (const Eigen::Vector3d& p : truth) points.push_back(origin + shrink * (p - origin));
+    std::vector<BundleKeyframe> kfs(2);
+    kfs[0].cam_from_floor = a;
+    kfs[0].fixed = true;
+    kfs[1].cam_from_floor = Pose(origin + shrink * (Eigen::Vector3d(1.0, 0, 1.4) - origin), 0);
+    std::vector<BundleFloorPoint> floor;
+    if (with_floor) {
+      for (size_t i : on_floor) floor.push_back({1, i, 1.4});
+    }
+    BundleOptions o;
+    o.max_iterations = 50;
+    AdjustBundle(kfs, points, obs, o, floor);
+    std::vector<double> errors;
+    for (size_t i = 0; i < points.size(); ++i) errors.push_back((points[i] - truth[i]).norm());
+    return std::make_pair(CentreInFloor(kfs[1].cam_from_floor), errors);
+  };
+  // Without the floor the shrunk map is a minimum: it stays.
+  const auto [shrunk_centre, shrunk_errors] = adjusted(false);
+  EXPECT_NEAR(shrunk_centre.x(), shrink, 0.01);
+  // With the floor 1.4 m under the second keyframe, the map comes back to its size.
+  const auto [centre, errors] = adjusted(true);
+  EXPECT_LT((centre - Eigen::Vector3d(1.0, 0, 1.4)).norm(), 0.02);
+  for (double e : errors) EXPECT_LT(e, 0.05);
 }
 
 }  // namespace

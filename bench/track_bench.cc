@@ -2,7 +2,8 @@
 // (the code of camnav replay and the daemon), one thread, timed per frame: the odometry's own
 // work, a frame's whole path (features, localization, odometry) and the map upkeep that runs
 // after each update. The baseline, in the same run: the same session with the odometry off
-// (features and localization only), so the ratio is what tracking adds to a frame.
+// (features and localization only), so the ratio is what tracking adds to a frame; and for the
+// map upkeep, the odometry without the floor's scale (TrackerOptions::floor_sigma_m = 0).
 // Run: scripts/bench-track (renders the demo building's walks first), or
 //      build/bin/camnav_bench_track DIR [REPEATS]
 #include <algorithm>
@@ -59,13 +60,15 @@ struct Times {
   int placed_by_odometry = 0;
 };
 
-// One pass of every walk through a session; odometry on or off.
+// One pass of every walk through a session; odometry on or off, with or without the floor's
+// scale.
 Times RunWalks(const std::shared_ptr<const Building>& b, const std::shared_ptr<const RouteGraph>& g,
                const Intrinsics& k, const std::vector<Walk>& walks, const fs::path& dir,
-               bool odometry) {
+               bool odometry, bool floor_scale = true) {
   Times out;
   SessionOptions options;
   options.odometry = odometry;
+  if (!floor_scale) options.tracker.floor_sigma_m = 0.0;
   for (const Walk& w : walks) {
     Session session(b, g, k, options);
     if (!w.to.empty()) session.SetDestination(w.to);
@@ -145,17 +148,24 @@ int Run(const fs::path& dir, int repeats) {
   cv::setNumThreads(1);
   std::printf("%zu walks, %zu phone frames %dx%d, %d repeats, one thread\n", walks.size(), total,
               k->width, k->height, repeats);
-  Times base, vo;
+  Times base, vo, no_floor;
   for (int r = 0; r < repeats; ++r) {
-    // Which of the two runs first alternates, so that neither always gets a warmer machine.
-    Times tb, tv;
-    if (r % 2 == 0) {
-      tb = RunWalks(b, graph, *k, walks, dir, false);
-      tv = RunWalks(b, graph, *k, walks, dir, true);
-    } else {
-      tv = RunWalks(b, graph, *k, walks, dir, true);
-      tb = RunWalks(b, graph, *k, walks, dir, false);
+    // Which run comes first rotates, so that none always gets a warmer machine.
+    Times tb, tv, tn;
+    for (int i = 0; i < 3; ++i) {
+      switch ((r + i) % 3) {
+        case 0:
+          tb = RunWalks(b, graph, *k, walks, dir, false);
+          break;
+        case 1:
+          tv = RunWalks(b, graph, *k, walks, dir, true);
+          break;
+        default:
+          tn = RunWalks(b, graph, *k, walks, dir, true, false);
+          break;
+      }
     }
+    no_floor.upkeep.insert(no_floor.upkeep.end(), tn.upkeep.begin(), tn.upkeep.end());
     base.frame.insert(base.frame.end(), tb.frame.begin(), tb.frame.end());
     vo.frame.insert(vo.frame.end(), tv.frame.begin(), tv.frame.end());
     vo.track.insert(vo.track.end(), tv.track.begin(), tv.track.end());
@@ -186,6 +196,9 @@ int Run(const fs::path& dir, int repeats) {
   row("frame placed by the odometry", vo.tracked_frame, true);
   row("  odometry alone", vo.track, false);
   row("map upkeep, after the frames with some", vo.upkeep, false);
+  row("  without the floor's scale", no_floor.upkeep, false);
+  std::printf("map upkeep with the floor's scale / without: %.2fx (medians)\n",
+              Percentile(vo.upkeep, 0.5) / Percentile(no_floor.upkeep, 0.5));
   std::printf("frames that tried the cameras: %d of %zu with the odometry, %d of %zu without\n",
               vo.located, vo.frame.size(), base.located, base.frame.size());
   std::printf(

@@ -1211,7 +1211,10 @@ MaintenanceStats Tracker::Maintain() {
     bkfs.push_back(bk);
     kf_of_bundle.push_back(i);
   }
-  const std::vector<BundleFloorPoint> on_floor = s.FloorUnder(bkfs, kf_of_bundle, point_index);
+  // Two fixes hold the window's scale; otherwise the floor does.
+  const std::vector<BundleFloorPoint> on_floor =
+      window_fixed ? std::vector<BundleFloorPoint>{}
+                   : s.FloorUnder(bkfs, kf_of_bundle, point_index);
   std::vector<Eigen::Vector3d> xs;
   xs.reserve(point_ids.size());
   for (int64_t id : point_ids) xs.push_back(s.points.at(id).position);

@@ -67,12 +67,13 @@ struct TrackerOptions {
   // The floor gives the map its scale between fixes, as it does for a car's monocular odometry:
   // a map's scale drifts (after a quick turn, points triangulated short make the steps short,
   // and the map made from those steps is as short), and the floor then rises towards the
-  // camera. In the bundle adjustment, each local keyframe's floor points (the largest group of
-  // the points it sees at least floor_step.min_below_horizon_deg below the horizon at one height
-  // below it, within floor_step.height_tolerance; at least floor_min_points of them and
-  // floor_step.min_share of those within floor_band times the phone's height either way) lie
-  // the phone's height below its camera, to within floor_sigma_m (0: not used). The phone's
-  // height is the median of the last floor_height_fixes fixes' camera heights.
+  // camera. In a bundle adjustment whose window fewer than two fixes hold (two hold its scale),
+  // each local keyframe's floor points (the largest group of the points it sees at least
+  // floor_step.min_below_horizon_deg below the horizon at one height below it, within
+  // floor_step.height_tolerance; at least floor_min_points of them and floor_step.min_share of
+  // those within floor_band times the phone's height either way) lie the phone's height below
+  // its camera, to within floor_sigma_m (0: not used). The phone's height is the median of the
+  // last floor_height_fixes fixes' camera heights.
   double floor_sigma_m = 0.1;
   int floor_min_points = 8;
   double floor_band = 1.5;

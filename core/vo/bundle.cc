@@ -28,19 +28,26 @@ struct ReprojectionCost {
   }
 };
 
-// The camera centre (-R^T t) against a fix's position, whitened by its covariance.
+// The centre (-R^T t) of a camera with pose parameters `pose` (angle-axis, translation).
+template <typename T>
+void CameraCentre(const T* const pose, T* centre) {
+  const T minus_aa[3] = {-pose[0], -pose[1], -pose[2]};
+  const T t[3] = {pose[3], pose[4], pose[5]};
+  T rt_t[3];
+  ceres::AngleAxisRotatePoint(minus_aa, t, rt_t);
+  for (int i = 0; i < 3; ++i) centre[i] = -rt_t[i];
+}
+
+// The camera centre against a fix's position, whitened by its covariance.
 struct PositionPriorCost {
   Eigen::Vector3d position;
   Eigen::Matrix3d sqrt_information;
 
   template <typename T>
   bool operator()(const T* const pose, T* residual) const {
-    const T minus_aa[3] = {-pose[0], -pose[1], -pose[2]};
-    const T t[3] = {pose[3], pose[4], pose[5]};
-    T rt_t[3];
-    ceres::AngleAxisRotatePoint(minus_aa, t, rt_t);
     T d[3];
-    for (int i = 0; i < 3; ++i) d[i] = -rt_t[i] - T(position[i]);
+    CameraCentre(pose, d);
+    for (int i = 0; i < 3; ++i) d[i] -= T(position[i]);
     for (int r = 0; r < 3; ++r) {
       residual[r] = T(sqrt_information(r, 0)) * d[0] + T(sqrt_information(r, 1)) * d[1] +
                     T(sqrt_information(r, 2)) * d[2];
@@ -69,19 +76,16 @@ struct RotationPriorCost {
   }
 };
 
-// The camera centre's height (z of -R^T t) above a point on the floor against the height the
-// phone is held at.
+// The camera centre's height above a point on the floor against the height the phone is held at.
 struct FloorHeightCost {
   double height_m;
   double inv_sigma_m;
 
   template <typename T>
   bool operator()(const T* const pose, const T* const point, T* residual) const {
-    const T minus_aa[3] = {-pose[0], -pose[1], -pose[2]};
-    const T t[3] = {pose[3], pose[4], pose[5]};
-    T rt_t[3];
-    ceres::AngleAxisRotatePoint(minus_aa, t, rt_t);
-    residual[0] = (-rt_t[2] - point[2] - T(height_m)) * T(inv_sigma_m);
+    T centre[3];
+    CameraCentre(pose, centre);
+    residual[0] = (centre[2] - point[2] - T(height_m)) * T(inv_sigma_m);
     return true;
   }
 };
@@ -135,7 +139,7 @@ std::vector<double> AdjustBundle(std::vector<BundleKeyframe>& keyframes,
   }
   ceres::HuberLoss floor_loss(2.0);  // in sigmas
   for (const BundleFloorPoint& f : floor) {
-    if (!(options.floor_sigma_m > 0)) break;
+    if (!(options.floor_sigma_m > 0)) break;  // unused
     if (!problem.HasParameterBlock(poses[f.keyframe].data()) ||
         !problem.HasParameterBlock(points[f.point].data())) {
       continue;

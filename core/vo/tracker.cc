@@ -218,9 +218,8 @@ struct Tracker::State {
   double last_t = 0.0, prev_t = 0.0;
   double walking_speed = 0.0;
   // The heights of the last fixes' cameras above the floor (at most floor_height_fixes): their
-  // median is the height the user holds the phone at. They outlive the map.
+  // median is the height the user holds the phone at (PhoneHeight). They outlive the map.
   std::deque<double> fix_heights;
-  std::optional<double> phone_height;
   // The motion model's velocity was measured (a frame placed by the map, a fix or a step seen
   // in the images) since the last frame that was not placed: a turn's guessed centre after
   // that frame carries no velocity.
@@ -258,10 +257,14 @@ struct Tracker::State {
   void AddFixHeight(double z) {
     fix_heights.push_back(z);
     while (static_cast<int>(fix_heights.size()) > o.floor_height_fixes) fix_heights.pop_front();
+  }
+  // Off the per-frame path: only the map upkeep asks.
+  std::optional<double> PhoneHeight() const {
+    if (fix_heights.empty()) return std::nullopt;
     std::vector<double> zs(fix_heights.begin(), fix_heights.end());
     const auto middle = zs.begin() + static_cast<std::ptrdiff_t>(zs.size() / 2);
     std::nth_element(zs.begin(), middle, zs.end());
-    phone_height = *middle;
+    return *middle;
   }
   bool Standing() const {
     const auto v = NetVelocity();
@@ -786,6 +789,7 @@ struct Tracker::State {
       const std::vector<BundleKeyframe>& bkfs, const std::vector<size_t>& kf_of_bundle,
       const std::unordered_map<int64_t, size_t>& point_index) const {
     std::vector<BundleFloorPoint> on_floor;
+    const std::optional<double> phone_height = PhoneHeight();
     if (!(o.floor_sigma_m > 0) || !phone_height) return on_floor;
     const double min_down = std::sin(o.floor_step.min_below_horizon_deg * kDeg);
     for (size_t b = 0; b < bkfs.size(); ++b) {

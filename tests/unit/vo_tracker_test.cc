@@ -832,7 +832,7 @@ TEST(VoBundle, TheFloorUnderTheCameraGivesAShrunkMapItsScale) {
       obs.push_back({k, i, q.head<2>() / q.z()});
     }
   }
-  const auto adjusted = [&](bool with_floor) {
+  const auto adjusted = [&](bool with_floor, double floor_sigma_m = 0.1) {
     std::vector<Eigen::Vector3d> points;
     for (const Eigen::Vector3d& p : truth) points.push_back(origin + shrink * (p - origin));
     std::vector<BundleKeyframe> kfs(2);
@@ -845,6 +845,7 @@ TEST(VoBundle, TheFloorUnderTheCameraGivesAShrunkMapItsScale) {
     }
     BundleOptions o;
     o.max_iterations = 50;
+    o.floor_sigma_m = floor_sigma_m;
     AdjustBundle(kfs, points, obs, o, floor);
     std::vector<double> errors;
     for (size_t i = 0; i < points.size(); ++i) errors.push_back((points[i] - truth[i]).norm());
@@ -853,6 +854,8 @@ TEST(VoBundle, TheFloorUnderTheCameraGivesAShrunkMapItsScale) {
   // Without the floor the shrunk map is a minimum: it stays.
   const auto [shrunk_centre, shrunk_errors] = adjusted(false);
   EXPECT_NEAR(shrunk_centre.x(), shrink, 0.01);
+  // A floor_sigma_m of 0 leaves the floor out, given points or not.
+  EXPECT_NEAR(adjusted(true, 0.0).first.x(), shrink, 0.01);
   // With the floor 1.4 m under the second keyframe, the map comes back to its size.
   const auto [centre, errors] = adjusted(true);
   EXPECT_LT((centre - Eigen::Vector3d(1.0, 0, 1.4)).norm(), 0.02);

@@ -181,6 +181,7 @@ std::optional<std::string> TrackerOptions::Check() const {
   if (floor_min_points < 3) return "floor_min_points must be >= 3";
   if (!(floor_band > 1 && std::isfinite(floor_band))) return "floor_band must be > 1";
   if (floor_height_fixes < 1) return "floor_height_fixes must be >= 1";
+  if (!(floor_fix_max_tilt_deg > 0)) return "floor_fix_max_tilt_deg must be > 0";
   if (reloc_keyframes < 0) return "reloc_keyframes must be >= 0";
   if (reloc_min_inliers < 6) return "reloc_min_inliers must be >= 6";
   if (max_keyframes < local_keyframes) return "max_keyframes must be >= local_keyframes";
@@ -217,8 +218,9 @@ struct Tracker::State {
   std::optional<Eigen::Quaterniond> last_attitude;  // the phone's attitude with last_pose
   double last_t = 0.0, prev_t = 0.0;
   double walking_speed = 0.0;
-  // The heights of the last fixes' cameras above the floor (at most floor_height_fixes): their
-  // median is the height the user holds the phone at (PhoneHeight). They outlive the map.
+  // The heights of the last fixes' cameras above the floor (at most floor_height_fixes; only
+  // fixes the gravity reading confirms): their median is the height the user holds the phone at
+  // (PhoneHeight). They outlive the map.
   std::deque<double> fix_heights;
   // The motion model's velocity was measured (a frame placed by the map, a fix or a step seen
   // in the images) since the last frame that was not placed: a turn's guessed centre after
@@ -855,6 +857,8 @@ bool Tracker::initialized() const { return !s_->keyframes.empty(); }
 size_t Tracker::keyframes() const { return s_->keyframes.size(); }
 size_t Tracker::points() const { return s_->points.size(); }
 
+std::optional<double> Tracker::phone_height_m() const { return s_->PhoneHeight(); }
+
 std::vector<MapPointView> Tracker::MaturePoints(int min_observations) const {
   std::vector<MapPointView> out;
   for (const auto& [id, p] : s_->points) {
@@ -898,7 +902,11 @@ TrackResult Tracker::Track(const Features& f, double t,
       }
       if (out.source == PoseSource::kFix) {
         s.distance_since_fix = 0.0;
-        s.AddFixHeight(out.position_in_floor.z());
+        // A fix whose tilt the gravity reading does not confirm has its height wrong too.
+        const Eigen::Vector3d down = out.cam_from_floor.rotation * Eigen::Vector3d(0, 0, -1);
+        if (!gravity || DirectionAngleDeg(down, *gravity) <= o.floor_fix_max_tilt_deg) {
+          s.AddFixHeight(out.position_in_floor.z());
+        }
       }
       s.recent.emplace_back(t, out.position_in_floor);
       while (s.recent.size() > 2 && t - s.recent.front().first > o.stand_window_s) {
@@ -1215,10 +1223,8 @@ MaintenanceStats Tracker::Maintain() {
     bkfs.push_back(bk);
     kf_of_bundle.push_back(i);
   }
-  // Two fixes hold the window's scale; otherwise the floor does.
-  const std::vector<BundleFloorPoint> on_floor =
-      window_fixed ? std::vector<BundleFloorPoint>{}
-                   : s.FloorUnder(bkfs, kf_of_bundle, point_index);
+  // The floor holds the map's scale between fixes, and agrees with them where they hold it.
+  const std::vector<BundleFloorPoint> on_floor = s.FloorUnder(bkfs, kf_of_bundle, point_index);
   std::vector<Eigen::Vector3d> xs;
   xs.reserve(point_ids.size());
   for (int64_t id : point_ids) xs.push_back(s.points.at(id).position);

@@ -67,17 +67,20 @@ struct TrackerOptions {
   // The floor gives the map its scale between fixes, as it does for a car's monocular odometry:
   // a map's scale drifts (after a quick turn, points triangulated short make the steps short,
   // and the map made from those steps is as short), and the floor then rises towards the
-  // camera. In a bundle adjustment whose window fewer than two fixes hold (two hold its scale),
-  // each local keyframe's floor points (the largest group of the points it sees at least
-  // floor_step.min_below_horizon_deg below the horizon at one height below it, within
-  // floor_step.height_tolerance; at least floor_min_points of them and floor_step.min_share of
-  // those within floor_band times the phone's height either way) lie the phone's height below
-  // its camera, to within floor_sigma_m (0: not used). The phone's height is the median of the
-  // last floor_height_fixes fixes' camera heights.
+  // camera. In the local bundle adjustment, each local keyframe's floor points (the largest
+  // group of the points it sees at least floor_step.min_below_horizon_deg below the horizon at
+  // one height below it, within floor_step.height_tolerance; at least floor_min_points of them
+  // and floor_step.min_share of those within floor_band times the phone's height either way)
+  // lie the phone's height below its camera, to within floor_sigma_m (0: not used). The
+  // phone's height is the median of the last floor_height_fixes fixes' camera heights, of the
+  // fixes whose camera's down is within floor_fix_max_tilt_deg of the phone's gravity reading
+  // (all fixes when there is none): a sign's pose trades tilt for height, so a fix whose tilt
+  // the reading does not confirm has its height wrong too.
   double floor_sigma_m = 0.1;
   int floor_min_points = 8;
   double floor_band = 1.5;
   int floor_height_fixes = 200;
+  double floor_fix_max_tilt_deg = 1.0;
   // The prior of a fix on its keyframe: the fix's covariance, but at least this (fixes report
   // less than their real error at distance); the rotation to within prior_rotation_deg.
   double min_fix_sigma_m = 0.10;
@@ -222,6 +225,9 @@ class Tracker {
   bool initialized() const;
   size_t keyframes() const;
   size_t points() const;
+  // The height the user holds the phone at: the median of the last fixes' camera heights (of
+  // those whose tilt the gravity reading confirms); none before the first such fix.
+  std::optional<double> phone_height_m() const;
   // The map's points seen by at least `min_observations` keyframes (in the floor of the last
   // TrackResult).
   std::vector<MapPointView> MaturePoints(int min_observations = 3) const;

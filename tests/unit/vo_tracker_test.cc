@@ -723,6 +723,29 @@ TEST(VoTracker, MapIsBounded) {
   EXPECT_GT(tracker.points(), 100u) << "a map that tracks, not one waiting for points";
 }
 
+// Fixes whose tilt the gravity reading does not confirm have their height wrong too: they do not
+// count for the phone's height. Without gravity readings every fix counts.
+TEST(VoTracker, ThePhonesHeightIsTheFixesTheGravityReadingConfirms) {
+  std::mt19937 rng(4);
+  const World w = Corridor(rng, 2500);
+  const Rigid3d pose = Pose({1.0, 1.5, 1.4}, 0.0);
+  // A sign's pose that trades 3 degrees of tilt for 0.3 m of height.
+  const Rigid3d tilted = CamFromFloor(CamFromFloorRotation(0.0, 3.0, 0.0), {1.0, 1.5, 1.7});
+  for (const bool with_gravity : {true, false}) {
+    Tracker tracker(kPhone, TrackerOptions{});
+    EXPECT_FALSE(tracker.phone_height_m());
+    for (int i = 0; i < 10; ++i) {
+      const Fix fix = FixAt(i % 5 < 3 ? tilted : pose);  // 6 tilted, 4 right
+      const TrackResult r = tracker.Track(See(w, pose, rng), 0.1 * i,
+                                          with_gravity ? GravityIn(pose) : std::nullopt, &fix);
+      ASSERT_TRUE(r.ok);
+      ASSERT_EQ(r.source, PoseSource::kFix);
+    }
+    ASSERT_TRUE(tracker.phone_height_m());
+    EXPECT_NEAR(*tracker.phone_height_m(), with_gravity ? 1.4 : 1.7, 1e-9) << with_gravity;
+  }
+}
+
 TEST(VoTracker, OptionsAreChecked) {
   EXPECT_FALSE(TrackerOptions{}.Check());
   TrackerOptions o;
@@ -770,6 +793,9 @@ TEST(VoTracker, OptionsAreChecked) {
   o = TrackerOptions{};
   o.floor_height_fixes = 0;
   EXPECT_EQ(*o.Check(), "floor_height_fixes must be >= 1");
+  o = TrackerOptions{};
+  o.floor_fix_max_tilt_deg = 0.0;
+  EXPECT_EQ(*o.Check(), "floor_fix_max_tilt_deg must be > 0");
 }
 
 TEST(VoBundle, PullsAKeyframeToItsPriorAndRecoversPoints) {

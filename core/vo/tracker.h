@@ -72,10 +72,11 @@ struct TrackerOptions {
   // one height below it, within floor_step.height_tolerance; at least floor_min_points of them
   // and floor_step.min_share of those within floor_band times the phone's height either way)
   // lie the phone's height below its camera, to within floor_sigma_m (0: not used). The
-  // phone's height is the median of the last floor_height_fixes fixes' camera heights, of the
-  // fixes whose camera's down is within floor_fix_max_tilt_deg of the phone's gravity reading
-  // (all fixes when there is none): a sign's pose trades tilt for height, so a fix whose tilt
-  // the reading does not confirm has its height wrong too.
+  // phone's height is the median of the camera heights of the last floor_height_fixes frames
+  // placed by a fix (once fused with the track), of those whose camera's down is within
+  // floor_fix_max_tilt_deg of the phone's gravity reading (all when there is none): a sign's
+  // pose trades tilt for height, so a fix whose tilt the reading does not confirm has its
+  // height wrong too.
   double floor_sigma_m = 0.1;
   int floor_min_points = 8;
   double floor_band = 1.5;

@@ -5,12 +5,15 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/QR>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
+
+#include "core/geometry/median.h"
 
 namespace camnav {
 namespace {
@@ -294,13 +297,11 @@ RelativePose EstimateRelativePose(const std::vector<Eigen::Vector2d>& pixels1, c
   for (size_t i = 0; i < in1.size(); ++i) {
     errors.push_back(std::abs(SampsonDistance(essential, in1[i], in2[i])) * focal);
   }
-  std::nth_element(errors.begin(), errors.begin() + static_cast<long>(errors.size() / 2),
-                   errors.end());
   out.ok = true;
   out.rotation = r;
   out.translation = t.normalized();
   out.inliers = good;
-  out.median_error_px = errors[errors.size() / 2];
+  out.median_error_px = Median(std::move(errors));
   out.covariance = RelativePoseCovariance(in1, in2, r, t);
   return out;
 }
@@ -408,9 +409,7 @@ RelativePose EstimateTranslationGivenRotation(const std::vector<Eigen::Vector2d>
     parallax[i] = normal[i].norm() / (x1[i].norm() * x2[i].norm());
     inlier_parallax.push_back(parallax[i]);
   }
-  const auto middle = inlier_parallax.begin() + static_cast<long>(inlier_parallax.size() / 2);
-  std::nth_element(inlier_parallax.begin(), middle, inlier_parallax.end());
-  const double median_parallax = *middle;
+  const double median_parallax = Median(std::move(inlier_parallax));
   int front = 0, behind = 0;
   for (size_t i = 0; i < n; ++i) {
     if (!mask[i] || parallax[i] < median_parallax) continue;
@@ -430,9 +429,7 @@ RelativePose EstimateTranslationGivenRotation(const std::vector<Eigen::Vector2d>
   for (size_t i = 0; i < n; ++i) {
     if (mask[i]) errors.push_back(std::abs(SampsonDistance(essential, x1[i], x2[i])) * focal);
   }
-  std::nth_element(errors.begin(), errors.begin() + static_cast<long>(errors.size() / 2),
-                   errors.end());
-  out.median_error_px = errors[errors.size() / 2];
+  out.median_error_px = Median(std::move(errors));
   return out;
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <utility>
 
 #include <Eigen/Dense>
 #include <opencv2/calib3d.hpp>
@@ -10,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/geometry/camera.h"
+#include "core/geometry/median.h"
 #include "core/geometry/rigid3.h"
 #include "core/locate/appearance.h"
 #include "core/locate/pose_refine.h"
@@ -121,9 +123,7 @@ void AlignToPois(const Building& b, const cv::Mat& phone_image, const Intrinsics
     const auto p = ProjectToPixel(k, aligned.cam_from_floor * feature_points[i]);
     errors.push_back(p ? (*p - feature_pixels[i]).norm() : 1e9);
   }
-  std::nth_element(errors.begin(), errors.begin() + static_cast<long>(errors.size() / 2),
-                   errors.end());
-  const double median = errors[errors.size() / 2];
+  const double median = Median(std::move(errors));
   if (median > 1.5 * fix.median_reprojection_px + 0.5) return;
   fix.cam_from_floor = aligned.cam_from_floor;
   fix.position_in_floor = aligned.position_in_floor;
@@ -324,10 +324,7 @@ Fix LocateAnchor(const Building& b, const cv::Mat& phone_image, const Features& 
   const RefinedPose refined =
       RefinePose(points, pixels, k, {r, t}, gravity_in_phone, options.refine);
   fix.cam_from_floor = refined.cam_from_floor;
-  std::vector<double> sorted = refined.errors_px;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
-                   sorted.end());
-  fix.median_reprojection_px = sorted[sorted.size() / 2];
+  fix.median_reprojection_px = Median(refined.errors_px);
   fix.inliers = static_cast<int>(inliers.size());
   fix.position_covariance = refined.position_covariance;
   fix.position_in_floor = refined.position_in_floor;

@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include <Eigen/Dense>
+
+#include "core/geometry/median.h"
 
 namespace camnav {
 namespace {
@@ -64,9 +67,7 @@ std::optional<FloorStep> StepFromFloor(const std::vector<Eigen::Vector3d>& befor
   }
   std::vector<double> floor_heights;
   for (size_t i : group) floor_heights.push_back(heights[i]);
-  const auto middle = floor_heights.begin() + static_cast<std::ptrdiff_t>(floor_heights.size() / 2);
-  std::nth_element(floor_heights.begin(), middle, floor_heights.end());
-  out.step_m = height_m / *middle;
+  out.step_m = height_m / Median(std::move(floor_heights));
   return out;
 }
 

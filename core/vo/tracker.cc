@@ -10,6 +10,7 @@
 #include <Eigen/Dense>
 #include <opencv2/calib3d.hpp>
 
+#include "core/geometry/median.h"
 #include "core/geometry/two_view.h"
 #include "core/locate/pose_refine.h"
 #include "core/place/vocabulary.h"
@@ -20,6 +21,11 @@ namespace camnav {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
+
+// The floor's down (-z) in the camera's axes.
+Eigen::Vector3d DownInCam(const Rigid3d& cam_from_floor) {
+  return cam_from_floor.rotation * Eigen::Vector3d(0, 0, -1);
+}
 
 struct MapPoint {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
@@ -263,10 +269,7 @@ struct Tracker::State {
   // Off the per-frame path: only the map upkeep asks.
   std::optional<double> PhoneHeight() const {
     if (fix_heights.empty()) return std::nullopt;
-    std::vector<double> zs(fix_heights.begin(), fix_heights.end());
-    const auto middle = zs.begin() + static_cast<std::ptrdiff_t>(zs.size() / 2);
-    std::nth_element(zs.begin(), middle, zs.end());
-    return *middle;
+    return Median({fix_heights.begin(), fix_heights.end()});
   }
   bool Standing() const {
     const auto v = NetVelocity();
@@ -714,8 +717,7 @@ struct Tracker::State {
         in_now.push_back(now[i]);
       }
     }
-    return StepFromFloor(in_before, in_now, rp.rotation, rp.translation,
-                         last_pose->rotation * Eigen::Vector3d(0, 0, -1),
+    return StepFromFloor(in_before, in_now, rp.rotation, rp.translation, DownInCam(*last_pose),
                          CentreInFloor(*last_pose).z(), o.floor_step);
   }
 
@@ -797,7 +799,7 @@ struct Tracker::State {
     for (size_t b = 0; b < bkfs.size(); ++b) {
       if (bkfs[b].fixed) continue;
       const Keyframe& kf = keyframes[kf_of_bundle[b]];
-      const Eigen::Vector3d down = kf.cam_from_floor.rotation * Eigen::Vector3d(0, 0, -1);
+      const Eigen::Vector3d down = DownInCam(kf.cam_from_floor);
       const double cam_z = CentreInFloor(kf.cam_from_floor).z();
       std::vector<double> heights;
       std::vector<size_t> which;
@@ -903,8 +905,8 @@ TrackResult Tracker::Track(const Features& f, double t,
       if (out.source == PoseSource::kFix) {
         s.distance_since_fix = 0.0;
         // A fix whose tilt the gravity reading does not confirm has its height wrong too.
-        const Eigen::Vector3d down = out.cam_from_floor.rotation * Eigen::Vector3d(0, 0, -1);
-        if (!gravity || DirectionAngleDeg(down, *gravity) <= o.floor_fix_max_tilt_deg) {
+        if (!gravity || DirectionAngleDeg(DownInCam(out.cam_from_floor), *gravity) <=
+                            o.floor_fix_max_tilt_deg) {
           s.AddFixHeight(out.position_in_floor.z());
         }
       }

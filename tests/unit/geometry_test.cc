@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "core/geometry/camera.h"
+#include "core/geometry/median.h"
 #include "core/geometry/polygon.h"
 #include "core/geometry/rigid3.h"
 
@@ -46,6 +47,13 @@ TEST(CamFromFloorRotation, PositiveRollTurnsImageContentClockwise) {
   EXPECT_GT(b->x(), 320);
   EXPECT_NEAR((*b - Eigen::Vector2d(320, 240)).norm(), (*a - Eigen::Vector2d(320, 240)).norm(),
               1e-9);
+}
+
+TEST(Median, TheMiddleValueTheUpperOfTwoAndNaNOfNone) {
+  EXPECT_EQ(Median({3.0, 1.0, 2.0}), 2.0);
+  EXPECT_EQ(Median({4.0, 1.0, 3.0, 2.0}), 3.0);
+  EXPECT_EQ(Median({5.0}), 5.0);
+  EXPECT_TRUE(std::isnan(Median({})));
 }
 
 TEST(Rigid3d, InverseComposesToIdentity) {

@@ -746,6 +746,24 @@ TEST(VoTracker, ThePhonesHeightIsTheFixesTheGravityReadingConfirms) {
   }
 }
 
+// The phone's height is the median of the last floor_height_fixes confirmed fixes only.
+TEST(VoTracker, ThePhonesHeightKeepsTheLastFloorHeightFixes) {
+  std::mt19937 rng(5);
+  const World w = Corridor(rng, 2500);
+  const Rigid3d pose = Pose({1.0, 1.5, 1.4}, 0.0);
+  const Rigid3d higher = Pose({1.0, 1.5, 1.7}, 0.0);
+  TrackerOptions o;
+  o.floor_height_fixes = 3;
+  Tracker tracker(kPhone, o);
+  for (int i = 0; i < 8; ++i) {
+    const Fix fix = FixAt(i < 5 ? higher : pose);  // 5 high, then the last 3 right
+    ASSERT_EQ(tracker.Track(See(w, pose, rng), 0.1 * i, GravityIn(pose), &fix).source,
+              PoseSource::kFix);
+  }
+  ASSERT_TRUE(tracker.phone_height_m());
+  EXPECT_NEAR(*tracker.phone_height_m(), 1.4, 1e-9);
+}
+
 TEST(VoTracker, OptionsAreChecked) {
   EXPECT_FALSE(TrackerOptions{}.Check());
   TrackerOptions o;

@@ -103,7 +103,7 @@ async function navigate(name, start, { viewport = { width: 390, height: 844 }, a
   const label = await page.getAttribute("#plan", "aria-label");
   check(/you are in/.test(label) && /route/.test(label), name + ": the plan says where the user is and shows the route: " + label);
   const shownInstruction = await page.textContent("#instruction");
-  check(/^(In \d+ m, .+\.|You have arrived\.)$/.test(shownInstruction), name + ": an instruction is shown: " + shownInstruction);
+  check(/^(In \d+ m, .+\.|Now .+\.|You have arrived\.)$/.test(shownInstruction), name + ": an instruction is shown: " + shownInstruction);
   const arrived = await waitFor(async () => (await state()) === "Arrived", 90000);
   check(arrived, name + ": the page reaches Arrived (last state " + (await state()) + ")");
   check((await page.textContent("#instruction")) === "You have arrived.", name + ": the instruction says so");

@@ -162,6 +162,7 @@ std::optional<std::string> TrackerOptions::Check() const {
   if (!(prior_rotation_deg > 0)) return "prior_rotation_deg must be > 0";
   if (!(drift_per_m >= 0)) return "drift_per_m must be >= 0";
   if (!(max_fix_disagreement_m > 0)) return "max_fix_disagreement_m must be > 0";
+  if (max_fixes_off_map < 0) return "max_fixes_off_map must be >= 0";
   if (!(max_prediction_error_m > 0)) return "max_prediction_error_m must be > 0";
   if (!(max_speed_mps > 0)) return "max_speed_mps must be > 0";
   if (!(speed_time_constant_s > 0)) return "speed_time_constant_s must be > 0";
@@ -214,6 +215,8 @@ struct Tracker::State {
   std::optional<double> bridging_since, travelling_since;
   double blind_s = 0.0;
   bool bridge_began_standing = false;
+  // Frames in a row the map could not place that a fix did (max_fixes_off_map).
+  int fixes_off_map = 0;
   // The centres of the last placed frames (about stand_window_s of them), to tell whether the
   // user stands: fixes jitter by centimetres from frame to frame, a walking speed from them
   // would not be zero.
@@ -292,6 +295,7 @@ struct Tracker::State {
     bridging_since.reset();
     travelling_since.reset();
     blind_s = 0.0;
+    fixes_off_map = 0;
     prev_features = Features();
     prev_rays.clear();
     last_fix_keyframe_t = -std::numeric_limits<double>::infinity();
@@ -934,6 +938,15 @@ TrackResult Tracker::Track(const Features& f, double t,
     restarted.map_restarted = true;
     return restarted;
   };
+  // The fix alone places this frame; the track takes its uncertainty.
+  const auto place_by_fix = [&] {
+    r.ok = true;
+    r.source = PoseSource::kFix;
+    r.cam_from_floor = fix->cam_from_floor;
+    r.position_covariance = fix->position_covariance;
+    s.fix_variance =
+        std::max(o.min_fix_sigma_m * o.min_fix_sigma_m, fix->position_covariance.trace() / 3.0);
+  };
   if (fix && !s.keyframes.empty() && fix->floor != s.floor) s.ClearMap();
 
   // Starting the map: two fixed frames far enough apart.
@@ -961,12 +974,7 @@ TrackResult Tracker::Track(const Features& f, double t,
       s.pending.reset();
     }
     s.floor = fix->floor;
-    r.ok = true;
-    r.source = PoseSource::kFix;
-    r.cam_from_floor = fix->cam_from_floor;
-    r.position_covariance = fix->position_covariance;
-    s.fix_variance =
-        std::max(o.min_fix_sigma_m * o.min_fix_sigma_m, fix->position_covariance.trace() / 3.0);
+    place_by_fix();
     if (!binary) return finish(r);
     Keyframe kf = s.MakeKeyframe(f, rays, t, fix->cam_from_floor, gravity);
     kf.prior = s.PriorOf(*fix);
@@ -1070,6 +1078,12 @@ TrackResult Tracker::Track(const Features& f, double t,
     s.blind_s = 0.0;
   }
   if (!e.ok) {
+    if (fix && !s.points.empty() && s.fixes_off_map < o.max_fixes_off_map) {
+      // The fix places the frame; the map is kept for the next (TrackerOptions).
+      ++s.fixes_off_map;
+      place_by_fix();
+      return finish(r);
+    }
     // The map is of no use here: with a fix, start again from it.
     if (fix) return restart();
     r.source = PoseSource::kNone;
@@ -1083,6 +1097,7 @@ TrackResult Tracker::Track(const Features& f, double t,
     return finish(r);
   }
   for (const PointMatch& m : e.inliers) ++s.points.at(m.point).found;
+  if (!bridged) s.fixes_off_map = 0;
   r.ok = true;
   r.bridged = bridged.has_value();
   r.tracked = static_cast<int>(e.inliers.size());

@@ -94,6 +94,12 @@ struct TrackerOptions {
   // with each other restart the map from them. An agreeing fix moves the map (a rigid
   // correction) to the fused pose.
   double max_fix_disagreement_m = 0.75;
+  // A fix on a frame the map cannot place is the frame's pose and the map is kept, for at most
+  // max_fixes_off_map such frames in a row; the next one starts the map again from its fix. A
+  // young map built between jittering fixes loses a frame now and then (its pose off the motion
+  // model's): starting again on each left a map only a few frames old when the fixes ended
+  // (README, "The walk evaluation"). 0: start again on the first.
+  int max_fixes_off_map = 1;
   // A tracked pose farther than max_prediction_error_m + max_velocity_error_mps * dt from where
   // the motion model expected it is refused: the motion model's velocity may be this far off
   // (m/s) over the time since the last pose. A map that puts the user 0.3-0.4 m ahead of a

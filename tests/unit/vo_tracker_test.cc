@@ -237,6 +237,48 @@ TEST(VoTracker, OneStrayFixIsIgnoredTwoThatAgreeRestartTheMap) {
   EXPECT_FALSE(tracker.initialized());  // waiting for a second fix to start a new map
 }
 
+// A frame the map cannot place (the camera covered) with a fix: the fix places it and the map is
+// kept, for max_fixes_off_map frames in a row; the next such frame starts the map again.
+TEST(VoTracker, AFixTheMapCannotPlaceKeepsTheMapForMaxFixesOffMap) {
+  std::mt19937 rng(4);
+  const World w = Corridor(rng, 2500);
+  TrackerOptions o;
+  ASSERT_EQ(o.max_fixes_off_map, 1);
+  Tracker tracker(kPhone, o);
+  int i = WalkDownTheCorridor(tracker, w, rng, 20, 10);
+  const auto pose_at = CorridorPose;
+  for (int k = 0; k < o.max_fixes_off_map; ++k, ++i) {
+    const Fix fix = FixAt(pose_at(i), Eigen::Vector3d(0.03, 0.0, 0.0));
+    const TrackResult r = tracker.Track(Features(), i * 0.1, GravityIn(pose_at(i)), &fix);
+    ASSERT_TRUE(r.ok) << r.failure;
+    EXPECT_EQ(r.source, PoseSource::kFix);
+    EXPECT_FALSE(r.map_restarted);
+    EXPECT_LT((r.position_in_floor - fix.position_in_floor).norm(), 1e-9);
+    EXPECT_TRUE(tracker.initialized());
+  }
+  // The kept map places the next frame, and that resets the count.
+  TrackResult r = tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), nullptr);
+  ASSERT_TRUE(r.ok) << r.failure;
+  EXPECT_EQ(r.source, PoseSource::kTracked);
+  EXPECT_LT((r.position_in_floor - CentreInFloor(pose_at(i))).norm(), 0.15);
+  ++i;
+  for (int k = 0; k <= o.max_fixes_off_map; ++k, ++i) {
+    const Fix fix = FixAt(pose_at(i));
+    r = tracker.Track(Features(), i * 0.1, GravityIn(pose_at(i)), &fix);
+    ASSERT_TRUE(r.ok) << r.failure;
+    EXPECT_EQ(r.map_restarted, k == o.max_fixes_off_map) << "frame " << k;
+  }
+  EXPECT_FALSE(tracker.initialized());  // waiting for a second fix to start a new map
+
+  // With 0, the first such frame starts the map again.
+  o.max_fixes_off_map = 0;
+  Tracker eager(kPhone, o);
+  i = WalkDownTheCorridor(eager, w, rng, 20, 10);
+  const Fix fix = FixAt(pose_at(i));
+  r = eager.Track(Features(), i * 0.1, GravityIn(pose_at(i)), &fix);
+  EXPECT_TRUE(r.map_restarted);
+}
+
 // Points all around the camera, 4 to 6 m away: what a turn shows.
 World Surroundings(std::mt19937& rng) {
   World w;
@@ -793,6 +835,9 @@ TEST(VoTracker, OptionsAreChecked) {
   o = TrackerOptions{};
   o.bridge_attitude_min_inliers = 1;
   EXPECT_EQ(*o.Check(), "bridge_attitude_min_inliers must be >= 2");
+  o = TrackerOptions{};
+  o.max_fixes_off_map = -1;
+  EXPECT_EQ(*o.Check(), "max_fixes_off_map must be >= 0");
   o = TrackerOptions{};
   o.max_blind_s = -0.5;
   EXPECT_EQ(*o.Check(), "max_blind_s must be >= 0");

@@ -326,6 +326,23 @@ struct Tracker::State {
     return p;
   }
 
+  // A fix farther from the motion model's guess than the user can have gone since the last
+  // pose (max_speed_mps), beyond max_fix_disagreement_m and 3 sigma of the track's and the
+  // fix's uncertainty.
+  bool Unreachable(const Fix& fix, const Rigid3d& predicted, double t) const {
+    const double drift = o.drift_per_m * distance_since_fix;
+    const Eigen::Matrix3d sum = Eigen::Matrix3d::Identity() * (fix_variance + drift * drift) +
+                                PriorOf(fix).position_covariance;
+    return (fix.position_in_floor - CentreInFloor(predicted)).norm() >
+           o.max_fix_disagreement_m + o.max_speed_mps * std::max(0.0, t - last_t) +
+               3.0 * std::sqrt(sum.trace());
+  }
+  // A fix that disagrees with the track and agrees with the one before it, 2 s ago at most.
+  bool SecondDisagreeing(const Fix& fix, double t) const {
+    return disagreeing_in_floor && t - disagreeing_t <= 2.0 &&
+           (*disagreeing_in_floor - fix.position_in_floor).norm() <= o.max_fix_disagreement_m;
+  }
+
   // A point seen at normalised rays a and b from two poses (linear triangulation), checked.
   std::optional<Eigen::Vector3d> Triangulate(const Rigid3d& pa, const Eigen::Vector2d& a,
                                              const Rigid3d& pb, const Eigen::Vector2d& b) const {
@@ -1033,6 +1050,15 @@ TrackResult Tracker::Track(const Features& f, double t,
     if (e.ok && (CentreInFloor(e.cam_from_floor) - CentreInFloor(predicted)).norm() > max_error_m) {
       e = PoseEstimate();
     }
+    if (!e.ok && fix && !s.points.empty() && s.Unreachable(*fix, predicted, t)) {
+      // A stray fix (a look-alike sign) on a frame the map cannot place: the frame goes on
+      // without it, as a stray one on a tracked frame is ignored; a second one in a row that
+      // agrees with it starts the map again.
+      if (s.SecondDisagreeing(*fix, t)) return restart();
+      s.disagreeing_in_floor = fix->position_in_floor;
+      s.disagreeing_t = t;
+      fix = nullptr;
+    }
     if (!e.ok && !fix) {
       // The motion from the previous frame (for a while), else the session's own keyframes.
       // A turn is bridged for max_turn_s (its centre is a guess), or as long as a walk when
@@ -1139,9 +1165,7 @@ TrackResult Tracker::Track(const Features& f, double t,
         fixed_keyframe = true;
         r.keyframe = true;
       }
-    } else if (s.disagreeing_in_floor && t - s.disagreeing_t <= 2.0 &&
-               (*s.disagreeing_in_floor - fix->position_in_floor).norm() <=
-                   o.max_fix_disagreement_m) {
+    } else if (s.SecondDisagreeing(*fix, t)) {
       // Two fixes in a row agree with each other and not with the track: the track is wrong.
       return restart();
     } else {

@@ -98,7 +98,9 @@ struct TrackerOptions {
   // max_fixes_off_map such frames in a row; the next one starts the map again from its fix. A
   // young map built between jittering fixes loses a frame now and then (its pose off the motion
   // model's): starting again on each left a map only a few frames old when the fixes ended
-  // (README, "The walk evaluation"). 0: start again on the first.
+  // (README, "The walk evaluation"). 0: start again on the first. A fix there farther from the
+  // motion model's guess than max_fix_disagreement_m + max_speed_mps x dt + 3 sigma is a stray,
+  // as one that disagrees on a tracked frame.
   int max_fixes_off_map = 1;
   // A tracked pose farther than max_prediction_error_m + max_velocity_error_mps * dt from where
   // the motion model expected it is refused: the motion model's velocity may be this far off

@@ -279,6 +279,34 @@ TEST(VoTracker, AFixTheMapCannotPlaceKeepsTheMapForMaxFixesOffMap) {
   EXPECT_TRUE(r.map_restarted);
 }
 
+// A fix 3 m from the motion model's guess, a frame after the last pose, on a frame the map cannot
+// place (only points the map does not have in view): farther than the user can have gone, a stray
+// one. The frame goes on without it; a second one in a row that agrees with it starts the map
+// again.
+TEST(VoTracker, AnUnreachableFixOnAFrameTheMapCannotPlaceIsNotTaken) {
+  std::mt19937 rng(4);
+  const World w = Corridor(rng, 2500);
+  const World unmapped = Corridor(rng, 2500);  // other descriptors
+  Tracker tracker(kPhone, TrackerOptions{});
+  int i = WalkDownTheCorridor(tracker, w, rng, 20, 10);
+  const auto pose_at = CorridorPose;
+  const Eigen::Vector3d off(3.0, 0.0, 0.0);
+  const Fix stray = FixAt(pose_at(i), off);
+  TrackResult r =
+      tracker.Track(See(unmapped, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), &stray);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.failure, "TRACKING_LOST");
+  EXPECT_FALSE(r.map_restarted);
+  EXPECT_TRUE(tracker.initialized());
+  ++i;
+  const Fix again = FixAt(pose_at(i), off);
+  r = tracker.Track(See(unmapped, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), &again);
+  ASSERT_TRUE(r.ok) << r.failure;
+  EXPECT_TRUE(r.map_restarted);
+  EXPECT_EQ(r.source, PoseSource::kFix);
+  EXPECT_LT((r.position_in_floor - again.position_in_floor).norm(), 1e-9);
+}
+
 // Points all around the camera, 4 to 6 m away: what a turn shows.
 World Surroundings(std::mt19937& rng) {
   World w;

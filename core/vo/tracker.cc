@@ -326,18 +326,23 @@ struct Tracker::State {
     return p;
   }
 
+  // The track's uncertainty beyond its pose's own: that of the fixes the map was built from, and
+  // the drift since the last fix.
+  Eigen::Matrix3d TrackCovariance() const {
+    const double drift = o.drift_per_m * distance_since_fix;
+    return Eigen::Matrix3d::Identity() * (fix_variance + drift * drift);
+  }
   // A fix farther from the motion model's guess than the user can have gone since the last
   // pose (max_speed_mps), beyond max_fix_disagreement_m and 3 sigma of the track's and the
   // fix's uncertainty.
   bool Unreachable(const Fix& fix, const Rigid3d& predicted, double t) const {
-    const double drift = o.drift_per_m * distance_since_fix;
-    const Eigen::Matrix3d sum = Eigen::Matrix3d::Identity() * (fix_variance + drift * drift) +
-                                PriorOf(fix).position_covariance;
+    const Eigen::Matrix3d sum = TrackCovariance() + PriorOf(fix).position_covariance;
     return (fix.position_in_floor - CentreInFloor(predicted)).norm() >
            o.max_fix_disagreement_m + o.max_speed_mps * std::max(0.0, t - last_t) +
                3.0 * std::sqrt(sum.trace());
   }
-  // A fix that disagrees with the track and agrees with the one before it, 2 s ago at most.
+  // A fix that agrees with the last one that disagreed with the track, 2 s ago at most: two
+  // such in a row say the track is wrong.
   bool SecondDisagreeing(const Fix& fix, double t) const {
     return disagreeing_in_floor && t - disagreeing_t <= 2.0 &&
            (*disagreeing_in_floor - fix.position_in_floor).norm() <= o.max_fix_disagreement_m;
@@ -1050,49 +1055,49 @@ TrackResult Tracker::Track(const Features& f, double t,
     if (e.ok && (CentreInFloor(e.cam_from_floor) - CentreInFloor(predicted)).norm() > max_error_m) {
       e = PoseEstimate();
     }
-    if (!e.ok && fix && !s.points.empty() && s.Unreachable(*fix, predicted, t)) {
-      // A stray fix (a look-alike sign) on a frame the map cannot place: the frame goes on
-      // without it, as a stray one on a tracked frame is ignored; a second one in a row that
-      // agrees with it starts the map again.
-      if (s.SecondDisagreeing(*fix, t)) return restart();
-      s.disagreeing_in_floor = fix->position_in_floor;
-      s.disagreeing_t = t;
-      fix = nullptr;
+  }
+  if (!e.ok && fix && !s.points.empty() && s.Unreachable(*fix, predicted, t)) {
+    // A stray fix (a look-alike sign) on a frame the map cannot place: the frame goes on
+    // without it, as a stray one on a tracked frame is ignored; a second one in a row that
+    // agrees with it starts the map again. (From here on `fix` is what this frame may use.)
+    if (s.SecondDisagreeing(*fix, t)) return restart();
+    s.disagreeing_in_floor = fix->position_in_floor;
+    s.disagreeing_t = t;
+    fix = nullptr;
+  }
+  if (binary && !e.ok && !fix) {
+    // The motion from the previous frame (for a while), else the session's own keyframes.
+    // A turn is bridged for max_turn_s (its centre is a guess), or as long as a walk when
+    // the user stood (the centre is where they stand); a walk for max_bridge_s from its
+    // first bridged step.
+    const double turning = s.bridging_since ? t - *s.bridging_since : 0.0;
+    const double travelling = s.travelling_since ? t - *s.travelling_since : 0.0;
+    // (Whether the user stood is decided when the bridge begins: a turn's frames keep the
+    // centre where it was.)
+    if (!s.bridging_since) s.bridge_began_standing = s.Standing();
+    const double turn_limit_s =
+        s.bridge_began_standing ? std::max(o.max_turn_s, o.max_bridge_s) : o.max_turn_s;
+    bridged = s.Bridge(f, rays, predicted, t, cam_now_from_last);
+    const double dt = std::max(0.0, t - s.last_t);
+    if (bridged && (bridged->blind       ? s.blind_s + dt > o.max_blind_s
+                    : bridged->travelled ? travelling > o.max_bridge_s
+                                         : turning > turn_limit_s)) {
+      bridged.reset();
     }
-    if (!e.ok && !fix) {
-      // The motion from the previous frame (for a while), else the session's own keyframes.
-      // A turn is bridged for max_turn_s (its centre is a guess), or as long as a walk when
-      // the user stood (the centre is where they stand); a walk for max_bridge_s from its
-      // first bridged step.
-      const double turning = s.bridging_since ? t - *s.bridging_since : 0.0;
-      const double travelling = s.travelling_since ? t - *s.travelling_since : 0.0;
-      // (Whether the user stood is decided when the bridge begins: a turn's frames keep the
-      // centre where it was.)
-      if (!s.bridging_since) s.bridge_began_standing = s.Standing();
-      const double turn_limit_s =
-          s.bridge_began_standing ? std::max(o.max_turn_s, o.max_bridge_s) : o.max_turn_s;
-      bridged = s.Bridge(f, rays, predicted, t, cam_now_from_last);
-      const double dt = std::max(0.0, t - s.last_t);
-      if (bridged && (bridged->blind       ? s.blind_s + dt > o.max_blind_s
-                      : bridged->travelled ? travelling > o.max_bridge_s
-                                           : turning > turn_limit_s)) {
-        bridged.reset();
-      }
-      if (bridged && bridged->blind) {
-        // Time with nothing in view counts against max_blind_s only: the bridge's clocks stop.
-        s.blind_s += dt;
-        if (s.bridging_since) *s.bridging_since += dt;
-        if (s.travelling_since) *s.travelling_since += dt;
-      }
-      if (bridged) {
-        e.ok = true;
-        e.cam_from_floor = bridged->cam_from_floor;
-        e.position_covariance =
-            Eigen::Matrix3d::Identity() * o.bridge_position_sigma_m * o.bridge_position_sigma_m;
-      } else {
-        e = s.Relocalize(f, grid, gravity);
-        r.source = PoseSource::kRelocalized;
-      }
+    if (bridged && bridged->blind) {
+      // Time with nothing in view counts against max_blind_s only: the bridge's clocks stop.
+      s.blind_s += dt;
+      if (s.bridging_since) *s.bridging_since += dt;
+      if (s.travelling_since) *s.travelling_since += dt;
+    }
+    if (bridged) {
+      e.ok = true;
+      e.cam_from_floor = bridged->cam_from_floor;
+      e.position_covariance =
+          Eigen::Matrix3d::Identity() * o.bridge_position_sigma_m * o.bridge_position_sigma_m;
+    } else {
+      e = s.Relocalize(f, grid, gravity);
+      r.source = PoseSource::kRelocalized;
     }
   }
   if (bridged) {
@@ -1130,9 +1135,7 @@ TrackResult Tracker::Track(const Features& f, double t,
   r.cam_from_floor = e.cam_from_floor;
 
   // The track inherits the uncertainty of the fixes the map was built from, and drifts.
-  const double drift = o.drift_per_m * s.distance_since_fix;
-  r.position_covariance =
-      e.position_covariance + Eigen::Matrix3d::Identity() * (s.fix_variance + drift * drift);
+  r.position_covariance = e.position_covariance + s.TrackCovariance();
 
   bool fixed_keyframe = false;
   if (fix) {

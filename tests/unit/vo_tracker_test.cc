@@ -305,6 +305,17 @@ TEST(VoTracker, AnUnreachableFixOnAFrameTheMapCannotPlaceIsNotTaken) {
   EXPECT_TRUE(r.map_restarted);
   EXPECT_EQ(r.source, PoseSource::kFix);
   EXPECT_LT((r.position_in_floor - again.position_in_floor).norm(), 1e-9);
+
+  // The gate's other side: 0.5 m off is within what the user can have gone (0.75 m, 2 m/s over
+  // 0.1 s and 3 sigma): that fix places the frame and the map is kept.
+  Tracker kept(kPhone, TrackerOptions{});
+  i = WalkDownTheCorridor(kept, w, rng, 20, 10);
+  const Fix near = FixAt(pose_at(i), Eigen::Vector3d(0.5, 0.0, 0.0));
+  r = kept.Track(See(unmapped, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), &near);
+  ASSERT_TRUE(r.ok) << r.failure;
+  EXPECT_EQ(r.source, PoseSource::kFix);
+  EXPECT_FALSE(r.map_restarted);
+  EXPECT_TRUE(kept.initialized());
 }
 
 // Points all around the camera, 4 to 6 m away: what a turn shows.

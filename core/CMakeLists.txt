@@ -16,9 +16,9 @@ camnav_core_layer(sim
   LIBS opencv_core opencv_imgproc)
 
 camnav_core_layer(features
-  SOURCES features/features.cc features/image_pair.cc
+  SOURCES features/features.cc features/image_pair.cc features/patch_refine.cc
   DEPS geometry
-  LIBS opencv_core opencv_imgproc opencv_features2d)
+  LIBS opencv_core opencv_imgproc opencv_features2d opencv_video)
 
 # Appearance-based place recognition: the vocabulary tree and bag-of-words scores.
 camnav_core_layer(place

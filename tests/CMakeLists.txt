@@ -7,7 +7,7 @@ camnav_executable(camnav_unit_tests
     unit/building_test.cc
     unit/sim_render_test.cc
     unit/two_view_test.cc
-    unit/image_pair_test.cc
+    unit/image_pair_test.cc unit/patch_refine_test.cc
     unit/locate_test.cc
     unit/vocabulary_test.cc
     unit/route_test.cc

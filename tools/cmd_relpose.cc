@@ -23,6 +23,7 @@ struct RelposeArgs {
   double threshold_px = ImagePairOptions().pose.ransac_threshold_px;
   bool no_refine = false;
   bool no_views = false;
+  bool no_patches = false;
   bool json = false;
 };
 
@@ -58,6 +59,7 @@ int RunRelpose(const RelposeArgs& a) {
   options.pose.ransac_threshold_px = a.threshold_px;
   options.pose.refine = !a.no_refine;
   if (a.no_views) options.view_tilts.clear();
+  options.refine_by_patches = !a.no_patches;
   if (const auto bad = options.Check()) return Fail(a.json, kBadInput, "BAD_OPTION", *bad);
   const ImagePairPose result = EstimateRelativePoseFromImages(img1, *k1, img2, *k2, options);
   const RelativePose& pose = result.pose;
@@ -77,6 +79,7 @@ int RunRelpose(const RelposeArgs& a) {
       {"median_error_px", pose.median_error_px},
       {"features", {result.features1, result.features2}},
       {"views", result.views},
+      {"refined", result.refined},
       {"elapsed_ms", ms}};
   if (a.json) {
     std::cout << out.dump() << "\n";
@@ -103,6 +106,9 @@ void AddRelposeCommand(CLI::App& app, CommandContext& context) {
   cmd->add_flag("--no-refine", a->no_refine, "Skip the Sampson-error refinement");
   cmd->add_flag("--no-views", a->no_views,
                 "Never fall back on sideways-compressed views of the images (wide baselines)");
+  cmd->add_flag(
+      "--no-patches", a->no_patches,
+      "Keep the keypoints' pixels (no sub-pixel refinement of the inliers by their patches)");
   cmd->add_flag("--json", a->json, "Print one JSON document");
   cmd->callback([&context, a] { context.exit_code = RunRelpose(*a); });
 }

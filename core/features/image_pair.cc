@@ -91,9 +91,10 @@ Features Concatenate(const std::vector<Features>& views) {
 
 // Matches the features (of every view) of image 1 against those of image 2 in one pass, so the
 // ratio test also rejects a match another view of the image explains as well, estimates the
-// pose, then matches again along its epipolar lines.
-ImagePairPose PoseFromFeatures(const Features& f1, const Intrinsics& k1, const Features& f2,
-                               const Intrinsics& k2, const ImagePairOptions& options) {
+// pose, then matches again along its epipolar lines and refines the inliers by their patches.
+ImagePairPose PoseFromFeatures(const cv::Mat& image1, const Features& f1, const Intrinsics& k1,
+                               const cv::Mat& image2, const Features& f2, const Intrinsics& k2,
+                               const ImagePairOptions& options) {
   ImagePairPose out;
   out.features1 = f1.size();
   out.features2 = f2.size();
@@ -115,6 +116,19 @@ ImagePairPose PoseFromFeatures(const Features& f1, const Intrinsics& k1, const F
     // Keep the guided pose only when it explains more matches.
     if (!guided.ok || guided.inliers <= out.pose.inliers) break;
     out.pose = std::move(guided);
+    p1 = std::move(g1);
+    p2 = std::move(g2);
+  }
+  if (out.pose.ok && options.refine_by_patches) {
+    // The inliers' pixels pinned by their patches, then the pose found again from them.
+    out.refined =
+        RefineMatchesByPatches(image1, image2, out.pose.inlier_mask, p1, p2, options.patches).moved;
+    RelativePose refined = EstimateRelativePose(p1, k1, p2, k2, options.pose);
+    if (refined.ok) {
+      out.pose = std::move(refined);
+    } else {
+      out.refined = 0;
+    }
   }
   return out;
 }
@@ -125,6 +139,7 @@ std::optional<std::string> ImagePairOptions::Check() const {
   if (auto bad = features.Check()) return "features: " + *bad;
   if (auto bad = matching.Check()) return "matching: " + *bad;
   if (auto bad = pose.Check()) return "pose: " + *bad;
+  if (auto bad = patches.Check()) return "patches: " + *bad;
   if (guided_rounds < 0 || guided_rounds > 5) return "guided_rounds must be in [0, 5]";
   if (!(guided_px > 0)) return "guided_px must be > 0";
   if (!(guided_ratio > 0 && guided_ratio <= 1)) return "guided_ratio must be in (0, 1]";
@@ -147,7 +162,7 @@ ImagePairPose EstimateRelativePoseFromImages(const cv::Mat& image1, const Intrin
   }
   std::vector<Features> views1{ExtractFeatures(image1, options.features)};
   std::vector<Features> views2{ExtractFeatures(image2, options.features)};
-  ImagePairPose out = PoseFromFeatures(views1[0], k1, views2[0], k2, options);
+  ImagePairPose out = PoseFromFeatures(image1, views1[0], k1, image2, views2[0], k2, options);
   if (options.view_tilts.empty() || image1.empty() || image2.empty() ||
       (out.pose.ok && out.pose.inliers >= options.views_below_inliers)) {
     return out;
@@ -156,7 +171,8 @@ ImagePairPose EstimateRelativePoseFromImages(const cv::Mat& image1, const Intrin
     views1.push_back(SidewaysView(image1, tilt, options.features));
     views2.push_back(SidewaysView(image2, tilt, options.features));
   }
-  ImagePairPose wide = PoseFromFeatures(Concatenate(views1), k1, Concatenate(views2), k2, options);
+  ImagePairPose wide =
+      PoseFromFeatures(image1, Concatenate(views1), k1, image2, Concatenate(views2), k2, options);
   wide.views = static_cast<int>(views1.size());
   if (wide.pose.ok && (!out.pose.ok || wide.pose.inliers > out.pose.inliers)) return wide;
   return out;

@@ -1,4 +1,5 @@
-// Relative pose straight from two images: features, matching, then EstimateRelativePose.
+// Relative pose straight from two images: features, matching, EstimateRelativePose, then the
+// inliers refined by their patches and the pose estimated again.
 // What `camnav relpose` runs.
 #pragma once
 
@@ -7,6 +8,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include "core/features/features.h"
+#include "core/features/patch_refine.h"
 #include "core/geometry/camera.h"
 #include "core/geometry/two_view.h"
 
@@ -30,6 +32,10 @@ struct ImagePairOptions {
   // Empty view_tilts: off.
   std::vector<double> view_tilts = {1.4142135623730951, 2.0};
   int views_below_inliers = 150;
+  // The found pose's inliers pinned to sub-pixel correspondences by aligning patches around them
+  // (RefineMatchesByPatches), and the pose estimated again from them, kept when one is found.
+  bool refine_by_patches = true;
+  PatchRefineOptions patches;
 
   ImagePairOptions() {
     features.max_features = 8000;
@@ -43,7 +49,8 @@ struct ImagePairPose {
   RelativePose pose;
   size_t features1 = 0;  // over every view used
   size_t features2 = 0;
-  int views = 1;  // views of each image the pose came from (1: the images as they are)
+  int views = 1;    // views of each image the pose came from (1: the images as they are)
+  int refined = 0;  // matches moved by their patches (0 when the patches did not give a pose)
 };
 
 ImagePairPose EstimateRelativePoseFromImages(const cv::Mat& image1, const Intrinsics& k1,

@@ -136,13 +136,15 @@ double SampsonDistance(const Eigen::Matrix3d& e, const Eigen::Vector3d& x1,
 }
 
 double RotationAngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
-  const double c = std::clamp(((a.transpose() * b).trace() - 1.0) / 2.0, -1.0, 1.0);
-  return std::acos(c) * 180.0 / M_PI;
+  // atan2 of the sine and cosine, not acos of the cosine: near 0 the cosine of rotations read
+  // from a file with a few digits can pass 1, and acos loses small angles.
+  const Eigen::Matrix3d r = a.transpose() * b;
+  const Eigen::Vector3d axis(r(2, 1) - r(1, 2), r(0, 2) - r(2, 0), r(1, 0) - r(0, 1));
+  return std::atan2(0.5 * axis.norm(), 0.5 * (r.trace() - 1.0)) * 180.0 / M_PI;
 }
 
 double DirectionAngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  const double c = std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0);
-  return std::acos(c) * 180.0 / M_PI;
+  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
 }
 
 namespace {

@@ -146,5 +146,24 @@ TEST(StrechaDifferentIntrinsics, TheWidestPairNeedsTheCompressedViews) {
   EXPECT_TRUE(!without.ok || without.rot_deg > 0.5);
 }
 
+// The widest pair with its second image rescaled needs the inliers refined by their patches:
+// without them its pose is over a degree off.
+TEST(StrechaDifferentIntrinsics, TheWidestRescaledPairNeedsThePatches) {
+  if (!std::filesystem::exists(DataDir() + "/cameras.json")) {
+    GTEST_SKIP() << "no data set at " << DataDir();
+  }
+  const json cams = Cameras();
+  const View v1 = Load(cams, "0000");
+  const View v2 = Rescaled(Load(cams, "0007"), 0.7, cv::Rect(60, 40, 900, 620));
+  const PairError with = Solve(v1, v2);
+  ASSERT_TRUE(with.ok);
+  EXPECT_LE(with.rot_deg, 0.5);
+  EXPECT_LE(with.dir_deg, 1.5);
+  ImagePairOptions plain;
+  plain.refine_by_patches = false;
+  const PairError without = Solve(v1, v2, plain);
+  EXPECT_TRUE(!without.ok || without.rot_deg > 0.5) << without.rot_deg;
+}
+
 }  // namespace
 }  // namespace camnav

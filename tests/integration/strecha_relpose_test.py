@@ -26,7 +26,11 @@ def mat(r): return [r[0:3], r[3:6], r[6:9]]
 def mul(a, b): return [[sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
 def tr(a): return [[a[j][i] for j in range(3)] for i in range(3)]
 def mv(a, v): return [sum(a[i][k] * v[k] for k in range(3)) for i in range(3)]
-def angle(r): return math.degrees(math.acos(max(-1.0, min(1.0, (r[0][0] + r[1][1] + r[2][2] - 1) / 2))))
+def angle(r):
+    # atan2, not acos: the ground truth's rotations have a few digits, and near 0 their cosine can
+    # pass 1 (acos would read 0) or lose small angles.
+    s = math.sqrt((r[2][1] - r[1][2]) ** 2 + (r[0][2] - r[2][0]) ** 2 + (r[1][0] - r[0][1]) ** 2) / 2
+    return math.degrees(math.atan2(s, (r[0][0] + r[1][1] + r[2][2] - 1) / 2))
 def unit(v):
     n = math.sqrt(sum(x * x for x in v))
     return [x / n for x in v]
@@ -62,7 +66,9 @@ for i, a in enumerate(ids):
         r_est = mat(res["R_2_from_1"])
         rot_err = angle(mul(r_est, tr(r_gt)))
         t_est = unit(res["t_2_from_1"])
-        dir_err = math.degrees(math.acos(max(-1.0, min(1.0, sum(x * y for x, y in zip(t_est, t_gt))))))
+        cross = [t_est[1] * t_gt[2] - t_est[2] * t_gt[1], t_est[2] * t_gt[0] - t_est[0] * t_gt[2],
+                 t_est[0] * t_gt[1] - t_est[1] * t_gt[0]]
+        dir_err = math.degrees(math.atan2(math.sqrt(sum(x * x for x in cross)), sum(x * y for x, y in zip(t_est, t_gt))))
         ok = rot_err <= args.max_rot_deg and dir_err <= args.max_dir_deg
         failures += 0 if ok else 1
         rows.append((a, b, angle(r_gt), rot_err, dir_err, res["inliers"], res["matches"], "" if ok else "over the limit"))

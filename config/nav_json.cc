@@ -62,7 +62,9 @@ json FixOutcome(const Building& b, const Fix& fix) {
           {"method", fix.method},
           {"camera", fix.camera ? json(b.cameras()[*fix.camera].id) : json(nullptr)},
           {"poi", fix.poi ? json(b.pois()[*fix.poi].id) : json(nullptr)},
-          {"inliers", fix.inliers}};
+          {"inliers", fix.inliers},
+          {"position", {fix.position_in_floor.x(), fix.position_in_floor.y()}},
+          {"heading_deg", fix.heading_deg}};
 }
 
 }  // namespace

@@ -85,7 +85,8 @@ json Num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 json SummarizeWalks(const std::vector<const WalkAttempt*>& walks) {
   std::vector<double> errors, drift;
   int arrived = 0, in_range = 0, checkpoints = 0, right = 0, sem_points = 0, sem_right = 0;
-  int false_arrivals = 0, frames = 0, placed = 0;
+  int false_arrivals = 0, frames = 0, placed = 0, fix_attempts = 0, false_fixes = 0;
+  std::vector<double> fix_errors;
   std::optional<int> sem_on_people;  // unset when no walk's rendering has people masks
   for (const WalkAttempt* w : walks) {
     errors.insert(errors.end(), w->walk.errors_m.begin(), w->walk.errors_m.end());
@@ -95,6 +96,9 @@ json SummarizeWalks(const std::vector<const WalkAttempt*>& walks) {
     false_arrivals += w->walk.arrived_while_far;
     frames += w->walk.frames;
     placed += w->walk.placed;
+    fix_attempts += w->walk.fix_attempts;
+    false_fixes += w->walk.false_fixes;
+    fix_errors.insert(fix_errors.end(), w->walk.fix_errors_m.begin(), w->walk.fix_errors_m.end());
     for (const TurnCheckpoint& c : w->walk.checkpoints) {
       ++checkpoints;
       right += c.right;
@@ -118,6 +122,12 @@ json SummarizeWalks(const std::vector<const WalkAttempt*>& walks) {
           {"drift_pct_p95", Num(Percentile(drift, 0.95))},
           {"checkpoints", checkpoints},
           {"checkpoints_right", right},
+          {"fix_attempts", fix_attempts},
+          {"fixes", fix_errors.size()},
+          {"false_fixes", false_fixes},
+          {"false_fix_rate", share(false_fixes, fix_attempts)},
+          {"fix_error_median_m", Num(Percentile(fix_errors, 0.5))},
+          {"fix_error_p95_m", Num(Percentile(fix_errors, 0.95))},
           {"semantic_points", sem_points},
           {"semantic_accuracy", share(sem_right, sem_points)},
           {"semantic_points_on_people", sem_on_people ? json(*sem_on_people) : json(nullptr)}};
@@ -454,7 +464,8 @@ void PrintWalks(const json& report) {
   std::cout << std::left << std::setw(58) << "walk" << std::right << std::setw(7) << "m"
             << std::setw(8) << "placed" << std::setw(8) << "arrived" << std::setw(8) << "median"
             << std::setw(8) << "p95" << std::setw(9) << "drift.md" << std::setw(9) << "drift95"
-            << std::setw(7) << "turns" << std::setw(10) << "semantic"
+            << std::setw(7) << "turns" << std::setw(10) << "semantic" << std::setw(11)
+            << "false fix"
             << "\n";
   const auto pct = [](const json& v) {
     return v.is_null() ? std::string("-") : Cell(json(100.0 * v.get<double>()), 1) + "%";
@@ -468,7 +479,10 @@ void PrintWalks(const json& report) {
               << Cell(s["drift_pct_p95"], 1) << std::setw(7)
               << (std::to_string(s["checkpoints_right"].get<int>()) + "/" +
                   std::to_string(s["checkpoints"].get<int>()))
-              << std::setw(10) << pct(s["semantic_accuracy"]) << "\n";
+              << std::setw(10) << pct(s["semantic_accuracy"]) << std::setw(11)
+              << (std::to_string(s["false_fixes"].get<int>()) + "/" +
+                  std::to_string(s["fixes"].get<size_t>()))
+              << "\n";
   };
   for (const json& w : report["walks"]) {
     row(w["method"].get<std::string>() + " | " + w["scenario"].get<std::string>() + " | " +
@@ -483,7 +497,8 @@ void PrintWalks(const json& report) {
   std::cout << "walks: placed = frames with a position; arrived = \"arrived\" said within 2 m of "
                "the destination; errors in metres on the floor over placed frames; drift = error "
                "gained since the last fix per distance walked (%); turns = the right instruction "
-               "at each turn of the route; semantic = map points labelled with the true area\n";
+               "at each turn of the route; semantic = map points labelled with the true area; "
+               "false fix = fixes whose own position is more than 2 m off, of the fixes given\n";
 }
 
 int RunEval(const EvalArgs& args) {

@@ -128,6 +128,15 @@ WalkScore ScoreWalk(const Building& b, const std::vector<json>& truth,
         }
       }
     }
+    if (u.contains("fix") && u["fix"].is_object()) {
+      ++s.fix_attempts;
+      const json& f = u["fix"];
+      if (f.value("ok", false) && f.contains("position") && f["position"].is_array()) {
+        const double e = (Xy(f["position"]) - true_xy).norm();
+        s.fix_errors_m.push_back(e);
+        if (e > o.false_fix_m) ++s.false_fixes;
+      }
+    }
     if (state == "arrived" && dest) {
       const double d = (true_xy - *dest).norm();
       if (d <= o.arrive_m && !s.arrived_at) {

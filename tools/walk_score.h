@@ -22,6 +22,7 @@ struct WalkScoreOptions {
   double false_arrive_m = 3.0;    // "arrived" truly farther than this is a false arrival
   double min_drift_walk_m = 1.0;  // drift is measured over stretches at least this long
   double checkpoint_m = 3.0;      // a turn's checkpoint: the first frame this close to it
+  double false_fix_m = 2.0;       // a fix (the localization's own position) farther off is false
 };
 
 struct TurnCheckpoint {
@@ -41,6 +42,9 @@ struct WalkScore {
   std::vector<double> errors_m;   // per placed frame, on the floor
   std::vector<double> drift_pct;  // per odometry frame: error gained since the last fix / walked
   std::vector<TurnCheckpoint> checkpoints;
+  int fix_attempts = 0;              // frames localized against the cameras (a fix tried)
+  std::vector<double> fix_errors_m;  // per fix given, its own position's error on the floor
+  int false_fixes = 0;               // of those, the ones more than false_fix_m off
 };
 
 // `truth` and `track` are the walk's truth lines and the session's update lines, frame by frame.

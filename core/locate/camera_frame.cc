@@ -93,12 +93,19 @@ std::vector<size_t> RankFrames(const Vocabulary* vocabulary, const Features& pho
   std::vector<size_t> order(frames.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   if (!vocabulary) return order;
-  const BowVector words = vocabulary->Transform(phone.descriptors);
-  std::vector<double> score(frames.size(), 0.0);
+  // The POI views of every frame in one inverted index; a frame scores as its best view.
+  BowIndex index;
+  std::vector<size_t> frame_of_view;
   for (size_t i = 0; i < frames.size(); ++i) {
     for (const BowVector& w : frames[i]->poi_words) {
-      score[i] = std::max(score[i], Vocabulary::Score(words, w));
+      index.Add(w);
+      frame_of_view.push_back(i);
     }
+  }
+  const std::vector<double> view_score = index.Scores(vocabulary->Transform(phone.descriptors));
+  std::vector<double> score(frames.size(), 0.0);
+  for (size_t v = 0; v < view_score.size(); ++v) {
+    score[frame_of_view[v]] = std::max(score[frame_of_view[v]], view_score[v]);
   }
   std::stable_sort(order.begin(), order.end(),
                    [&](size_t a, size_t c) { return score[a] > score[c]; });

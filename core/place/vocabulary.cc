@@ -245,6 +245,28 @@ double Vocabulary::Score(const BowVector& a, const BowVector& b) {
   return 0.5 * common;
 }
 
+size_t BowIndex::Add(const BowVector& document) {
+  const auto id = static_cast<uint32_t>(documents_++);
+  for (const auto& [word, weight] : document) {
+    if (word >= postings_.size()) postings_.resize(static_cast<size_t>(word) + 1);
+    postings_[word].push_back({id, weight});
+  }
+  return id;
+}
+
+std::vector<double> BowIndex::Scores(const BowVector& query) const {
+  // Summed word by word in the query's (ascending) order, as Vocabulary::Score sums them.
+  std::vector<double> common(documents_, 0.0);
+  for (const auto& [word, weight] : query) {
+    if (word >= postings_.size()) continue;
+    for (const Posting& p : postings_[word]) {
+      common[p.document] += static_cast<double>(weight + p.weight - std::abs(weight - p.weight));
+    }
+  }
+  for (double& c : common) c *= 0.5;
+  return common;
+}
+
 std::vector<uint8_t> Vocabulary::Serialize() const {
   std::vector<uint8_t> out(kMagic, kMagic + 8);
   Put<uint32_t>(out, static_cast<uint32_t>(branching_));

@@ -66,4 +66,25 @@ class Vocabulary {
   std::vector<float> idf_;        // per word
 };
 
+// An inverted index of bags of words (DBoW's database): for each word, the documents that hold it
+// and their weights. A query visits only the documents that share a word with it, and scores
+// each exactly as Vocabulary::Score (the L1 score needs only the common words).
+class BowIndex {
+ public:
+  // Adds a document (an L1-normalised bag of words, as Vocabulary::Transform gives); its id is
+  // the number of documents added before it.
+  size_t Add(const BowVector& document);
+  size_t size() const { return documents_; }
+  // Every document's score against `query`, by id; 0 for those with no word in common.
+  std::vector<double> Scores(const BowVector& query) const;
+
+ private:
+  struct Posting {
+    uint32_t document = 0;
+    float weight = 0;
+  };
+  std::vector<std::vector<Posting>> postings_;  // by word
+  size_t documents_ = 0;
+};
+
 }  // namespace camnav

@@ -60,6 +60,10 @@ check((on_people is None) != masked and (on_people is None or 0 <= on_people <= 
       (on_people, "has" if masked else "has no"))
 check(scored.get("arrived") == 1 and scored.get("false_arrivals") == 0,
       "eval: arrived, never falsely")
+# The fixes scored by their own positions: on this walk every fix is well within 2 m.
+fix_attempts, fixes = scored.get("fix_attempts", 0), scored.get("fixes", 0)
+check(fix_attempts >= fixes >= len(truth) // 2 and scored.get("false_fixes") == 0,
+      "eval: %d fixes of %d attempts, %s false" % (fixes, fix_attempts, scored.get("false_fixes")))
 semantic = json.load(open(semantic_out))
 check("replay: semantic map %d points" % len(semantic["points"]) in r.stderr,
       "replay names the semantic map's size")
@@ -77,6 +81,9 @@ for l, t in fixed:
     e = ((l["position"][0] - t["position"][0]) ** 2 + (l["position"][1] - t["position"][1]) ** 2) ** 0.5
     errors.append(e)
     check(e < 0.6, "frame %d within 0.6 m (%.2f m)" % (l["frame"], e))
+    fe = ((l["fix"]["position"][0] - t["position"][0]) ** 2 + (l["fix"]["position"][1] - t["position"][1]) ** 2) ** 0.5
+    check(fe < 0.6 and -180 <= l["fix"]["heading_deg"] <= 360,
+          "frame %d: the fix's own position within 0.6 m (%.2f m)" % (l["frame"], fe))
     check(l["state"] in ("tracking", "arrived"), "frame %d tracking" % l["frame"])
 errors.sort()
 check(errors and errors[len(errors) // 2] < 0.3, "median error under 0.3 m (%s)" % errors)

@@ -53,6 +53,32 @@ TEST(Vocabulary, SimilarImagesScoreHigherThanOthers) {
   EXPECT_NEAR(sum, 1.0, 1e-5);
 }
 
+// The inverted index gives every document exactly the pairwise score, and 0 to those with no
+// word in common with the query, without visiting them.
+TEST(BowIndex, ScoresAsThePairwiseScore) {
+  const Vocabulary v = Trained();
+  std::vector<BowVector> documents;
+  BowIndex index;
+  for (uint64_t i = 0; i < 8; ++i) {
+    documents.push_back(v.Transform(Clustered(6, 10, 300 + i)));
+    EXPECT_EQ(index.Add(documents.back()), i);
+  }
+  index.Add({});  // a view with no features
+  EXPECT_EQ(index.size(), 9u);
+  for (uint64_t q = 0; q < 3; ++q) {
+    const BowVector query = v.Transform(Clustered(6, 10, 300 + q * 3));
+    const std::vector<double> scores = index.Scores(query);
+    ASSERT_EQ(scores.size(), 9u);
+    for (size_t d = 0; d < documents.size(); ++d) {
+      EXPECT_EQ(scores[d], Vocabulary::Score(query, documents[d])) << "document " << d;
+    }
+    EXPECT_EQ(scores[8], 0.0);
+    EXPECT_NEAR(scores[q * 3], 1.0, 1e-6) << "the same scene";
+  }
+  EXPECT_EQ(index.Scores({}), std::vector<double>(9, 0.0));
+  EXPECT_TRUE(BowIndex().Scores(documents[0]).empty());
+}
+
 TEST(Vocabulary, SerializesExactly) {
   const Vocabulary v = Trained();
   std::string error;

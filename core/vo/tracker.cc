@@ -599,6 +599,7 @@ struct Tracker::State {
     Rigid3d cam_from_floor;
     bool travelled = false;  // the direction of travel was seen (else: rotation only)
     bool blind = false;      // nothing matched: the attitude's rotation on the motion model
+    bool measured = false;   // the step's length measured (the floor under the phone)
   };
   // `cam_now_from_last` is the attitude's change since the last pose, when the
   // phone sends its attitude: the rotation is then known and a turn needs no matches.
@@ -640,9 +641,17 @@ struct Tracker::State {
       const std::optional<Eigen::Matrix3d> rotation = Rotated(before, now);
       const Travel travel = Travelled(
           before, now, EstimateRelativePose(px_before, pinhole, px_now, pinhole, ro), rotation, t);
-      if (travel.pose) return Bridged{*travel.pose, true};
-      // Seen to move, with no length for the step: not a turn in place either.
-      if (travel.unknown_length) return std::nullopt;
+      if (travel.pose) return Bridged{*travel.pose, true, false, travel.measured};
+      if (travel.unknown_length) {
+        // Seen to move, with no length for the step: not a turn in place either. Unless the
+        // user stood and the attitude turned as the images did: a fast turn where they stand
+        // (its blur shows a step that is not there), carried as a blind frame.
+        const bool standing_turn =
+            bridge_began_standing && rotation && cam_now_from_last &&
+            RotationAngleDeg(*rotation, *cam_now_from_last) <= o.blind_turn_agreement_deg;
+        if (!standing_turn) return std::nullopt;
+        return turn(*rotation, true);
+      }
       if (rotation) {
         // A walking user's frame that shows no step, turned as the attitude says: carried along
         // the motion model as a blind frame is (a passer-by filling the view moves with them).
@@ -661,8 +670,14 @@ struct Tracker::State {
                     EstimateTranslationGivenRotation(px_before, pinhole, px_now, pinhole,
                                                      *cam_now_from_last, ro),
                     cam_now_from_last, t);
-      if (travel.pose) return Bridged{*travel.pose, true};
-      if (travel.unknown_length) return std::nullopt;
+      if (travel.pose) return Bridged{*travel.pose, true, false, travel.measured};
+      // A step of no known length: lost, unless the user stood. Then it is their fast turn
+      // (the attitude lags the images by up to tens of milliseconds, so the few matches of a
+      // blurred frame show a step where there is none), carried as a blind frame.
+      if (travel.unknown_length) {
+        if (!bridge_began_standing) return std::nullopt;
+        return turn(*cam_now_from_last, true);
+      }
     }
     // Nothing to see: carried along the motion model only while it has the user's velocity
     // or the user stands.
@@ -689,6 +704,7 @@ struct Tracker::State {
   struct Travel {
     std::optional<Rigid3d> pose;
     bool unknown_length = false;  // a step seen (parallax), of no known length
+    bool measured = false;        // its length from the floor
   };
   Travel Travelled(const std::vector<Eigen::Vector3d>& before,
                    const std::vector<Eigen::Vector3d>& now, const RelativePose& rp,
@@ -713,10 +729,12 @@ struct Tracker::State {
     // the floor under the phone (nothing when it is not seen). Where both are known the walking
     // speed is the steadier: walls' feet and table tops can pass for the floor.
     double step_m = 0.0;
+    bool measured = false;
     if (!bridge_began_standing) {
       step_m = std::min(walking_speed, o.max_speed_mps) * dt;
     } else if (const auto floor_step = FloorStepOf(before, now, rp)) {
       step_m = std::min(floor_step->step_m, o.max_speed_mps * dt);
+      measured = true;
     }
     if (step_m < 0.02) return {std::nullopt, true};
     const Rigid3d pose{rp.rotation * last_pose->rotation,
@@ -728,7 +746,7 @@ struct Tracker::State {
         step.normalized().dot(velocity->normalized()) < std::cos(o.max_bridge_turn_deg * kDeg)) {
       return {};
     }
-    return {pose};
+    return {pose, false, measured};
   }
 
   // The step's length from the floor under the phone (StepFromFloor), on the inliers of the
@@ -922,7 +940,9 @@ TrackResult Tracker::Track(const Features& f, double t,
       if (s.last_pose) {
         const double step = (out.position_in_floor - CentreInFloor(*s.last_pose)).norm();
         s.distance_since_fix += step;
-        if (!bridged && t > s.last_t) {
+        // The walking speed: from frames placed by the map or a fix, and from bridged steps the
+        // floor measured (a step whose length came from the walking speed must not set it).
+        if ((!bridged || bridged->measured) && t > s.last_t) {
           const double w = std::min(1.0, (t - s.last_t) / o.speed_time_constant_s);
           s.walking_speed +=
               w * (std::min(step / (t - s.last_t), o.max_speed_mps) - s.walking_speed);

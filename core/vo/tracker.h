@@ -126,7 +126,10 @@ struct TrackerOptions {
   // A user whose net speed over the last stand_window_s is under stand_speed_mps stands. A bridge
   // that begins with the user standing follows their turn for max_bridge_s, lets their first
   // step go any way, and takes its steps' length from the floor under the phone (floor_step,
-  // core/vo/floor_step.h; a step of no known length is not taken). A user located where they
+  // core/vo/floor_step.h; a step of no known length is not taken, except that a user who stood
+  // and whose attitude turns as the images do is taken to turn where they stand: a fast turn's
+  // blur, and the attitude's lag, show a step that is not there). Steps the floor measured set
+  // the walking speed as placed frames do. A user located where they
   // stand, turning away before a second fix far enough from the first, gets a map started from
   // the last fixed frame alone, grown by the bridged steps once they walk.
   double bridge_min_parallax_deg = 0.3;

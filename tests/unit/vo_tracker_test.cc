@@ -490,6 +490,16 @@ World TiledFloor(std::mt19937& rng, World w) {
   return w;
 }
 
+// A user standing at (1, 1.5) facing -90 degrees for 2 s (20 frames), then turning by
+// `step_deg` a frame for `turn_frames` frames, where they stand.
+std::vector<Rigid3d> StandThenTurn(int turn_frames, double step_deg) {
+  std::vector<Rigid3d> path;
+  for (int i = 0; i < 20; ++i) path.push_back(Pose({1.0, 1.5, 1.4}, -90.0));
+  for (int k = 1; k <= turn_frames; ++k)
+    path.push_back(Pose({1.0, 1.5, 1.4}, -90.0 + step_deg * k));
+  return path;
+}
+
 // A user located where they stand (2 s of fixes at one spot, facing the corridor's wall), who
 // then turns down the corridor over 1 s and walks 3 m with no fix: there is no map (the fixes
 // are not apart), so the last fixed frame starts one without points, the turn is bridged by the
@@ -499,9 +509,7 @@ TEST(VoTracker, AUserLocatedWhereTheyStandIsFollowedThroughTheTurnAndAway) {
   std::mt19937 rng(11);
   const World w = TiledFloor(rng, Corridor(rng, 3000));
   Tracker tracker(kPhone, TrackerOptions{});
-  std::vector<Rigid3d> path;
-  for (int i = 0; i < 20; ++i) path.push_back(Pose({1.0, 1.5, 1.4}, -90.0));
-  for (int k = 1; k <= 10; ++k) path.push_back(Pose({1.0, 1.5, 1.4}, -90.0 + 9.0 * k));
+  std::vector<Rigid3d> path = StandThenTurn(10, 9.0);
   for (int j = 1; j <= 25; ++j) path.push_back(Pose({1.0 + 0.12 * j, 1.5, 1.4}, 0.0));
   double worst = 0.0;
   int bridged = 0;
@@ -554,9 +562,7 @@ int FollowedThroughABlurredTurn(bool with_attitude, double& worst_m, double& wor
   std::mt19937 rng(11);
   const World w = TiledFloor(rng, Corridor(rng, 3000));
   Tracker tracker(kPhone, TrackerOptions{});
-  std::vector<Rigid3d> path;
-  for (int i = 0; i < 20; ++i) path.push_back(Pose({1.0, 1.5, 1.4}, -90.0));
-  for (int k = 1; k <= 8; ++k) path.push_back(Pose({1.0, 1.5, 1.4}, -90.0 + 15.0 * k));
+  std::vector<Rigid3d> path = StandThenTurn(8, 15.0);
   for (int j = 1; j <= 25; ++j) path.push_back(Pose({1.0 + 0.12 * j, 1.5, 1.4}, 30.0 - 3.0 * j));
   worst_m = worst_deg = 0.0;
   for (size_t i = 0; i < path.size(); ++i) {
@@ -583,6 +589,39 @@ TEST(VoTracker, ABlurredTurnIsFollowedByThePhonesAttitude) {
   const int without = FollowedThroughABlurredTurn(false, worst_m, worst_deg);
   EXPECT_GE(without, 20);
   EXPECT_LT(without, 30) << "without the attitude the turn is lost";
+}
+
+// A user located where they stand turns away at 150 degrees a second: the frames of the turn
+// keep `corners` corners, and the attitude lags the images by 20 ms (3 degrees), so the few
+// matches left show a step where there is none. Returns the first frame not placed.
+int FollowedThroughAFastTurn(size_t corners, double& worst_m) {
+  std::mt19937 rng(11);
+  const World w = TiledFloor(rng, Corridor(rng, 3000));
+  Tracker tracker(kPhone, TrackerOptions{});
+  std::vector<Rigid3d> path = StandThenTurn(8, 15.0);
+  for (int j = 1; j <= 10; ++j) path.push_back(Pose({1.0, 1.5, 1.4}, 30.0));
+  worst_m = 0.0;
+  for (size_t i = 0; i < path.size(); ++i) {
+    const Fix fix = FixAt(path[i]);
+    const double t = 0.1 * static_cast<double>(i);
+    const bool turning = i >= 20 && i < 28;
+    const Features seen = turning ? Blurred(See(w, path[i], rng), corners) : See(w, path[i], rng);
+    const Rigid3d lagging = turning ? Pose({1.0, 1.5, 1.4}, HeadingDeg(path[i]) - 3.0) : path[i];
+    const TrackResult r = tracker.Track(seen, t, GravityIn(path[i]), i < 20 ? &fix : nullptr,
+                                        AttitudeOf(lagging, t, rng));
+    tracker.Maintain();
+    if (!r.ok) return static_cast<int>(i);
+    worst_m = std::max(worst_m, (r.position_in_floor - CentreInFloor(path[i])).norm());
+  }
+  return static_cast<int>(path.size());
+}
+
+TEST(VoTracker, AStandingUsersFastTurnIsATurnWhereTheyStand) {
+  double worst_m = 0.0;
+  for (size_t corners : {size_t{12}, size_t{40}}) {
+    EXPECT_EQ(FollowedThroughAFastTurn(corners, worst_m), 38) << corners << " corners";
+    EXPECT_LT(worst_m, 0.3) << corners << " corners";
+  }
 }
 
 // Down the corridor at 1 m/s past a plain wall close by: frames 31-45 show almost nothing (3

@@ -93,7 +93,8 @@ std::vector<size_t> RankFrames(const Vocabulary* vocabulary, const Features& pho
   std::vector<size_t> order(frames.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   if (!vocabulary) return order;
-  // The POI views of every frame in one inverted index; a frame scores as its best view.
+  // The POI views of every frame in one inverted index; a frame scores as its best view. (Built
+  // per call: the frames tried change from call to call.)
   BowIndex index;
   std::vector<size_t> frame_of_view;
   for (size_t i = 0; i < frames.size(); ++i) {

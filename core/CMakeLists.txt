@@ -30,7 +30,7 @@ camnav_core_layer(locate
   SOURCES locate/fix.cc locate/appearance.cc locate/anchor.cc locate/camera_frame.cc locate/isat.cc
     locate/locate.cc locate/pose_refine.cc
   DEPS features building place
-  LIBS opencv_calib3d opencv_video Ceres::ceres)
+  LIBS opencv_calib3d Ceres::ceres)
 
 # Routes over the landmark graph, destinations by name, turn-by-turn instructions.
 camnav_core_layer(route

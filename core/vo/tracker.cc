@@ -252,6 +252,11 @@ struct Tracker::State {
       p.seen_from = new_from_old * p.seen_from;
     }
     for (Keyframe& kf : keyframes) kf.cam_from_floor = kf.cam_from_floor * old_from_new;
+    MoveMotion(new_from_old);
+  }
+  // The motion model's poses and recent centres, moved with the map around them.
+  void MoveMotion(const Rigid3d& new_from_old) {
+    const Rigid3d old_from_new = new_from_old.Inverse();
     if (last_pose) last_pose = *last_pose * old_from_new;
     if (prev_pose) prev_pose = *prev_pose * old_from_new;
     for (auto& [t, c] : recent) c = new_from_old * c;
@@ -1301,6 +1306,14 @@ MaintenanceStats Tracker::Maintain() {
     bo.max_iterations = o.ba_iterations;
     bo.floor_sigma_m = o.floor_sigma_m;
     const std::vector<double> errors = AdjustBundle(bkfs, xs, obs, bo, on_floor);
+    // A fixed newest keyframe moves as its fix's prior pulls it, and the map around it with it:
+    // so does the motion model, or the next frame, tracked against the adjusted map, would be
+    // far from its guess and refused. (Other keyframes' moves are not followed: without a prior
+    // they wobble by 0.1-0.3 m, and following them let the track wander; README, "The walk
+    // evaluation".)
+    if (!bkfs.empty() && kf_of_bundle.back() == n - 1 && s.keyframes[n - 1].prior) {
+      s.MoveMotion(bkfs.back().cam_from_floor.Inverse() * s.keyframes[n - 1].cam_from_floor);
+    }
     for (size_t b = 0; b < bkfs.size(); ++b) {
       s.keyframes[kf_of_bundle[b]].cam_from_floor = bkfs[b].cam_from_floor;
     }

@@ -230,7 +230,8 @@ class Tracker {
                     const std::optional<Eigen::Quaterniond>& ref_from_cam = std::nullopt);
 
   // New points at the keyframes added since the last call, the local bundle adjustment and
-  // culling. Cheap when there is nothing to do.
+  // culling. Cheap when there is nothing to do. When the adjustment moves the newest keyframe
+  // and it holds a fix's prior, the motion model moves with it.
   bool NeedsMaintenance() const;
   MaintenanceStats Maintain();
 

@@ -120,17 +120,57 @@ TEST(AlignWarped, RecoversAShiftToASubPixel) {
   cv::Mat phone;
   cv::warpPerspective(camera, phone, truth, camera.size(), cv::INTER_CUBIC);
   const std::vector<cv::Point2f> region{{200, 150}, {440, 150}, {440, 330}, {200, 330}};
-  const auto h = AlignWarped(camera, cv::Mat::eye(3, 3, CV_64F), region, phone, 8.0, 50);
+  const auto h = AlignWarped(camera, cv::Mat::eye(3, 3, CV_64F), region, phone, 8.0, 20);
   ASSERT_TRUE(h);
   for (const auto& q : region) {
     std::vector<cv::Point2f> in{q}, got, want;
     cv::perspectiveTransform(in, got, *h);
     cv::perspectiveTransform(in, want, truth);
-    EXPECT_LT(cv::norm(got[0] - want[0]), 0.5);  // from 3.3 to 5.5 px at the start
+    EXPECT_LT(cv::norm(got[0] - want[0]), 0.1);  // from 3.3 to 5.5 px at the start
   }
   // A start far off (more than the allowed shift) is refused, not followed.
   const cv::Mat far = (cv::Mat_<double>(3, 3) << 1, 0, 40, 0, 1, 0, 0, 0, 1);
   EXPECT_FALSE(AlignWarped(camera, far, region, phone, 8.0, 50));
+}
+
+// The phone's view of the region is the camera's under a perspective warp (corners 2-7.5 px
+// from the start), at half the contrast and brighter: the alignment is sub-pixel regardless,
+// for a region aligned at full resolution and for one shrunk to 320 px across (with each
+// axis's own scale: one scale for both put the shrunk region's far corners 0.7 px off).
+TEST(AlignWarped, RecoversAPerspectiveWarpAtAnotherContrast) {
+  cv::Mat camera(720, 1280, CV_8UC1);
+  cv::RNG(8).fill(camera, cv::RNG::UNIFORM, 0, 255);
+  cv::GaussianBlur(camera, camera, cv::Size(0, 0), 2.5);
+  const cv::Mat truth =
+      (cv::Mat_<double>(3, 3) << 1.003, 0.004, 1.2, -0.003, 0.998, -1.4, 2e-6, -1.5e-6, 1);
+  cv::Mat phone;
+  cv::warpPerspective(camera, phone, truth, camera.size(), cv::INTER_CUBIC);
+  phone.convertTo(phone, CV_8U, 0.5, 70);
+  for (const std::vector<cv::Point2f>& region :
+       {std::vector<cv::Point2f>{{420, 250}, {700, 240}, {710, 430}, {430, 440}},
+        std::vector<cv::Point2f>{{300, 200}, {820, 210}, {800, 520}, {320, 530}}}) {
+    double start = 0.0;
+    for (const auto& q : region) {
+      std::vector<cv::Point2f> in{q}, want;
+      cv::perspectiveTransform(in, want, truth);
+      start = std::max(start, static_cast<double>(cv::norm(want[0] - q)));
+    }
+    ASSERT_GT(start, 2.0);
+    ASSERT_LT(start, 7.5);
+    const auto h = AlignWarped(camera, cv::Mat::eye(3, 3, CV_64F), region, phone, 8.0, 20);
+    ASSERT_TRUE(h) << "region from " << region[0];
+    for (const auto& q : region) {
+      std::vector<cv::Point2f> in{q}, got, want;
+      cv::perspectiveTransform(in, got, *h);
+      cv::perspectiveTransform(in, want, truth);
+      EXPECT_LT(cv::norm(got[0] - want[0]), 0.15)
+          << "corner " << q << ", " << start << " px off at the start";
+    }
+  }
+  // A flat phone frame gives nothing to align to.
+  const cv::Mat flat(camera.size(), CV_8UC1, cv::Scalar(128));
+  EXPECT_FALSE(AlignWarped(camera, cv::Mat::eye(3, 3, CV_64F),
+                           {{420, 250}, {700, 240}, {710, 430}, {430, 440}}, flat, 8.0, 20));
 }
 
 TEST(WarpedNcc, TellsTheSameViewFromAnother) {

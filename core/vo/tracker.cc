@@ -176,6 +176,9 @@ std::optional<std::string> TrackerOptions::Check() const {
   if (!(turn_inlier_deg > 0)) return "turn_inlier_deg must be > 0";
   if (!(max_turn_s >= 0)) return "max_turn_s must be >= 0";
   if (!(max_blind_s >= 0)) return "max_blind_s must be >= 0";
+  if (!(bridge_attitude_agreement_deg >= 0 && bridge_attitude_agreement_deg <= 45)) {
+    return "bridge_attitude_agreement_deg must be in [0, 45]";
+  }
   if (!(blind_turn_agreement_deg >= 0 && blind_turn_agreement_deg <= 45)) {
     return "blind_turn_agreement_deg must be in [0, 45]";
   }
@@ -643,9 +646,18 @@ struct Tracker::State {
     // frame, and a step's direction takes its error for sideways motion.
     if (static_cast<int>(ms.size()) >= o.min_tracked) {
       ro.min_inliers = o.min_tracked;
-      const std::optional<Eigen::Matrix3d> rotation = Rotated(before, now);
-      const Travel travel = Travelled(
-          before, now, EstimateRelativePose(px_before, pinhole, px_now, pinhole, ro), rotation, t);
+      std::optional<Eigen::Matrix3d> rotation = Rotated(before, now);
+      RelativePose rp = EstimateRelativePose(px_before, pinhole, px_now, pinhole, ro);
+      // Walking forward, the essential matrix can trade rotation for translation (5.6 degrees on
+      // one frame of a walk, kept by every bridged frame after it): one that disagrees with the
+      // attitude is not believed, and the step's direction is found given the attitude's turn.
+      if (o.bridge_attitude_agreement_deg > 0 && rp.ok && cam_now_from_last &&
+          RotationAngleDeg(rp.rotation, *cam_now_from_last) > o.bridge_attitude_agreement_deg) {
+        rp = EstimateTranslationGivenRotation(px_before, pinhole, px_now, pinhole,
+                                              *cam_now_from_last, ro);
+        rotation = cam_now_from_last;
+      }
+      const Travel travel = Travelled(before, now, rp, rotation, t);
       if (travel.pose) return Bridged{*travel.pose, true, false, travel.measured};
       if (travel.unknown_length) {
         // Seen to move, with no length for the step: not a turn in place either. Unless the

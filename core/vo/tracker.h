@@ -145,6 +145,10 @@ struct TrackerOptions {
   // define it), else as a turn (with no matches at all). Only there: over a frame the attitude's
   // noise is larger than the motion model's error, and predicting with it made the walks worse.
   int bridge_attitude_min_inliers = 8;
+  // With the attitude, a bridged step whose essential matrix turns more than this away from the
+  // attitude's turn takes the attitude's turn and the direction given it (walking forward, the
+  // essential matrix can trade rotation for translation). 0: the images' rotation always.
+  double bridge_attitude_agreement_deg = 3.0;
   // A frame that shows almost nothing (fewer than bridge_attitude_min_inliers matches: a plain
   // wall close by, the lens covered) is carried by the attitude's rotation along the motion
   // model for at most max_blind_s of the bridge, also for a walking user, while the motion model

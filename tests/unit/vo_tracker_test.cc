@@ -545,6 +545,47 @@ Eigen::Quaterniond AttitudeOf(const Rigid3d& cam_from_floor, double t, std::mt19
          Eigen::Quaterniond(cam_from_floor.rotation.transpose());
 }
 
+// Round the corner with the phone's attitude, which turns `jump_deg` more than the images on the
+// fourth bridged frame (and keeps that offset): the heading error of that frame. Beyond
+// bridge_attitude_agreement_deg the images' rotation is not believed and the attitude's is taken;
+// within it, the images' own.
+double HeadingErrorAfterAnAttitudeJump(double jump_deg, double agreement_deg) {
+  std::mt19937 rng(9);
+  TrackerOptions o;
+  o.bridge_attitude_agreement_deg = agreement_deg;
+  Tracker tracker(kPhone, o);
+  const Corner c = WalkToACorner(tracker, rng);
+  if (!c.corner_tracked) return -1.0;
+  double t = c.t;
+  for (size_t i = 0; i < 4; ++i, t += 0.1) {
+    const Rigid3d& pose = c.path[i];
+    const Rigid3d seen_by_attitude =
+        i == 3 ? CamFromFloor(CamFromFloorRotation(HeadingDeg(pose) + jump_deg, 0.0, 0.0),
+                              CentreInFloor(pose))
+               : pose;
+    const TrackResult r = tracker.Track(See(c.side, pose, rng), t, GravityIn(pose), nullptr,
+                                        AttitudeOf(seen_by_attitude, t, rng));
+    tracker.Maintain();
+    if (!r.ok || !r.bridged) return -1.0;
+    if (i == 3) return std::abs(HeadingDeg(r.cam_from_floor) - HeadingDeg(pose));
+  }
+  return -1.0;
+}
+
+TEST(VoTracker, ABridgedStepTakesTheAttitudesTurnWhenTheImagesDisagreeWithIt) {
+  // 6 degrees apart: the attitude's turn is taken (the heading follows it).
+  const double taken = HeadingErrorAfterAnAttitudeJump(6.0, 3.0);
+  ASSERT_GE(taken, 0.0) << "the frames round the corner are bridged";
+  EXPECT_NEAR(taken, 6.0, 1.0);
+  // With the rule off, or within the agreement, the images' rotation stays.
+  const double off = HeadingErrorAfterAnAttitudeJump(6.0, 0.0);
+  ASSERT_GE(off, 0.0);
+  EXPECT_LT(off, 1.0);
+  const double within = HeadingErrorAfterAnAttitudeJump(2.0, 3.0);
+  ASSERT_GE(within, 0.0);
+  EXPECT_LT(within, 1.0);
+}
+
 // Only `keep` of a frame's features (a blurred frame: few corners).
 Features Blurred(const Features& f, size_t keep) {
   Features out;
@@ -922,6 +963,9 @@ TEST(VoTracker, OptionsAreChecked) {
   o = TrackerOptions{};
   o.blind_turn_agreement_deg = 90.0;
   EXPECT_EQ(*o.Check(), "blind_turn_agreement_deg must be in [0, 45]");
+  o = TrackerOptions{};
+  o.bridge_attitude_agreement_deg = -1.0;
+  EXPECT_EQ(*o.Check(), "bridge_attitude_agreement_deg must be in [0, 45]");
   o = TrackerOptions{};
   o.floor_sigma_m = -0.1;
   EXPECT_EQ(*o.Check(), "floor_sigma_m must be >= 0");

@@ -173,6 +173,7 @@ std::optional<std::string> TrackerOptions::Check() const {
     return "max_bridge_turn_deg must be in (0, 180]";
   }
   if (!(max_bridge_s >= 0)) return "max_bridge_s must be >= 0";
+  if (!(max_standing_turn_s >= 0)) return "max_standing_turn_s must be >= 0";
   if (!(turn_inlier_deg > 0)) return "turn_inlier_deg must be > 0";
   if (!(max_turn_s >= 0)) return "max_turn_s must be >= 0";
   if (!(max_blind_s >= 0)) return "max_blind_s must be >= 0";
@@ -1104,8 +1105,8 @@ TrackResult Tracker::Track(const Features& f, double t,
   }
   if (binary && !e.ok && !fix) {
     // The motion from the previous frame (for a while), else the session's own keyframes.
-    // A turn is bridged for max_turn_s (its centre is a guess), or as long as a walk when
-    // the user stood (the centre is where they stand); a walk for max_bridge_s from its
+    // A turn is bridged for max_turn_s (its centre is a guess), or for max_standing_turn_s
+    // when the user stood (the centre is where they stand); a walk for max_bridge_s from its
     // first bridged step.
     const double turning = s.bridging_since ? t - *s.bridging_since : 0.0;
     const double travelling = s.travelling_since ? t - *s.travelling_since : 0.0;
@@ -1113,7 +1114,7 @@ TrackResult Tracker::Track(const Features& f, double t,
     // centre where it was.)
     if (!s.bridging_since) s.bridge_began_standing = s.Standing();
     const double turn_limit_s =
-        s.bridge_began_standing ? std::max(o.max_turn_s, o.max_bridge_s) : o.max_turn_s;
+        s.bridge_began_standing ? std::max(o.max_turn_s, o.max_standing_turn_s) : o.max_turn_s;
     bridged = s.Bridge(f, rays, predicted, t, cam_now_from_last);
     const double dt = std::max(0.0, t - s.last_t);
     if (bridged && (bridged->blind       ? s.blind_s + dt > o.max_blind_s

@@ -124,7 +124,7 @@ struct TrackerOptions {
   // (matches within turn_inlier_deg of a pure rotation) about the motion model's centre, for at
   // most max_turn_s and without keyframes. A bridged position is worth bridge_position_sigma_m.
   // A user whose net speed over the last stand_window_s is under stand_speed_mps stands. A bridge
-  // that begins with the user standing follows their turn for max_bridge_s, lets their first
+  // that begins with the user standing follows their turn for max_standing_turn_s, lets their first
   // step go any way, and takes its steps' length from the floor under the phone (floor_step,
   // core/vo/floor_step.h; a step of no known length is not taken, except that a user who stood
   // and whose attitude turns as the images do is taken to turn where they stand: a fast turn's
@@ -135,7 +135,10 @@ struct TrackerOptions {
   double bridge_min_parallax_deg = 0.3;
   double bridge_ransac_px = 1.5;
   double max_bridge_turn_deg = 100.0;
-  double max_bridge_s = 2.0;
+  // 3 s: a walk bridged by its frames' motion whose map regrows too slowly to track was lost at
+  // 2 s in three walks of the suite, one of which now arrives (README, "The walk evaluation").
+  double max_bridge_s = 3.0;
+  double max_standing_turn_s = 2.0;
   double turn_inlier_deg = 1.0;
   double max_turn_s = 0.5;
   double bridge_position_sigma_m = 0.3;

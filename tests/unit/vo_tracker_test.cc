@@ -940,6 +940,9 @@ TEST(VoTracker, OptionsAreChecked) {
   o.max_bridge_s = -1.0;
   EXPECT_EQ(*o.Check(), "max_bridge_s must be >= 0");
   o = TrackerOptions{};
+  o.max_standing_turn_s = -1.0;
+  EXPECT_EQ(*o.Check(), "max_standing_turn_s must be >= 0");
+  o = TrackerOptions{};
   o.speed_time_constant_s = 0.0;
   EXPECT_EQ(*o.Check(), "speed_time_constant_s must be > 0");
   o = TrackerOptions{};

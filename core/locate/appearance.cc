@@ -74,6 +74,7 @@ bool AlignInverseCompositional(const cv::Mat& templ, const cv::Mat& input, const
   const double s = std::max(t.cols, t.rows) / 2.0;
   const cv::Mat normal_from_pixel =
       (cv::Mat_<double>(3, 3) << 1 / s, 0, -cx / s, 0, 1 / s, -cy / s, 0, 0, 1);
+  const cv::Mat pixel_from_normal = normal_from_pixel.inv();
   // The steepest descent images, zero outside the mask: the template's gradient times the
   // homography's derivative at the identity.
   std::array<cv::Mat, 8> steepest;
@@ -112,10 +113,10 @@ bool AlignInverseCompositional(const cv::Mat& templ, const cv::Mat& input, const
   }
   const Eigen::LDLT<Eigen::Matrix<double, 8, 8>> solver(hessian);
   if (solver.info() != Eigen::Success || !solver.isPositive()) return false;
-  cv::Mat w = normal_from_pixel * input_from_template * normal_from_pixel.inv();
+  cv::Mat w = normal_from_pixel * input_from_template * pixel_from_normal;
   cv::Mat warped;
   for (int k = 0; k < iterations; ++k) {
-    cv::warpPerspective(in, warped, normal_from_pixel.inv() * w * normal_from_pixel, t.size(),
+    cv::warpPerspective(in, warped, pixel_from_normal * w * normal_from_pixel, t.size(),
                         cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
     cv::meanStdDev(warped, mean, deviation, mask);
     if (!(deviation[0] > 1e-3)) return false;
@@ -137,7 +138,7 @@ bool AlignInverseCompositional(const cv::Mat& templ, const cv::Mat& input, const
              std::abs(dp(5)) + dp.segment<2>(6).lpNorm<1>());
     if (moved < 1e-3) break;
   }
-  input_from_template = normal_from_pixel.inv() * w * normal_from_pixel;
+  input_from_template = pixel_from_normal * w * normal_from_pixel;
   return true;
 }
 }  // namespace

@@ -647,11 +647,13 @@ struct Tracker::State {
     // frame, and a step's direction takes its error for sideways motion.
     if (static_cast<int>(ms.size()) >= o.min_tracked) {
       ro.min_inliers = o.min_tracked;
+      // `rotation`: the turn the parallax is measured beyond, and a standing user's turn below.
       std::optional<Eigen::Matrix3d> rotation = Rotated(before, now);
       RelativePose rp = EstimateRelativePose(px_before, pinhole, px_now, pinhole, ro);
       // Walking forward, the essential matrix can trade rotation for translation (5.6 degrees on
       // one frame of a walk, kept by every bridged frame after it): one that disagrees with the
-      // attitude is not believed, and the step's direction is found given the attitude's turn.
+      // attitude is not believed. The attitude's turn is then the step's, its direction found
+      // given it, and the turn of every check below.
       if (o.bridge_attitude_agreement_deg > 0 && rp.ok && cam_now_from_last &&
           RotationAngleDeg(rp.rotation, *cam_now_from_last) > o.bridge_attitude_agreement_deg) {
         rp = EstimateTranslationGivenRotation(px_before, pinhole, px_now, pinhole,

@@ -135,8 +135,9 @@ struct TrackerOptions {
   double bridge_min_parallax_deg = 0.3;
   double bridge_ransac_px = 1.5;
   double max_bridge_turn_deg = 100.0;
-  // 3 s: a walk bridged by its frames' motion whose map regrows too slowly to track was lost at
-  // 2 s in three walks of the suite, one of which now arrives (README, "The walk evaluation").
+  // 3 s rather than 2: lobby to meeting room (walks suite, seed 1), lost when its bridge ended
+  // at 2 s, arrives, and 32 of the suite's 36 walks arrive instead of 31 (README, "The walk
+  // evaluation"). A standing user's turn keeps its own limit, max_standing_turn_s.
   double max_bridge_s = 3.0;
   double max_standing_turn_s = 2.0;
   double turn_inlier_deg = 1.0;

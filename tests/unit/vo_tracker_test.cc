@@ -545,6 +545,35 @@ Eigen::Quaterniond AttitudeOf(const Rigid3d& cam_from_floor, double t, std::mt19
          Eigen::Quaterniond(cam_from_floor.rotation.transpose());
 }
 
+// A user located where they stand who then turns slowly on the spot for 4 s (3 degrees a frame):
+// the frames after the last fix that are placed, with the standing turn's limit `limit_s` and the
+// walk's max_bridge_s at 3 s.
+int PlacedThroughASlowStandingTurn(double limit_s) {
+  std::mt19937 rng(11);
+  const World w = TiledFloor(rng, Corridor(rng, 3000));
+  TrackerOptions o;
+  o.max_standing_turn_s = limit_s;
+  o.max_bridge_s = 3.0;
+  Tracker tracker(kPhone, o);
+  const std::vector<Rigid3d> path = StandThenTurn(40, 3.0);
+  int placed = 0;
+  for (size_t i = 0; i < path.size(); ++i) {
+    const Fix fix = FixAt(path[i]);
+    const TrackResult r = tracker.Track(See(w, path[i], rng), 0.1 * static_cast<double>(i),
+                                        GravityIn(path[i]), i < 20 ? &fix : nullptr);
+    tracker.Maintain();
+    if (i >= 20 && r.ok) ++placed;
+  }
+  return placed;
+}
+
+TEST(VoTracker, AStandingUsersTurnIsBridgedForMaxStandingTurnS) {
+  const int short_limit = PlacedThroughASlowStandingTurn(1.0);
+  const int long_limit = PlacedThroughASlowStandingTurn(2.5);
+  EXPECT_NEAR(short_limit, 10, 2) << "1 s of the turn";
+  EXPECT_NEAR(long_limit, 25, 2) << "2.5 s of the turn";
+}
+
 // Round the corner with the phone's attitude, which turns `jump_deg` more than the images on the
 // fourth bridged frame (and keeps that offset): the heading error of that frame. Beyond
 // bridge_attitude_agreement_deg the images' rotation is not believed and the attitude's is taken;

@@ -26,6 +26,11 @@ struct SemanticMapOptions {
   // uncertain to say which area they are in (over the walks suite, labels of points within
   // 10 m are right 94 % of the time, of all points 89 %).
   double max_range_m = 10.0;
+  // So are points whose depth is known to worse than this (SemanticPoint::depth_sigma_m): a
+  // point 8 m away seen over 2 degrees of parallax (0.44 m) may be in the next shop. Over the
+  // walks suite this keeps 69 % of the points, and their labels are right 95.2-96.1 % of the
+  // time against 94.5-94.9 % (README, "The semantic map", has the other bounds measured).
+  double max_depth_sigma_m = 0.25;
 
   std::optional<std::string> Check() const;
 };
@@ -39,6 +44,8 @@ struct SemanticPoint {
   // rendered walk against its truth).
   double seen_t_s = 0.0;
   Eigen::Vector2d seen_pixel = Eigen::Vector2d::Zero();
+  // One pixel's worth of its depth's uncertainty (MapPointView); 0: not known, not checked.
+  double depth_sigma_m = 0.0;
 };
 
 // The area of `point_in_floor` on `floor`, seen from `seen_from_in_floor`.
@@ -58,7 +65,8 @@ class SemanticMap {
 
   // Adds point `id`, or moves it (a bundle adjustment refined it) and labels it again. False
   // when the map is full and the point is new, or when the point is beyond max_range_m of the
-  // camera that made it (then it is also taken out of the map).
+  // camera that made it or its depth_sigma_m is over max_depth_sigma_m (then it is also taken
+  // out of the map).
   bool Upsert(int64_t id, SemanticPoint point);
 
   const std::map<int64_t, SemanticPoint>& points() const { return points_; }

@@ -926,10 +926,33 @@ size_t Tracker::points() const { return s_->points.size(); }
 std::optional<double> Tracker::phone_height_m() const { return s_->PhoneHeight(); }
 
 std::vector<MapPointView> Tracker::MaturePoints(int min_observations) const {
+  const State& s = *s_;
+  // The widest parallax of each point: the angle at the point between the camera it was made
+  // from and each keyframe that sees it.
+  std::unordered_map<int64_t, double> parallax_rad;
+  for (const Keyframe& kf : s.keyframes) {
+    const Eigen::Vector3d centre = CentreInFloor(kf.cam_from_floor);
+    for (const int64_t id : kf.point_of) {
+      const auto it = id >= 0 ? s.points.find(id) : s.points.end();
+      if (it == s.points.end() || it->second.observations < min_observations) continue;
+      const MapPoint& p = it->second;
+      const double angle = std::acos(std::clamp(
+          (p.position - p.seen_from).normalized().dot((p.position - centre).normalized()), -1.0,
+          1.0));
+      double& widest = parallax_rad[id];
+      widest = std::max(widest, angle);
+    }
+  }
   std::vector<MapPointView> out;
-  for (const auto& [id, p] : s_->points) {
+  for (const auto& [id, p] : s.points) {
     if (p.observations < min_observations) continue;
-    out.push_back({id, p.position, p.seen_from, p.seen_t_s, p.seen_pixel, p.observations});
+    const auto widest = parallax_rad.find(id);
+    const double depth_m = (p.position - p.seen_from).norm();
+    const double depth_sigma_m = widest != parallax_rad.end() && widest->second > 0.0
+                                     ? depth_m / (s.k.fx * widest->second)
+                                     : std::numeric_limits<double>::infinity();
+    out.push_back(
+        {id, p.position, p.seen_from, p.seen_t_s, p.seen_pixel, p.observations, depth_sigma_m});
   }
   return out;
 }

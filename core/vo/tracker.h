@@ -212,6 +212,10 @@ struct MapPointView {
   double seen_t_s = 0.0;
   Eigen::Vector2d seen_pixel = Eigen::Vector2d::Zero();
   int observations = 0;  // keyframes that see it
+  // How well its depth is known: one pixel's worth of error (at the camera's focal length) over
+  // the widest parallax between the keyframe it was made in and the keyframes that see it (a
+  // point seen along one ray has an unknown depth: infinity).
+  double depth_sigma_m = 0.0;
 };
 
 struct MaintenanceStats {

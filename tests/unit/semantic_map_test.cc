@@ -2,6 +2,8 @@
 // rooms north and south of it).
 #include "core/semantic/semantic_map.h"
 
+#include <limits>
+
 #include <gtest/gtest.h>
 
 #include "config/building_loader.h"
@@ -64,6 +66,9 @@ TEST_F(SemanticMapTest, KeepsPointsByIdCountsThemAndIsBounded) {
   EXPECT_EQ(map.points().size(), 2u);
   EXPECT_EQ(map.refused(), 1u);  // only the full map's refusal counts as one
   SemanticMapOptions bad;
+  bad.max_depth_sigma_m = 0.0;
+  EXPECT_TRUE(bad.Check().has_value());
+  bad = SemanticMapOptions();
   bad.max_range_m = 0.0;
   EXPECT_TRUE(bad.Check().has_value());
   bad = SemanticMapOptions();
@@ -73,6 +78,28 @@ TEST_F(SemanticMapTest, KeepsPointsByIdCountsThemAndIsBounded) {
   bad.max_points = 0;
   EXPECT_TRUE(bad.Check());
   EXPECT_FALSE(SemanticMapOptions{}.Check());
+}
+
+TEST_F(SemanticMapTest, LeavesOutPointsWhoseDepthIsNotKnownWell) {
+  SemanticMap map(*b_);
+  const Eigen::Vector3d corridor(20, 6.5, 1.5);
+  SemanticPoint p{0, {22, 6, 0}, corridor, std::nullopt, 0.5, {10, 20}};
+  p.depth_sigma_m = SemanticMapOptions{}.max_depth_sigma_m * 0.9;
+  EXPECT_TRUE(map.Upsert(1, p));
+  p.depth_sigma_m = 0.0;  // not known: as the points read back from a store
+  EXPECT_TRUE(map.Upsert(2, p));
+  p.depth_sigma_m = SemanticMapOptions{}.max_depth_sigma_m * 1.1;
+  EXPECT_FALSE(map.Upsert(3, p));
+  p.depth_sigma_m = std::numeric_limits<double>::infinity();  // seen along one ray only
+  EXPECT_FALSE(map.Upsert(4, p));
+  p.depth_sigma_m = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(map.Upsert(5, p));
+  EXPECT_EQ(map.points().size(), 2u);
+  // A kept point whose depth a refinement makes less certain goes.
+  p.depth_sigma_m = 1.0;
+  EXPECT_FALSE(map.Upsert(1, p));
+  EXPECT_EQ(map.points().size(), 1u);
+  EXPECT_EQ(map.refused(), 0u);
 }
 
 }  // namespace

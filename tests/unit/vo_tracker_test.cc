@@ -2,6 +2,7 @@
 // by a walking camera (keypoints where the points project, with pixel noise and a few flipped
 // descriptor bits). The accuracy on rendered walks is measured by `camnav eval` instead.
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -146,6 +147,32 @@ TEST(VoTracker, TracksBetweenFixesWithLittleDrift) {
   // Drift: at most 3 % of the distance walked since the last fix.
   EXPECT_LT(end_error, 0.03 * walked) << "walked " << walked;
   EXPECT_LT(worst_after_fixes, 0.3);
+}
+
+// A map point's depth is known as well as its parallax lets it be: along a straight walk, the
+// points ahead are seen along nearly one ray, those beside from many angles.
+TEST(VoTracker, AMapPointsDepthSigmaGrowsWithItsDepthAcrossTheWalk) {
+  std::mt19937 rng(2);
+  const World w = Corridor(rng, 2500);
+  Tracker tracker(kPhone, TrackerOptions{});
+  WalkDownTheCorridor(tracker, w, rng, 40, 10);
+  std::vector<double> near, far;
+  for (const MapPointView& p : tracker.MaturePoints(3)) {
+    ASSERT_GT(p.depth_sigma_m, 0.0);
+    ASSERT_TRUE(std::isfinite(p.depth_sigma_m));  // seen from 3 keyframes: some parallax
+    const double depth_m = (p.position_in_floor - p.seen_from_in_floor).norm();
+    if (depth_m < 4.0) near.push_back(p.depth_sigma_m);
+    if (depth_m > 8.0) far.push_back(p.depth_sigma_m);
+  }
+  ASSERT_GT(near.size(), 20u);
+  ASSERT_GT(far.size(), 20u);
+  const auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  // Within the semantic map's bound near by (0.1 m here), many times it far ahead (1.9 m).
+  EXPECT_LT(median(near), 0.25);  // SemanticMapOptions::max_depth_sigma_m
+  EXPECT_GT(median(far), 5.0 * median(near));
 }
 
 // Fixes that jitter by as much as the user moves between them (0.15 m sideways, alternately,

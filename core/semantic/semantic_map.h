@@ -28,7 +28,7 @@ struct SemanticMapOptions {
   double max_range_m = 10.0;
   // So are points whose depth is known to worse than this (SemanticPoint::depth_sigma_m): a
   // point 8 m away seen over 2 degrees of parallax (0.44 m) may be in the next shop. Over the
-  // walks suite this keeps 69 % of the points, and their labels are right 95.2-96.1 % of the
+  // walks suite this keeps 68-70 % of the points, and their labels are right 95.2-96.1 % of the
   // time against 94.5-94.9 % (README, "The semantic map", has the other bounds measured).
   double max_depth_sigma_m = 0.25;
 

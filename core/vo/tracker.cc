@@ -936,11 +936,9 @@ std::vector<MapPointView> Tracker::MaturePoints(int min_observations) const {
       const auto it = id >= 0 ? s.points.find(id) : s.points.end();
       if (it == s.points.end() || it->second.observations < min_observations) continue;
       const MapPoint& p = it->second;
-      const double angle = std::acos(std::clamp(
-          (p.position - p.seen_from).normalized().dot((p.position - centre).normalized()), -1.0,
-          1.0));
       double& widest = parallax_rad[id];
-      widest = std::max(widest, angle);
+      widest =
+          std::max(widest, DirectionAngleDeg(p.position - p.seen_from, p.position - centre) * kDeg);
     }
   }
   std::vector<MapPointView> out;

@@ -254,7 +254,8 @@ class Tracker {
   // those whose tilt the gravity reading confirms); none before the first such fix.
   std::optional<double> phone_height_m() const;
   // The map's points seen by at least `min_observations` keyframes (in the floor of the last
-  // TrackResult).
+  // TrackResult), each with its depth_sigma_m (from every keyframe's observations: a pass over
+  // the map, as Maintain's; not for the per-frame path).
   std::vector<MapPointView> MaturePoints(int min_observations = 3) const;
 
  private:

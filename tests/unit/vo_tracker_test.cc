@@ -170,7 +170,7 @@ TEST(VoTracker, AMapPointsDepthSigmaGrowsWithItsDepthAcrossTheWalk) {
     std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
     return v[v.size() / 2];
   };
-  // Within the semantic map's bound near by (0.1 m here), many times it far ahead (1.9 m).
+  // Within the semantic map's bound near by (0.1 m here), many times it far ahead (2.0 m).
   EXPECT_LT(median(near), 0.25);  // SemanticMapOptions::max_depth_sigma_m
   EXPECT_GT(median(far), 5.0 * median(near));
 }

@@ -90,6 +90,41 @@ struct FloorHeightCost {
   }
 };
 
+// The relative rotation of two keyframes (cam_b_from_cam_a = R_b R_a^T) against the attitude's
+// (radians / sigma, as an angle-axis vector).
+struct RelativeRotationCost {
+  Eigen::Matrix3d cam_b_from_cam_a;
+  double inv_sigma_rad;
+
+  template <typename T>
+  bool operator()(const T* const pose_a, const T* const pose_b, T* residual) const {
+    T ra[9], rb[9];  // column-major
+    ceres::AngleAxisToRotationMatrix(pose_a, ra);
+    ceres::AngleAxisToRotationMatrix(pose_b, rb);
+    // e = M^T R_b R_a^T
+    T rbat[9];
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) {
+        T v(0);
+        for (int k = 0; k < 3; ++k) v += rb[k * 3 + r] * ra[k * 3 + c];
+        rbat[c * 3 + r] = v;
+      }
+    }
+    T e[9];
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) {
+        T v(0);
+        for (int k = 0; k < 3; ++k) v += T(cam_b_from_cam_a(k, r)) * rbat[c * 3 + k];
+        e[c * 3 + r] = v;
+      }
+    }
+    T aa[3];
+    ceres::RotationMatrixToAngleAxis(e, aa);
+    for (int i = 0; i < 3; ++i) residual[i] = aa[i] * T(inv_sigma_rad);
+    return true;
+  }
+};
+
 }  // namespace
 
 std::vector<double> AdjustBundle(std::vector<BundleKeyframe>& keyframes,
@@ -135,6 +170,26 @@ std::vector<double> AdjustBundle(std::vector<BundleKeyframe>& keyframes,
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<GravityCost, 3, 6>(new GravityCost{
                                    *kf.down_in_cam, 180.0 / (M_PI * options.gravity_sigma_deg)}),
                                nullptr, poses[i].data());
+    }
+  }
+  if (options.attitude_sigma_deg > 0) {
+    const BundleKeyframe* last = nullptr;
+    double* last_pose = nullptr;
+    for (size_t i = 0; i < keyframes.size(); ++i) {
+      if (!problem.HasParameterBlock(poses[i].data())) continue;
+      const BundleKeyframe& kf = keyframes[i];
+      if (last && last->ref_from_cam && kf.ref_from_cam && !(last->fixed && kf.fixed)) {
+        const Eigen::Matrix3d cam_b_from_cam_a =
+            (kf.ref_from_cam->conjugate() * *last->ref_from_cam).normalized().toRotationMatrix();
+        const double sigma_deg = options.attitude_sigma_deg +
+                                 options.attitude_drift_deg_per_s * std::abs(kf.t_s - last->t_s);
+        problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<RelativeRotationCost, 3, 6, 6>(
+                new RelativeRotationCost{cam_b_from_cam_a, 180.0 / (M_PI * sigma_deg)}),
+            nullptr, last_pose, poses[i].data());
+      }
+      last = &kf;
+      last_pose = poses[i].data();
     }
   }
   ceres::HuberLoss floor_loss(2.0);  // in sigmas

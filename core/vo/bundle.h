@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "core/geometry/rigid3.h"
 
@@ -23,6 +24,10 @@ struct BundleKeyframe {
   bool fixed = false;  // held where it is (outside the local window)
   std::optional<BundlePrior> prior;
   std::optional<Eigen::Vector3d> down_in_cam;  // unit, from the gravity reading
+  // The phone's attitude (against a reference of its own, any heading) and the capture time: the
+  // turn between consecutive keyframes that both have one is a prior on their relative rotation.
+  std::optional<Eigen::Quaterniond> ref_from_cam;
+  double t_s = 0.0;
 };
 
 struct BundleObservation {
@@ -46,6 +51,10 @@ struct BundleOptions {
   // The height of a keyframe's camera above a point on the floor (BundleFloorPoint), to within
   // this (1 sigma; a Huber loss at 2 sigma: some such points are not on the floor; 0: unused).
   double floor_sigma_m = 0.1;
+  // The attitude's turn between consecutive keyframes, to within attitude_sigma_deg +
+  // attitude_drift_deg_per_s x the time between them (1 sigma; 0: unused).
+  double attitude_sigma_deg = 0.0;
+  double attitude_drift_deg_per_s = 0.5;
   int max_iterations = 10;
 };
 

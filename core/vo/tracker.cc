@@ -46,6 +46,7 @@ struct Keyframe {
   std::vector<Eigen::Vector3d> rays;  // of the keypoints, undistorted, z = 1
   std::vector<int64_t> point_of;      // per keypoint: its map point, or -1
   std::optional<Eigen::Vector3d> down_in_cam;
+  std::optional<Eigen::Quaterniond> ref_from_cam;  // the phone's attitude, when it sends one
   std::optional<BundlePrior> prior;
   bool grown = false;  // new points made with the keyframes before it
   int tracked = 0;     // map points it saw when it was made
@@ -177,6 +178,12 @@ std::optional<std::string> TrackerOptions::Check() const {
   if (!(turn_inlier_deg > 0)) return "turn_inlier_deg must be > 0";
   if (!(max_turn_s >= 0)) return "max_turn_s must be >= 0";
   if (!(max_blind_s >= 0)) return "max_blind_s must be >= 0";
+  if (!(attitude_sigma_deg >= 0 && attitude_sigma_deg <= 45)) {
+    return "attitude_sigma_deg must be in [0, 45]";
+  }
+  if (!(attitude_drift_deg_per_s >= 0 && std::isfinite(attitude_drift_deg_per_s))) {
+    return "attitude_drift_deg_per_s must be >= 0";
+  }
   if (!(bridge_attitude_agreement_deg >= 0 && bridge_attitude_agreement_deg <= 45)) {
     return "bridge_attitude_agreement_deg must be in [0, 45]";
   }
@@ -229,6 +236,11 @@ struct Tracker::State {
   // speed_time_constant_s of frames placed by the map or a fix.
   std::optional<Rigid3d> last_pose, prev_pose;
   std::optional<Eigen::Quaterniond> last_attitude;  // the phone's attitude with last_pose
+  // A map a fix restarted (TrackerOptions::walking_restart_from_one_fix): set by the restart and
+  // cleared with the map. `provisional_first` is the fixed frame such a map, started from one
+  // fixed frame for a walking user, waited with for a second.
+  bool restarted_by_fix = false;
+  std::optional<Keyframe> provisional_first;
   double last_t = 0.0, prev_t = 0.0;
   double walking_speed = 0.0;
   // The heights of the last fixes' cameras above the floor (at most floor_height_fixes; only
@@ -298,6 +310,8 @@ struct Tracker::State {
     prev_pose.reset();
     velocity_known = false;
     last_attitude.reset();
+    restarted_by_fix = false;
+    provisional_first.reset();
     walking_speed = 0.0;
     disagreeing_in_floor.reset();
     distance_since_fix = 0.0;
@@ -311,9 +325,11 @@ struct Tracker::State {
   }
 
   Keyframe MakeKeyframe(const Features& f, const std::vector<Eigen::Vector3d>& rays, double t,
-                        const Rigid3d& pose, const std::optional<Eigen::Vector3d>& gravity) const {
+                        const Rigid3d& pose, const std::optional<Eigen::Vector3d>& gravity,
+                        const std::optional<Eigen::Quaterniond>& ref_from_cam) const {
     Keyframe kf;
     kf.t_s = t;
+    kf.ref_from_cam = ref_from_cam;
     kf.cam_from_floor = pose;
     kf.features = f;
     kf.rays = rays;
@@ -1017,6 +1033,7 @@ TrackResult Tracker::Track(const Features& f, double t,
     const double walking_speed = s.walking_speed;
     s.ClearMap();
     s.walking_speed = walking_speed;
+    s.restarted_by_fix = true;
     TrackResult restarted = Track(f, t, gravity, fix, ref_from_cam);
     restarted.map_restarted = true;
     return restarted;
@@ -1031,15 +1048,36 @@ TrackResult Tracker::Track(const Features& f, double t,
         std::max(o.min_fix_sigma_m * o.min_fix_sigma_m, fix->position_covariance.trace() / 3.0);
   };
   if (fix && !s.keyframes.empty() && fix->floor != s.floor) s.ClearMap();
+  // A map started from one fixed frame for a walking user gives way to the two fixes it waited
+  // for, once a fix far enough from the first comes in time (TrackerOptions).
+  if (fix && s.provisional_first && !s.keyframes.empty()) {
+    if (t - s.provisional_first->t_s > o.init_window_s) {
+      s.provisional_first.reset();
+    } else if ((CentreInFloor(s.provisional_first->cam_from_floor) - fix->position_in_floor)
+                   .norm() >= o.init_baseline_m) {
+      Keyframe first = std::move(*s.provisional_first);
+      const double walking_speed = s.walking_speed;
+      s.ClearMap();
+      s.walking_speed = walking_speed;
+      s.pending = std::move(first);
+      TrackResult restarted = Track(f, t, gravity, fix, ref_from_cam);
+      restarted.map_restarted = true;
+      return restarted;
+    }
+  }
 
   // Starting the map: two fixed frames far enough apart.
   if (s.keyframes.empty()) {
     if (!fix && s.latest_fixed && binary && s.last_pose && s.prev_features.size() > 0 &&
-        t - s.latest_fixed->t_s <= o.init_window_s && s.Standing()) {
+        t - s.latest_fixed->t_s <= o.init_window_s &&
+        (s.Standing() || (o.walking_restart_from_one_fix && s.restarted_by_fix &&
+                          s.walking_speed > o.stand_speed_mps))) {
       // The fixes stopped before they were far enough apart and the user stands (located where
       // they stood, turning away): the last fixed frame starts the map without points, the next
-      // frames are bridged from it and grow the map as the user walks. (A walking user's fixes
-      // come apart: their first waits for a second.)
+      // frames are bridged from it and grow the map as the user walks. A walking user's fixes
+      // come apart, so their first waits for a second; unless a fix restarted the map and the
+      // fixes stop (TrackerOptions::walking_restart_from_one_fix): then that map is provisional.
+      if (!s.Standing()) s.provisional_first = s.pending ? *s.pending : *s.latest_fixed;
       Keyframe first = std::move(*s.latest_fixed);
       s.latest_fixed.reset();
       s.pending.reset();
@@ -1059,7 +1097,7 @@ TrackResult Tracker::Track(const Features& f, double t,
     s.floor = fix->floor;
     place_by_fix();
     if (!binary) return finish(r);
-    Keyframe kf = s.MakeKeyframe(f, rays, t, fix->cam_from_floor, gravity);
+    Keyframe kf = s.MakeKeyframe(f, rays, t, fix->cam_from_floor, gravity, ref_from_cam);
     kf.prior = s.PriorOf(*fix);
     s.latest_fixed = kf;
     if (!s.pending) {
@@ -1222,7 +1260,7 @@ TrackResult Tracker::Track(const Features& f, double t,
       // The whole map moves with the correction, so that the next frames track from it.
       s.MoveMap(r.cam_from_floor.Inverse() * e.cam_from_floor);
       if (t - s.last_fix_keyframe_t >= o.fix_keyframe_interval_s) {
-        Keyframe kf = s.MakeKeyframe(f, rays, t, r.cam_from_floor, gravity);
+        Keyframe kf = s.MakeKeyframe(f, rays, t, r.cam_from_floor, gravity, ref_from_cam);
         kf.prior = prior;
         s.AddKeyframe(std::move(kf), e.inliers);
         s.last_fix_keyframe_t = t;
@@ -1247,7 +1285,7 @@ TrackResult Tracker::Track(const Features& f, double t,
     const double turned_deg = AngleDeg(r.cam_from_floor.rotation, last.cam_from_floor.rotation);
     if (moved >= o.keyframe_translation_m || turned_deg >= o.keyframe_rotation_deg ||
         r.tracked < o.keyframe_tracked_share * last.tracked) {
-      s.AddKeyframe(s.MakeKeyframe(f, rays, t, r.cam_from_floor, gravity), e.inliers);
+      s.AddKeyframe(s.MakeKeyframe(f, rays, t, r.cam_from_floor, gravity, ref_from_cam), e.inliers);
       r.keyframe = true;
     }
   }
@@ -1325,6 +1363,8 @@ MaintenanceStats Tracker::Maintain() {
     bk.fixed = i < first_local;
     bk.prior = kf.prior;
     bk.down_in_cam = kf.down_in_cam;
+    bk.ref_from_cam = kf.ref_from_cam;
+    bk.t_s = kf.t_s;
     bkfs.push_back(bk);
     kf_of_bundle.push_back(i);
   }
@@ -1341,6 +1381,8 @@ MaintenanceStats Tracker::Maintain() {
     bo.gravity_sigma_deg = o.refine.gravity_sigma_deg;
     bo.max_iterations = o.ba_iterations;
     bo.floor_sigma_m = o.floor_sigma_m;
+    bo.attitude_sigma_deg = o.attitude_sigma_deg;
+    bo.attitude_drift_deg_per_s = o.attitude_drift_deg_per_s;
     const std::vector<double> errors = AdjustBundle(bkfs, xs, obs, bo, on_floor);
     // A fixed newest keyframe moves as its fix's prior pulls it, and the map around it with it:
     // so does the motion model, or the next frame, tracked against the adjusted map, would be

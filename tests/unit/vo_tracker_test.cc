@@ -3,6 +3,7 @@
 // descriptor bits). The accuracy on rendered walks is measured by `camnav eval` instead.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -262,6 +263,50 @@ TEST(VoTracker, OneStrayFixIsIgnoredTwoThatAgreeRestartTheMap) {
   EXPECT_EQ(r.source, PoseSource::kFix);
   EXPECT_LT((r.position_in_floor - b.position_in_floor).norm(), 1e-9);
   EXPECT_FALSE(tracker.initialized());  // waiting for a second fix to start a new map
+}
+
+// Two fixes that agree with each other and not with the track restart the map, and the fixes
+// stop while the user walks on: the last fixed frame starts a map alone, bridged at the walking
+// speed the track had (with walking_restart_from_one_fix; without it the user is lost). A later
+// fix far enough from the first of those two starts the map again from the pair.
+TEST(VoTracker, AWalkingUserWhoseFixesStopAfterARestartIsFollowedFromTheLastFix) {
+  const auto pose_at = CorridorPose;
+  const Eigen::Vector3d off(1.5, 0.0, 0.0);  // the fixes' and the new map's offset from the truth
+  const auto walk = [&](const TrackerOptions& o, bool& followed, bool& restarted_from_pair) {
+    std::mt19937 rng(4);
+    const World w = Corridor(rng, 2500);
+    Tracker tracker(kPhone, o);
+    int i = WalkDownTheCorridor(tracker, w, rng, 20, 10);
+    for (int k = 0; k < 2; ++k, ++i) {
+      const Fix fix = FixAt(pose_at(i), off);
+      const TrackResult r =
+          tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), &fix);
+      tracker.Maintain();
+      ASSERT_EQ(r.map_restarted, k == 1);
+    }
+    followed = true;
+    for (int k = 0; k < 8; ++k, ++i) {
+      const TrackResult r =
+          tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), nullptr);
+      tracker.Maintain();
+      followed = followed && r.ok &&
+                 (r.position_in_floor - (CentreInFloor(pose_at(i)) + off)).norm() < 0.3;
+    }
+    // 0.9 m on from the first fix of the pair: the pair it waited with starts the map.
+    const Fix fix = FixAt(pose_at(i), off);
+    const TrackResult r =
+        tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), &fix);
+    restarted_from_pair = r.ok && r.map_restarted && tracker.initialized();
+  };
+  TrackerOptions o;
+  ASSERT_TRUE(o.walking_restart_from_one_fix);
+  bool followed = false, restarted = false;
+  walk(o, followed, restarted);
+  EXPECT_TRUE(followed);
+  EXPECT_TRUE(restarted);
+  o.walking_restart_from_one_fix = false;
+  walk(o, followed, restarted);
+  EXPECT_FALSE(followed);
 }
 
 // A frame the map cannot place (the camera covered) with a fix: the fix places it and the map is
@@ -1040,6 +1085,14 @@ TEST(VoTracker, OptionsAreChecked) {
   o = TrackerOptions{};
   o.floor_fix_max_tilt_deg = 0.0;
   EXPECT_EQ(*o.Check(), "floor_fix_max_tilt_deg must be > 0");
+  o = TrackerOptions{};
+  o.attitude_sigma_deg = -0.5;
+  EXPECT_EQ(*o.Check(), "attitude_sigma_deg must be in [0, 45]");
+  o.attitude_sigma_deg = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(*o.Check(), "attitude_sigma_deg must be in [0, 45]");
+  o = TrackerOptions{};
+  o.attitude_drift_deg_per_s = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(*o.Check(), "attitude_drift_deg_per_s must be >= 0");
 }
 
 TEST(VoBundle, PullsAKeyframeToItsPriorAndRecoversPoints) {
@@ -1130,6 +1183,56 @@ TEST(VoBundle, TheFloorUnderTheCameraGivesAShrunkMapItsScale) {
   const auto [centre, errors] = adjusted(true);
   EXPECT_LT((centre - Eigen::Vector3d(1.0, 0, 1.4)).norm(), 0.02);
   for (double e : errors) EXPECT_LT(e, 0.05);
+}
+
+TEST(VoBundle, TheAttitudesTurnBetweenKeyframesHoldsAMapTheImagesLeaveFree) {
+  // Keyframe 0 (held) sees points of its own; keyframes 1 and 2 share theirs, so the images say
+  // nothing of how that pair is turned against keyframe 0. It starts turned 10 degrees, points
+  // and all (its reprojections exact). The phone's attitude, against a reference of another
+  // heading, gives the true turn between consecutive keyframes.
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const std::vector<Rigid3d> truth = {Pose({0, 0, 1.4}, 0), Pose({1.0, 0, 1.4}, 20),
+                                      Pose({2.0, 0.3, 1.4}, 35)};
+  const Eigen::Matrix3d turned = Eigen::AngleAxisd(10.0 * M_PI / 180, Eigen::Vector3d::UnitZ())
+                                     .toRotationMatrix();  // about the floor's origin
+  const Eigen::Quaterniond ref_from_floor(
+      Eigen::AngleAxisd(2.0, Eigen::Vector3d::UnitZ()).toRotationMatrix());
+  const auto adjusted = [&](double attitude_sigma_deg) {
+    std::vector<Eigen::Vector3d> points;
+    std::vector<BundleObservation> obs;
+    for (size_t i = 0; i < 60; ++i) {
+      const bool own = i < 20;  // keyframe 0's
+      const Eigen::Vector3d p(6.0 + 2 * u(rng), 2.0 + 3 * u(rng), 1.4 + u(rng));
+      for (size_t k = own ? 0 : 1; k < (own ? 1 : 3); ++k) {
+        const Eigen::Vector3d q = truth[k] * p;
+        obs.push_back({k, i, q.head<2>() / q.z()});
+      }
+      points.push_back(own ? p : Eigen::Vector3d(turned * p));
+    }
+    std::vector<BundleKeyframe> kfs(3);
+    for (size_t k = 0; k < 3; ++k) {
+      kfs[k].cam_from_floor = truth[k];
+      if (k > 0) {
+        kfs[k].cam_from_floor.rotation = truth[k].rotation * turned.transpose();
+        kfs[k].cam_from_floor.translation = truth[k].translation;
+      }
+      kfs[k].t_s = 0.5 * static_cast<double>(k);
+      kfs[k].ref_from_cam = ref_from_floor * Eigen::Quaterniond(truth[k].rotation.transpose());
+    }
+    kfs[0].fixed = true;
+    BundleOptions o;
+    o.max_iterations = 50;
+    o.attitude_sigma_deg = attitude_sigma_deg;
+    AdjustBundle(kfs, points, obs, o);
+    return Eigen::AngleAxisd(kfs[1].cam_from_floor.rotation * truth[1].rotation.transpose())
+               .angle() *
+           180.0 / M_PI;
+  };
+  // Without the attitude (sigma 0: unused) the turned pair stays as it is.
+  EXPECT_NEAR(adjusted(0.0), 10.0, 0.5);
+  // With it, the pair comes back to the true turn.
+  EXPECT_LT(adjusted(0.5), 0.5);
 }
 
 }  // namespace

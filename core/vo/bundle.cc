@@ -93,33 +93,22 @@ struct FloorHeightCost {
 // The relative rotation of two keyframes (cam_b_from_cam_a = R_b R_a^T) against the attitude's
 // (radians / sigma, as an angle-axis vector).
 struct RelativeRotationCost {
-  Eigen::Matrix3d cam_b_from_cam_a;
+  Eigen::Quaterniond cam_b_from_cam_a;
   double inv_sigma_rad;
 
   template <typename T>
   bool operator()(const T* const pose_a, const T* const pose_b, T* residual) const {
-    T ra[9], rb[9];  // column-major
-    ceres::AngleAxisToRotationMatrix(pose_a, ra);
-    ceres::AngleAxisToRotationMatrix(pose_b, rb);
-    // e = M^T R_b R_a^T
-    T rbat[9];
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) {
-        T v(0);
-        for (int k = 0; k < 3; ++k) v += rb[k * 3 + r] * ra[k * 3 + c];
-        rbat[c * 3 + r] = v;
-      }
-    }
-    T e[9];
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) {
-        T v(0);
-        for (int k = 0; k < 3; ++k) v += T(cam_b_from_cam_a(k, r)) * rbat[c * 3 + k];
-        e[c * 3 + r] = v;
-      }
-    }
-    T aa[3];
-    ceres::RotationMatrixToAngleAxis(e, aa);
+    T qa[4], qb[4];  // w, x, y, z: cam_from_floor
+    ceres::AngleAxisToQuaternion(pose_a, qa);
+    ceres::AngleAxisToQuaternion(pose_b, qb);
+    const T floor_from_cam_a[4] = {qa[0], -qa[1], -qa[2], -qa[3]};
+    T b_from_a[4];
+    ceres::QuaternionProduct(qb, floor_from_cam_a, b_from_a);
+    const T measured_inverse[4] = {T(cam_b_from_cam_a.w()), T(-cam_b_from_cam_a.x()),
+                                   T(-cam_b_from_cam_a.y()), T(-cam_b_from_cam_a.z())};
+    T error[4], aa[3];
+    ceres::QuaternionProduct(measured_inverse, b_from_a, error);
+    ceres::QuaternionToAngleAxis(error, aa);
     for (int i = 0; i < 3; ++i) residual[i] = aa[i] * T(inv_sigma_rad);
     return true;
   }
@@ -179,8 +168,8 @@ std::vector<double> AdjustBundle(std::vector<BundleKeyframe>& keyframes,
       if (!problem.HasParameterBlock(poses[i].data())) continue;
       const BundleKeyframe& kf = keyframes[i];
       if (last && last->ref_from_cam && kf.ref_from_cam && !(last->fixed && kf.fixed)) {
-        const Eigen::Matrix3d cam_b_from_cam_a =
-            (kf.ref_from_cam->conjugate() * *last->ref_from_cam).normalized().toRotationMatrix();
+        const Eigen::Quaterniond cam_b_from_cam_a =
+            (kf.ref_from_cam->conjugate() * *last->ref_from_cam).normalized();
         const double sigma_deg = options.attitude_sigma_deg +
                                  options.attitude_drift_deg_per_s * std::abs(kf.t_s - last->t_s);
         problem.AddResidualBlock(

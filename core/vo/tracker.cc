@@ -1028,12 +1028,15 @@ TrackResult Tracker::Track(const Features& f, double t,
     out.track_ms = lap();
     return out;
   };
-  const auto restart = [&] {
+  // The map starts again from this frame's fix: after a fix's restart, or with `waiting`, the
+  // fixed frame a provisional map waited with, as the first of the pair.
+  const auto restart = [&](std::optional<Keyframe> waiting = std::nullopt) {
     // The user's pace outlives the map.
     const double walking_speed = s.walking_speed;
     s.ClearMap();
     s.walking_speed = walking_speed;
-    s.restarted_by_fix = true;
+    s.restarted_by_fix = !waiting;
+    s.pending = std::move(waiting);
     TrackResult restarted = Track(f, t, gravity, fix, ref_from_cam);
     restarted.map_restarted = true;
     return restarted;
@@ -1055,29 +1058,25 @@ TrackResult Tracker::Track(const Features& f, double t,
       s.provisional_first.reset();
     } else if ((CentreInFloor(s.provisional_first->cam_from_floor) - fix->position_in_floor)
                    .norm() >= o.init_baseline_m) {
-      Keyframe first = std::move(*s.provisional_first);
-      const double walking_speed = s.walking_speed;
-      s.ClearMap();
-      s.walking_speed = walking_speed;
-      s.pending = std::move(first);
-      TrackResult restarted = Track(f, t, gravity, fix, ref_from_cam);
-      restarted.map_restarted = true;
-      return restarted;
+      return restart(std::move(s.provisional_first));
     }
   }
 
   // Starting the map: two fixed frames far enough apart.
   if (s.keyframes.empty()) {
+    const bool standing = s.Standing();
     if (!fix && s.latest_fixed && binary && s.last_pose && s.prev_features.size() > 0 &&
         t - s.latest_fixed->t_s <= o.init_window_s &&
-        (s.Standing() || (o.walking_restart_from_one_fix && s.restarted_by_fix &&
-                          s.walking_speed > o.stand_speed_mps))) {
+        (standing || (o.walking_restart_from_one_fix && s.restarted_by_fix &&
+                      s.walking_speed > o.stand_speed_mps))) {
       // The fixes stopped before they were far enough apart and the user stands (located where
       // they stood, turning away): the last fixed frame starts the map without points, the next
       // frames are bridged from it and grow the map as the user walks. A walking user's fixes
       // come apart, so their first waits for a second; unless a fix restarted the map and the
       // fixes stop (TrackerOptions::walking_restart_from_one_fix): then that map is provisional.
-      if (!s.Standing()) s.provisional_first = s.pending ? *s.pending : *s.latest_fixed;
+      if (!standing) {
+        s.provisional_first = s.pending ? std::move(s.pending) : s.latest_fixed;
+      }
       Keyframe first = std::move(*s.latest_fixed);
       s.latest_fixed.reset();
       s.pending.reset();

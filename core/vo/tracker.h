@@ -47,6 +47,14 @@ struct TrackerOptions {
   double init_baseline_m = 0.3;
   double init_window_s = 4.0;
   int min_init_points = 40;
+  // A fix that restarts the map (the track disagreed with it, or could not place the frame) while
+  // the user walks, with no fix on the next frame: the map starts from that fixed frame alone, as
+  // for a user who stands, its steps at the walking speed the track had. Such a map is
+  // provisional: a later fix at least init_baseline_m from the fixed frame its start waited with,
+  // within init_window_s, starts the map again from the two. Without it, a walk whose fixes end
+  // there is lost until the next fix (door to reception, walks suite, seed 1: lost on 69 of its
+  // 148 frames; README, "The walk evaluation").
+  bool walking_restart_from_one_fix = true;
   // A new point needs this much parallax between its two views and a reprojection error under
   // max_point_error_px in both.
   double min_parallax_deg = 0.5;
@@ -132,14 +140,6 @@ struct TrackerOptions {
   // the walking speed as placed frames do. A user located where they
   // stand, turning away before a second fix far enough from the first, gets a map started from
   // the last fixed frame alone, grown by the bridged steps once they walk.
-  // A fix that restarts the map (the track disagreed with it, or could not place the frame) while
-  // the user walks, with no fix on the next frame: the map starts from that fixed frame alone, as
-  // for a user who stands, its steps at the walking speed the track had. Such a map is
-  // provisional: a later fix at least init_baseline_m from the fixed frame its start waited with,
-  // within init_window_s, starts the map again from the two. Without it, a walk whose fixes end
-  // there is lost until the next fix (door to reception, walks suite, seed 1: lost on 69 of its
-  // 148 frames; README, "The walk evaluation").
-  bool walking_restart_from_one_fix = true;
   double bridge_min_parallax_deg = 0.3;
   double bridge_ransac_px = 1.5;
   double max_bridge_turn_deg = 100.0;
@@ -173,6 +173,10 @@ struct TrackerOptions {
   // speed (which a map restarted by a fix keeps) along the motion model's direction, unless the
   // user stands.
   double max_blind_s = 3.0;
+  double blind_turn_agreement_deg = 3.0;
+  FloorStepOptions floor_step;
+  double stand_window_s = 1.0;
+  double stand_speed_mps = 0.2;
   // With the phone's attitude, the local bundle adjustment can hold each pair of consecutive
   // keyframes' relative rotation to the attitude's turn between them, to within
   // attitude_sigma_deg + attitude_drift_deg_per_s x the time between them (a gyroscope drifts
@@ -180,10 +184,6 @@ struct TrackerOptions {
   // the walks were not better (README, "The walk evaluation").
   double attitude_sigma_deg = 0.0;
   double attitude_drift_deg_per_s = 0.5;
-  double blind_turn_agreement_deg = 3.0;
-  FloorStepOptions floor_step;
-  double stand_window_s = 1.0;
-  double stand_speed_mps = 0.2;
   // Relocalization when tracking fails: the frame against this many of the most recent
   // keyframes' map points (PnP RANSAC), needing reloc_min_inliers.
   int reloc_keyframes = 4;

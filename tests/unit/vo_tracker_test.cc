@@ -268,11 +268,13 @@ TEST(VoTracker, OneStrayFixIsIgnoredTwoThatAgreeRestartTheMap) {
 // Two fixes that agree with each other and not with the track restart the map, and the fixes
 // stop while the user walks on: the last fixed frame starts a map alone, bridged at the walking
 // speed the track had (with walking_restart_from_one_fix; without it the user is lost). A later
-// fix far enough from the first of those two starts the map again from the pair.
+// fix far enough from the first of those two starts the map again from the pair, within
+// init_window_s; later, the map is kept.
 TEST(VoTracker, AWalkingUserWhoseFixesStopAfterARestartIsFollowedFromTheLastFix) {
   const auto pose_at = CorridorPose;
   const Eigen::Vector3d off(1.5, 0.0, 0.0);  // the fixes' and the new map's offset from the truth
-  const auto walk = [&](const TrackerOptions& o, bool& followed, bool& restarted_from_pair) {
+  const auto walk = [&](const TrackerOptions& o, bool& followed, bool& restarted_from_pair,
+                        int frames_without_fix = 8) {
     std::mt19937 rng(4);
     const World w = Corridor(rng, 2500);
     Tracker tracker(kPhone, o);
@@ -285,7 +287,7 @@ TEST(VoTracker, AWalkingUserWhoseFixesStopAfterARestartIsFollowedFromTheLastFix)
       ASSERT_EQ(r.map_restarted, k == 1);
     }
     followed = true;
-    for (int k = 0; k < 8; ++k, ++i) {
+    for (int k = 0; k < frames_without_fix; ++k, ++i) {
       const TrackResult r =
           tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), nullptr);
       tracker.Maintain();
@@ -297,6 +299,11 @@ TEST(VoTracker, AWalkingUserWhoseFixesStopAfterARestartIsFollowedFromTheLastFix)
     const TrackResult r =
         tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), &fix);
     restarted_from_pair = r.ok && r.map_restarted && tracker.initialized();
+    if (frames_without_fix * 0.1 > o.init_window_s) {
+      EXPECT_TRUE(r.ok) << r.failure;
+      EXPECT_FALSE(r.map_restarted);
+      EXPECT_TRUE(tracker.initialized());
+    }
   };
   TrackerOptions o;
   ASSERT_TRUE(o.walking_restart_from_one_fix);
@@ -304,6 +311,10 @@ TEST(VoTracker, AWalkingUserWhoseFixesStopAfterARestartIsFollowedFromTheLastFix)
   walk(o, followed, restarted);
   EXPECT_TRUE(followed);
   EXPECT_TRUE(restarted);
+  // A fix that comes after init_window_s is fused with the provisional map, which is kept.
+  walk(o, followed, restarted, static_cast<int>(std::lround(o.init_window_s * 10)) + 5);
+  EXPECT_TRUE(followed);
+  EXPECT_FALSE(restarted);
   o.walking_restart_from_one_fix = false;
   walk(o, followed, restarted);
   EXPECT_FALSE(followed);

@@ -90,6 +90,20 @@ struct FloorHeightCost {
   }
 };
 
+// The camera centre's height above the floor against the height the phone is held at.
+struct CameraHeightCost {
+  double height_m;
+  double inv_sigma_m;
+
+  template <typename T>
+  bool operator()(const T* const pose, T* residual) const {
+    T centre[3];
+    CameraCentre(pose, centre);
+    residual[0] = (centre[2] - T(height_m)) * T(inv_sigma_m);
+    return true;
+  }
+};
+
 // The relative rotation of two keyframes (cam_b_from_cam_a = R_b R_a^T) against the attitude's
 // (radians / sigma, as an angle-axis vector).
 struct RelativeRotationCost {
@@ -133,6 +147,7 @@ std::vector<double> AdjustBundle(std::vector<BundleKeyframe>& keyframes,
                                  new ReprojectionCost{o.normalized, options.fx, options.fy}),
                              &huber, poses[o.keyframe].data(), points[o.point].data());
   }
+  ceres::HuberLoss sigmas_loss(2.0);  // in sigmas
   bool gauge = false;
   for (size_t i = 0; i < keyframes.size(); ++i) {
     const BundleKeyframe& kf = keyframes[i];
@@ -154,6 +169,12 @@ std::vector<double> AdjustBundle(std::vector<BundleKeyframe>& keyframes,
               kf.prior->cam_from_floor_rotation, 180.0 / (M_PI * kf.prior->rotation_sigma_deg)}),
           nullptr, poses[i].data());
       gauge = true;
+    }
+    if (kf.camera_height_m && options.camera_height_sigma_m > 0) {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<CameraHeightCost, 1, 6>(
+              new CameraHeightCost{*kf.camera_height_m, 1.0 / options.camera_height_sigma_m}),
+          &sigmas_loss, poses[i].data());
     }
     if (kf.down_in_cam) {
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<GravityCost, 3, 6>(new GravityCost{
@@ -181,7 +202,6 @@ std::vector<double> AdjustBundle(std::vector<BundleKeyframe>& keyframes,
       last_pose = poses[i].data();
     }
   }
-  ceres::HuberLoss floor_loss(2.0);  // in sigmas
   for (const BundleFloorPoint& f : floor) {
     if (!(options.floor_sigma_m > 0)) break;  // unused
     if (!problem.HasParameterBlock(poses[f.keyframe].data()) ||
@@ -190,7 +210,7 @@ std::vector<double> AdjustBundle(std::vector<BundleKeyframe>& keyframes,
     }
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<FloorHeightCost, 1, 6, 3>(
                                  new FloorHeightCost{f.height_m, 1.0 / options.floor_sigma_m}),
-                             &floor_loss, poses[f.keyframe].data(), points[f.point].data());
+                             &sigmas_loss, poses[f.keyframe].data(), points[f.point].data());
   }
   if (!gauge) {
     for (size_t i = 0; i < keyframes.size(); ++i) {

@@ -28,6 +28,8 @@ struct BundleKeyframe {
   // turn between consecutive keyframes that both have one is a prior on their relative rotation.
   std::optional<Eigen::Quaterniond> ref_from_cam;
   double t_s = 0.0;
+  // The height above the floor the phone is held at: a prior on the camera centre's height.
+  std::optional<double> camera_height_m;
 };
 
 struct BundleObservation {
@@ -55,6 +57,9 @@ struct BundleOptions {
   // attitude_drift_deg_per_s x the time between them (1 sigma; 0: unused).
   double attitude_sigma_deg = 0.0;
   double attitude_drift_deg_per_s = 0.5;
+  // A keyframe's camera_height_m, to within this (1 sigma; a Huber loss at 2 sigma: a user may
+  // lift the phone; 0: unused).
+  double camera_height_sigma_m = 0.0;
   int max_iterations = 10;
 };
 

@@ -184,6 +184,9 @@ std::optional<std::string> TrackerOptions::Check() const {
   if (!(attitude_drift_deg_per_s >= 0 && std::isfinite(attitude_drift_deg_per_s))) {
     return "attitude_drift_deg_per_s must be >= 0";
   }
+  if (!(camera_height_sigma_m >= 0 && std::isfinite(camera_height_sigma_m))) {
+    return "camera_height_sigma_m must be >= 0";
+  }
   if (!(bridge_attitude_agreement_deg >= 0 && bridge_attitude_agreement_deg <= 45)) {
     return "bridge_attitude_agreement_deg must be in [0, 45]";
   }
@@ -1364,6 +1367,7 @@ MaintenanceStats Tracker::Maintain() {
     bk.down_in_cam = kf.down_in_cam;
     bk.ref_from_cam = kf.ref_from_cam;
     bk.t_s = kf.t_s;
+    if (!bk.fixed && o.camera_height_sigma_m > 0) bk.camera_height_m = s.PhoneHeight();
     bkfs.push_back(bk);
     kf_of_bundle.push_back(i);
   }
@@ -1382,6 +1386,7 @@ MaintenanceStats Tracker::Maintain() {
     bo.floor_sigma_m = o.floor_sigma_m;
     bo.attitude_sigma_deg = o.attitude_sigma_deg;
     bo.attitude_drift_deg_per_s = o.attitude_drift_deg_per_s;
+    bo.camera_height_sigma_m = o.camera_height_sigma_m;
     const std::vector<double> errors = AdjustBundle(bkfs, xs, obs, bo, on_floor);
     // A fixed newest keyframe moves as its fix's prior pulls it, and the map around it with it:
     // so does the motion model, or the next frame, tracked against the adjusted map, would be

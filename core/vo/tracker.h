@@ -184,6 +184,11 @@ struct TrackerOptions {
   // the walks were not better (README, "The walk evaluation").
   double attitude_sigma_deg = 0.0;
   double attitude_drift_deg_per_s = 0.5;
+  // A user holds the phone at about one height while they walk: in the local bundle adjustment,
+  // each keyframe's camera can be held at the phone's height (above) to within
+  // camera_height_sigma_m (a Huber loss at 2 sigma). 0: unused, the default (README, "The walk
+  // evaluation", has what it gave).
+  double camera_height_sigma_m = 0.0;
   // Relocalization when tracking fails: the frame against this many of the most recent
   // keyframes' map points (PnP RANSAC), needing reloc_min_inliers.
   int reloc_keyframes = 4;

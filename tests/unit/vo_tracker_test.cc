@@ -1104,6 +1104,11 @@ TEST(VoTracker, OptionsAreChecked) {
   o = TrackerOptions{};
   o.attitude_drift_deg_per_s = std::numeric_limits<double>::infinity();
   EXPECT_EQ(*o.Check(), "attitude_drift_deg_per_s must be >= 0");
+  o = TrackerOptions{};
+  o.camera_height_sigma_m = -0.1;
+  EXPECT_EQ(*o.Check(), "camera_height_sigma_m must be >= 0");
+  o.camera_height_sigma_m = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(*o.Check(), "camera_height_sigma_m must be >= 0");
 }
 
 TEST(VoBundle, PullsAKeyframeToItsPriorAndRecoversPoints) {
@@ -1244,6 +1249,46 @@ TEST(VoBundle, TheAttitudesTurnBetweenKeyframesHoldsAMapTheImagesLeaveFree) {
   EXPECT_NEAR(adjusted(0.0), 10.0, 0.5);
   // With it, the pair comes back to the true turn.
   EXPECT_LT(adjusted(0.5), 0.5);
+}
+
+TEST(VoBundle, ThePhonesHeightHoldsAMapTheImagesLeaveFree) {
+  // Keyframe 0 (held) sees points of its own; keyframes 1 and 2 share theirs, so the images say
+  // nothing of where that pair is against keyframe 0. It starts 0.3 m up, points and all (its
+  // reprojections exact); the phone is held 1.4 m above the floor throughout.
+  std::mt19937 rng(10);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const std::vector<Rigid3d> truth = {Pose({0, 0, 1.4}, 0), Pose({1.0, 0, 1.4}, 5),
+                                      Pose({2.0, 0.2, 1.4}, 10)};
+  const Eigen::Vector3d up(0, 0, 0.3);
+  const auto adjusted = [&](double camera_height_sigma_m) {
+    std::vector<Eigen::Vector3d> points;
+    std::vector<BundleObservation> obs;
+    for (size_t i = 0; i < 60; ++i) {
+      const bool own = i < 20;  // keyframe 0's
+      const Eigen::Vector3d p(6.0 + 2 * u(rng), 2.0 * u(rng), 1.4 + u(rng));
+      for (size_t k = own ? 0 : 1; k < (own ? 1 : 3); ++k) {
+        const Eigen::Vector3d q = truth[k] * p;
+        obs.push_back({k, i, q.head<2>() / q.z()});
+      }
+      points.push_back(own ? p : Eigen::Vector3d(p + up));
+    }
+    std::vector<BundleKeyframe> kfs(3);
+    for (size_t k = 0; k < 3; ++k) {
+      kfs[k].cam_from_floor = truth[k];
+      if (k > 0) kfs[k].cam_from_floor.translation -= truth[k].rotation * up;
+      kfs[k].camera_height_m = 1.4;
+    }
+    kfs[0].fixed = true;
+    BundleOptions o;
+    o.max_iterations = 50;
+    o.camera_height_sigma_m = camera_height_sigma_m;
+    AdjustBundle(kfs, points, obs, o);
+    return CentreInFloor(kfs[1].cam_from_floor).z();
+  };
+  // Without the prior (sigma 0: unused) the lifted pair stays where it is.
+  EXPECT_NEAR(adjusted(0.0), 1.7, 0.01);
+  // With it, the pair comes down to the phone's height.
+  EXPECT_NEAR(adjusted(0.05), 1.4, 0.01);
 }
 
 }  // namespace

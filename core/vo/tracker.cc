@@ -1345,6 +1345,9 @@ MaintenanceStats Tracker::Maintain() {
       std::count_if(s.keyframes.begin() + static_cast<std::ptrdiff_t>(first_local),
                     s.keyframes.end(),
                     [](const Keyframe& kf) { return kf.prior.has_value(); }) >= 2;
+  // The height the phone is held at, for the keyframes' camera (when the option is on).
+  const std::optional<double> held_at =
+      o.camera_height_sigma_m > 0 ? s.PhoneHeight() : std::nullopt;
   std::vector<BundleKeyframe> bkfs;
   std::vector<size_t> kf_of_bundle;
   std::vector<BundleObservation> obs;
@@ -1367,7 +1370,7 @@ MaintenanceStats Tracker::Maintain() {
     bk.down_in_cam = kf.down_in_cam;
     bk.ref_from_cam = kf.ref_from_cam;
     bk.t_s = kf.t_s;
-    if (!bk.fixed && o.camera_height_sigma_m > 0) bk.camera_height_m = s.PhoneHeight();
+    if (!bk.fixed) bk.camera_height_m = held_at;
     bkfs.push_back(bk);
     kf_of_bundle.push_back(i);
   }

@@ -28,7 +28,8 @@ struct BundleKeyframe {
   // turn between consecutive keyframes that both have one is a prior on their relative rotation.
   std::optional<Eigen::Quaterniond> ref_from_cam;
   double t_s = 0.0;
-  // The height above the floor the phone is held at: a prior on the camera centre's height.
+  // The height above the floor the phone is held at: a prior on the camera centre's height
+  // (BundleOptions::camera_height_sigma_m; as every prior, none on a fixed keyframe).
   std::optional<double> camera_height_m;
 };
 

@@ -871,12 +871,12 @@ struct Tracker::State {
 
   // The floor under each keyframe of the bundle that is not held: the largest group of the points
   // it sees well below the horizon at one height below it (TrackerOptions, the floor's scale),
-  // each to lie the phone's height below it.
-  std::vector<BundleFloorPoint> FloorUnder(
-      const std::vector<BundleKeyframe>& bkfs, const std::vector<size_t>& kf_of_bundle,
-      const std::unordered_map<int64_t, size_t>& point_index) const {
+  // each to lie `phone_height` (PhoneHeight) below it.
+  std::vector<BundleFloorPoint> FloorUnder(const std::vector<BundleKeyframe>& bkfs,
+                                           const std::vector<size_t>& kf_of_bundle,
+                                           const std::unordered_map<int64_t, size_t>& point_index,
+                                           const std::optional<double>& phone_height) const {
     std::vector<BundleFloorPoint> on_floor;
-    const std::optional<double> phone_height = PhoneHeight();
     if (!(o.floor_sigma_m > 0) || !phone_height) return on_floor;
     const double min_down = std::sin(o.floor_step.min_below_horizon_deg * kDeg);
     for (size_t b = 0; b < bkfs.size(); ++b) {
@@ -1345,9 +1345,9 @@ MaintenanceStats Tracker::Maintain() {
       std::count_if(s.keyframes.begin() + static_cast<std::ptrdiff_t>(first_local),
                     s.keyframes.end(),
                     [](const Keyframe& kf) { return kf.prior.has_value(); }) >= 2;
-  // The height the phone is held at, for the keyframes' camera (when the option is on).
-  const std::optional<double> held_at =
-      o.camera_height_sigma_m > 0 ? s.PhoneHeight() : std::nullopt;
+  // The height the phone is held at: the floor's points lie that far below the keyframes, and
+  // their cameras can be held at it (TrackerOptions::camera_height_sigma_m).
+  const std::optional<double> phone_height = s.PhoneHeight();
   std::vector<BundleKeyframe> bkfs;
   std::vector<size_t> kf_of_bundle;
   std::vector<BundleObservation> obs;
@@ -1370,12 +1370,13 @@ MaintenanceStats Tracker::Maintain() {
     bk.down_in_cam = kf.down_in_cam;
     bk.ref_from_cam = kf.ref_from_cam;
     bk.t_s = kf.t_s;
-    if (!bk.fixed) bk.camera_height_m = held_at;
+    bk.camera_height_m = phone_height;
     bkfs.push_back(bk);
     kf_of_bundle.push_back(i);
   }
   // The floor holds the map's scale between fixes, and agrees with them where they hold it.
-  const std::vector<BundleFloorPoint> on_floor = s.FloorUnder(bkfs, kf_of_bundle, point_index);
+  const std::vector<BundleFloorPoint> on_floor =
+      s.FloorUnder(bkfs, kf_of_bundle, point_index, phone_height);
   std::vector<Eigen::Vector3d> xs;
   xs.reserve(point_ids.size());
   for (int64_t id : point_ids) xs.push_back(s.points.at(id).position);

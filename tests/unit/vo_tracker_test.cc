@@ -1201,6 +1201,34 @@ TEST(VoBundle, TheFloorUnderTheCameraGivesAShrunkMapItsScale) {
   for (double e : errors) EXPECT_LT(e, 0.05);
 }
 
+// A bundle the images leave free in part: keyframe 0 (held) sees the first `own` points alone;
+// keyframes 1 and 2 share the others, so nothing ties that pair to keyframe 0. The pair starts
+// moved by `moved` (a rigid motion of the floor frame), its points with it, so that every
+// reprojection is exact. `truth` are the three keyframes' true poses.
+struct FreePair {
+  std::vector<BundleKeyframe> keyframes;
+  std::vector<Eigen::Vector3d> points;
+  std::vector<BundleObservation> observations;
+};
+FreePair MovedFreePair(const std::vector<Rigid3d>& truth,
+                       const std::vector<Eigen::Vector3d>& points, size_t own,
+                       const Rigid3d& moved) {
+  FreePair out;
+  for (size_t i = 0; i < points.size(); ++i) {
+    for (size_t k = i < own ? 0 : 1; k < (i < own ? 1 : 3); ++k) {
+      const Eigen::Vector3d q = truth[k] * points[i];
+      out.observations.push_back({k, i, q.head<2>() / q.z()});
+    }
+    out.points.push_back(i < own ? points[i] : moved * points[i]);
+  }
+  out.keyframes.resize(3);
+  for (size_t k = 0; k < 3; ++k) {
+    out.keyframes[k].cam_from_floor = k > 0 ? truth[k] * moved.Inverse() : truth[k];
+  }
+  out.keyframes[0].fixed = true;
+  return out;
+}
+
 TEST(VoBundle, TheAttitudesTurnBetweenKeyframesHoldsAMapTheImagesLeaveFree) {
   // Keyframe 0 (held) sees points of its own; keyframes 1 and 2 share theirs, so the images say
   // nothing of how that pair is turned against keyframe 0. It starts turned 10 degrees, points
@@ -1215,33 +1243,20 @@ TEST(VoBundle, TheAttitudesTurnBetweenKeyframesHoldsAMapTheImagesLeaveFree) {
   const Eigen::Quaterniond ref_from_floor(
       Eigen::AngleAxisd(2.0, Eigen::Vector3d::UnitZ()).toRotationMatrix());
   const auto adjusted = [&](double attitude_sigma_deg) {
-    std::vector<Eigen::Vector3d> points;
-    std::vector<BundleObservation> obs;
-    for (size_t i = 0; i < 60; ++i) {
-      const bool own = i < 20;  // keyframe 0's
-      const Eigen::Vector3d p(6.0 + 2 * u(rng), 2.0 + 3 * u(rng), 1.4 + u(rng));
-      for (size_t k = own ? 0 : 1; k < (own ? 1 : 3); ++k) {
-        const Eigen::Vector3d q = truth[k] * p;
-        obs.push_back({k, i, q.head<2>() / q.z()});
-      }
-      points.push_back(own ? p : Eigen::Vector3d(turned * p));
-    }
-    std::vector<BundleKeyframe> kfs(3);
+    std::vector<Eigen::Vector3d> drawn;
+    for (size_t i = 0; i < 60; ++i)
+      drawn.emplace_back(6.0 + 2 * u(rng), 2.0 + 3 * u(rng), 1.4 + u(rng));
+    FreePair b = MovedFreePair(truth, drawn, 20, Rigid3d{turned, Eigen::Vector3d::Zero()});
     for (size_t k = 0; k < 3; ++k) {
-      kfs[k].cam_from_floor = truth[k];
-      if (k > 0) {
-        kfs[k].cam_from_floor.rotation = truth[k].rotation * turned.transpose();
-        kfs[k].cam_from_floor.translation = truth[k].translation;
-      }
-      kfs[k].t_s = 0.5 * static_cast<double>(k);
-      kfs[k].ref_from_cam = ref_from_floor * Eigen::Quaterniond(truth[k].rotation.transpose());
+      b.keyframes[k].t_s = 0.5 * static_cast<double>(k);
+      b.keyframes[k].ref_from_cam =
+          ref_from_floor * Eigen::Quaterniond(truth[k].rotation.transpose());
     }
-    kfs[0].fixed = true;
     BundleOptions o;
     o.max_iterations = 50;
     o.attitude_sigma_deg = attitude_sigma_deg;
-    AdjustBundle(kfs, points, obs, o);
-    return Eigen::AngleAxisd(kfs[1].cam_from_floor.rotation * truth[1].rotation.transpose())
+    AdjustBundle(b.keyframes, b.points, b.observations, o);
+    return Eigen::AngleAxisd(b.keyframes[1].cam_from_floor.rotation * truth[1].rotation.transpose())
                .angle() *
            180.0 / M_PI;
   };
@@ -1259,31 +1274,18 @@ TEST(VoBundle, ThePhonesHeightHoldsAMapTheImagesLeaveFree) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const std::vector<Rigid3d> truth = {Pose({0, 0, 1.4}, 0), Pose({1.0, 0, 1.4}, 5),
                                       Pose({2.0, 0.2, 1.4}, 10)};
-  const Eigen::Vector3d up(0, 0, 0.3);
+  const Rigid3d up{Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.3)};
   const auto adjusted = [&](double camera_height_sigma_m) {
-    std::vector<Eigen::Vector3d> points;
-    std::vector<BundleObservation> obs;
-    for (size_t i = 0; i < 60; ++i) {
-      const bool own = i < 20;  // keyframe 0's
-      const Eigen::Vector3d p(6.0 + 2 * u(rng), 2.0 * u(rng), 1.4 + u(rng));
-      for (size_t k = own ? 0 : 1; k < (own ? 1 : 3); ++k) {
-        const Eigen::Vector3d q = truth[k] * p;
-        obs.push_back({k, i, q.head<2>() / q.z()});
-      }
-      points.push_back(own ? p : Eigen::Vector3d(p + up));
-    }
-    std::vector<BundleKeyframe> kfs(3);
-    for (size_t k = 0; k < 3; ++k) {
-      kfs[k].cam_from_floor = truth[k];
-      if (k > 0) kfs[k].cam_from_floor.translation -= truth[k].rotation * up;
-      kfs[k].camera_height_m = 1.4;
-    }
-    kfs[0].fixed = true;
+    std::vector<Eigen::Vector3d> drawn;
+    for (size_t i = 0; i < 60; ++i)
+      drawn.emplace_back(6.0 + 2 * u(rng), 2.0 * u(rng), 1.4 + u(rng));
+    FreePair b = MovedFreePair(truth, drawn, 20, up);
+    for (BundleKeyframe& kf : b.keyframes) kf.camera_height_m = 1.4;
     BundleOptions o;
     o.max_iterations = 50;
     o.camera_height_sigma_m = camera_height_sigma_m;
-    AdjustBundle(kfs, points, obs, o);
-    return CentreInFloor(kfs[1].cam_from_floor).z();
+    AdjustBundle(b.keyframes, b.points, b.observations, o);
+    return CentreInFloor(b.keyframes[1].cam_from_floor).z();
   };
   // Without the prior (sigma 0: unused) the lifted pair stays where it is.
   EXPECT_NEAR(adjusted(0.0), 1.7, 0.01);

@@ -125,14 +125,14 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
       // Only when the odometry will use them: a map to track, or a fix to start one.
       if (options_.odometry && features.type == FeatureType::kBrisk &&
           static_cast<int>(features.size()) < options_.odometry_min_features &&
-          ((u.fix && u.fix->ok) || tracker_.initialized())) {
+          ((u.fix && u.fix->ok) || tracker_.initialized() || tracker_.CanResume(frame.t_s))) {
         Lap lap;
         odometry_features.brisk_threshold =
             std::max(odometry_features.brisk_min_threshold, odometry_features.brisk_threshold / 2);
         features = ExtractFeatures(frame.image, odometry_features);
         u.features_ms += lap();
       }
-    } else if (options_.odometry && tracker_.initialized()) {
+    } else if (options_.odometry && (tracker_.initialized() || tracker_.CanResume(frame.t_s))) {
       // Only the map can place the frame (no cameras, or none that sees a POI in view).
       Lap lap;
       features = ExtractFeatures(frame.image, odometry_features);
@@ -151,7 +151,8 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
       const TrackResult tr = tracker_.Track(features, frame.t_s, gravity, fix, ref_from_cam);
       u.track_ms = tr.track_ms;
       u.tracked_points = tr.tracked;
-      map_tracks_ = tr.ok && !tr.bridged && tr.source != PoseSource::kRelocalized &&
+      map_tracks_ = tr.ok && !tr.bridged && !tr.fix_disagreed &&
+                    tr.source != PoseSource::kRelocalized &&
                     tr.tracked >= options_.tracker.min_tracked && tracker_.initialized();
       if (tr.ok) {
         known_ = Known{tr.floor, tr.cam_from_floor, tr.position_in_floor, tr.position_covariance,

@@ -194,6 +194,10 @@ std::optional<std::string> TrackerOptions::Check() const {
     return "blind_turn_agreement_deg must be in [0, 45]";
   }
   if (!(bridge_position_sigma_m > 0)) return "bridge_position_sigma_m must be > 0";
+  if (!(max_resume_s >= 0 && std::isfinite(max_resume_s))) return "max_resume_s must be >= 0";
+  if (!(max_resume_attitude_age_s >= 0 && std::isfinite(max_resume_attitude_age_s))) {
+    return "max_resume_attitude_age_s must be >= 0";
+  }
   if (bridge_attitude_min_inliers < 2) return "bridge_attitude_min_inliers must be >= 2";
   if (!(stand_window_s > 0 && std::isfinite(stand_window_s))) return "stand_window_s must be > 0";
   if (!(stand_speed_mps >= 0)) return "stand_speed_mps must be >= 0";
@@ -229,6 +233,10 @@ struct Tracker::State {
   std::optional<double> bridging_since, travelling_since;
   double blind_s = 0.0;
   bool bridge_began_standing = false;
+  // Since a resumed map's start, until a fix: every bridged step is measured on the floor where
+  // it can be, and the first measured step sets the walking speed (none was known).
+  bool speed_from_floor = false;
+  bool speed_measured = false;
   // Frames in a row the map could not place that a fix did (max_fixes_off_map).
   int fixes_off_map = 0;
   // The centres of the last placed frames (about stand_window_s of them), to tell whether the
@@ -261,6 +269,24 @@ struct Tracker::State {
   // The last fix that disagreed with the track, and when.
   std::optional<Eigen::Vector3d> disagreeing_in_floor;
   double disagreeing_t = 0.0;
+  // Resuming a lost map (TrackerOptions::max_resume_s); all of it outlives the map. Where the
+  // user was last placed when the map was lost with no points (kept while only a resumed frame
+  // was placed since); the attitude's reference turned into the floor frame at the last frame a
+  // fix or the map placed, and when.
+  struct LostAt {
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    double t_s = 0.0;
+    double walking_speed = 0.0;
+  };
+  std::optional<LostAt> lost_at;
+  std::optional<Eigen::Matrix3d> ref_from_floor;
+  double ref_from_floor_t = 0.0;
+
+  bool CanResume(double t, bool with_attitude) const {
+    return with_attitude && o.max_resume_s > 0 && keyframes.empty() && lost_at &&
+           t - lost_at->t_s <= o.max_resume_s && ref_from_floor &&
+           t - ref_from_floor_t <= o.max_resume_attitude_age_s;
+  }
 
   // Applies a correction of the floor frame (new_from_old, acting on points) to the map and the
   // motion model.
@@ -321,6 +347,7 @@ struct Tracker::State {
     bridging_since.reset();
     travelling_since.reset();
     blind_s = 0.0;
+    speed_from_floor = speed_measured = false;
     fixes_off_map = 0;
     prev_features = Features();
     prev_rays.clear();
@@ -767,13 +794,17 @@ struct Tracker::State {
     // step must not shrink the next one); in a bridge that began with the user standing, from
     // the floor under the phone (nothing when it is not seen). Where both are known the walking
     // speed is the steadier: walls' feet and table tops can pass for the floor.
+    // A resumed map's walking speed is not known yet: the floor's steps, where it shows, set it.
     double step_m = 0.0;
     bool measured = false;
-    if (!bridge_began_standing) {
+    if (bridge_began_standing || speed_from_floor) {
+      if (const auto floor_step = FloorStepOf(before, now, rp)) {
+        step_m = std::min(floor_step->step_m, o.max_speed_mps * dt);
+        measured = true;
+      }
+    }
+    if (!measured && !bridge_began_standing) {
       step_m = std::min(walking_speed, o.max_speed_mps) * dt;
-    } else if (const auto floor_step = FloorStepOf(before, now, rp)) {
-      step_m = std::min(floor_step->step_m, o.max_speed_mps * dt);
-      measured = true;
     }
     if (step_m < 0.02) return {std::nullopt, true};
     const Rigid3d pose{rp.rotation * last_pose->rotation,
@@ -939,6 +970,7 @@ Tracker::Tracker(Tracker&&) noexcept = default;
 Tracker& Tracker::operator=(Tracker&&) noexcept = default;
 
 bool Tracker::initialized() const { return !s_->keyframes.empty(); }
+bool Tracker::CanResume(double t_s) const { return s_->CanResume(t_s, true); }
 size_t Tracker::keyframes() const { return s_->keyframes.size(); }
 size_t Tracker::points() const { return s_->points.size(); }
 
@@ -1003,13 +1035,17 @@ TrackResult Tracker::Track(const Features& f, double t,
         // The walking speed: from frames placed by the map or a fix, and from bridged steps the
         // floor measured (a step whose length came from the walking speed must not set it).
         if ((!bridged || bridged->measured) && t > s.last_t) {
-          const double w = std::min(1.0, (t - s.last_t) / o.speed_time_constant_s);
+          const bool first_measured = s.speed_from_floor && !s.speed_measured;
+          s.speed_measured = true;
+          const double w =
+              first_measured ? 1.0 : std::min(1.0, (t - s.last_t) / o.speed_time_constant_s);
           s.walking_speed +=
               w * (std::min(step / (t - s.last_t), o.max_speed_mps) - s.walking_speed);
         }
       }
       if (out.source == PoseSource::kFix) {
         s.distance_since_fix = 0.0;
+        s.speed_from_floor = s.speed_measured = false;
         // A fix whose tilt the gravity reading does not confirm has its height wrong too.
         if (!gravity || DirectionAngleDeg(DownInCam(out.cam_from_floor), *gravity) <=
                             o.floor_fix_max_tilt_deg) {
@@ -1021,6 +1057,13 @@ TrackResult Tracker::Track(const Features& f, double t,
         s.recent.pop_front();
       }
       if (!bridged || bridged->travelled) s.velocity_known = true;
+      if (ref_from_cam && !bridged && !out.resumed &&
+          (out.source == PoseSource::kFix || out.source == PoseSource::kTracked)) {
+        s.ref_from_floor = ref_from_cam->toRotationMatrix() * out.cam_from_floor.rotation;
+        s.ref_from_floor_t = t;
+      }
+      // (A resumed frame and the blind frames after it show nothing of where the user went.)
+      if (!out.resumed && !(bridged && bridged->blind)) s.lost_at.reset();
       s.prev_pose = s.last_pose;
       s.prev_t = s.last_t;
       s.last_pose = out.cam_from_floor;
@@ -1086,6 +1129,35 @@ TrackResult Tracker::Track(const Features& f, double t,
       first.grown = true;
       s.keyframes.push_back(std::move(first));
       s.last_fix_keyframe_t = s.keyframes.back().t_s;
+    } else if (!fix && binary && s.CanResume(t, ref_from_cam.has_value())) {
+      // The map was lost with no points: it starts again from this frame, where the user was
+      // (TrackerOptions::max_resume_s), and its next frames are bridged from it.
+      const State::LostAt& at = *s.lost_at;
+      const double gap = t - at.t_s;
+      const Eigen::Matrix3d cam_from_floor =
+          ref_from_cam->conjugate().toRotationMatrix() * *s.ref_from_floor;
+      Eigen::Vector3d facing = cam_from_floor.transpose() * Eigen::Vector3d::UnitZ();
+      facing.z() = 0.0;
+      Eigen::Vector3d centre = at.centre;
+      if (facing.norm() > 1e-6 && at.walking_speed >= o.stand_speed_mps) {
+        centre += facing.normalized() * std::min(at.walking_speed, o.max_speed_mps) * gap;
+      }
+      r.ok = true;
+      r.source = PoseSource::kTracked;
+      r.bridged = r.resumed = true;
+      r.cam_from_floor = CamFromFloor(cam_from_floor, centre);
+      const double sigma = o.bridge_position_sigma_m + o.max_speed_mps * gap;
+      r.position_covariance = Eigen::Matrix3d::Identity() * sigma * sigma;
+      s.fix_variance = std::max(s.fix_variance, sigma * sigma);
+      Keyframe first = s.MakeKeyframe(f, rays, t, r.cam_from_floor, gravity, ref_from_cam);
+      first.grown = true;
+      s.keyframes.push_back(std::move(first));
+      r.keyframe = true;
+      // Bridged from here as a user who stood: the first step any way, its length the floor's.
+      s.bridging_since = t;
+      s.bridge_began_standing = true;
+      s.speed_from_floor = true;
+      return finish(r);
     } else if (!fix) {
       r.failure = "NOT_INITIALIZED";
       return finish(r);
@@ -1164,6 +1236,7 @@ TrackResult Tracker::Track(const Features& f, double t,
     if (s.SecondDisagreeing(*fix, t)) return restart();
     s.disagreeing_in_floor = fix->position_in_floor;
     s.disagreeing_t = t;
+    r.fix_disagreed = true;
     fix = nullptr;
   }
   if (binary && !e.ok && !fix) {
@@ -1225,7 +1298,14 @@ TrackResult Tracker::Track(const Features& f, double t,
     // come back to: the next fix starts another.
     s.prev_pose.reset();
     s.velocity_known = false;
-    if (s.points.empty()) s.ClearMap();
+    if (s.points.empty()) {
+      // (Lost again with only a resumed frame and blind ones placed since, the map keeps the
+      // place and time it was resumed from: the window does not restart.)
+      if (!s.lost_at && s.last_pose) {
+        s.lost_at = State::LostAt{CentreInFloor(*s.last_pose), s.last_t, s.walking_speed};
+      }
+      s.ClearMap();
+    }
     return finish(r);
   }
   for (const PointMatch& m : e.inliers) ++s.points.at(m.point).found;
@@ -1275,6 +1355,7 @@ TrackResult Tracker::Track(const Features& f, double t,
     } else {
       s.disagreeing_in_floor = fix->position_in_floor;
       s.disagreeing_t = t;
+      r.fix_disagreed = true;
     }
   }
 

@@ -174,6 +174,16 @@ struct TrackerOptions {
   // user stands.
   double max_blind_s = 3.0;
   double blind_turn_agreement_deg = 3.0;
+  // A bridge that ends with no map points to come back to (a user who walks off where the map
+  // has none, out of every camera's view) loses the map. With the phone's attitude, a frame up to
+  // max_resume_s after the last placed one starts it again: where the user was last placed
+  // (stepped on at their walking speed the way the phone faces), turned by the attitude's change
+  // since the last frame a fix or the map placed (at most max_resume_attitude_age_s before: the
+  // bridge's own turn drifts), its steps measured from the floor as a standing user's are. Its
+  // position is worth bridge_position_sigma_m + max_speed_mps x the time since, and the track
+  // keeps that uncertainty until the next fix. 0: the map stays lost until a fix.
+  double max_resume_s = 2.0;
+  double max_resume_attitude_age_s = 30.0;
   FloorStepOptions floor_step;
   double stand_window_s = 1.0;
   double stand_speed_mps = 0.2;
@@ -218,7 +228,11 @@ struct TrackResult {
   int tracked = 0;             // map points matched in this frame (inliers)
   bool keyframe = false;       // this frame became a keyframe
   bool bridged = false;        // placed by the motion from the previous frame, not the map
+  bool resumed = false;        // a lost map started again from the attitude (max_resume_s); bridged
   bool map_restarted = false;  // a fix restarted the map
+  // The fix disagreed with the track and was not used: a second one in a row that agrees with it
+  // restarts the map (max_fix_disagreement_m), so the next frame should be located.
+  bool fix_disagreed = false;
   double distance_since_fix_m = 0.0;
   double track_ms = 0.0;
 };
@@ -268,6 +282,9 @@ class Tracker {
   MaintenanceStats Maintain();
 
   bool initialized() const;
+  // The map is lost with no points and a frame at `t_s` with the attitude may start it again
+  // (TrackerOptions::max_resume_s): the frame's features are wanted, as when initialized.
+  bool CanResume(double t_s) const;
   size_t keyframes() const;
   size_t points() const;
   // The height the user holds the phone at: the median of the last fixes' camera heights (of

@@ -911,6 +911,77 @@ TEST(VoTracker, AStandingUserWhoWalksOffWithNoFloorInViewIsLost) {
   EXPECT_EQ(next.failure, "NOT_INITIALIZED");
 }
 
+// A user located where they stand turns down the corridor and walks off, its floor at first
+// out of sight (its points on the ceiling: the steps have no length; taken for the standing
+// user's turn for max_blind_s, here 0.2 s, then the map with no points is lost), in view from
+// the sixth step on. With the phone's attitude, a frame within max_resume_s of the last placed
+// one starts the map again where the user was last placed, turned as the attitude says, and the
+// floor's steps carry the walk on; without it, or with max_resume_s 0, the map stays lost until
+// a fix.
+struct AfterWalkingOff {
+  int placed = 0;   // frames placed after the loss
+  int resumed = 0;  // frames that started a map again
+  double worst_m = 0.0, worst_deg = 0.0;
+  // The position error at frame 40 (1 s after the floor comes into view) and at the last frame
+  // (2.9 m further on).
+  double error_at_40_m = 0.0, error_at_end_m = 0.0;
+};
+AfterWalkingOff WalkOffOutOfSight(bool with_attitude, double max_resume_s) {
+  std::mt19937 rng(11);
+  const World floor_in_view = TiledFloor(rng, Corridor(rng, 3000));
+  World out_of_sight = floor_in_view;
+  for (Eigen::Vector3d& p : out_of_sight.points) {
+    if (p.z() == 0.0) p.z() = 2.6;
+  }
+  TrackerOptions o;
+  o.max_resume_s = max_resume_s;
+  o.max_blind_s = 0.2;
+  Tracker tracker(kPhone, o);
+  bool lost = false;
+  AfterWalkingOff out;
+  const int frames = 64;
+  for (int i = 0; i < frames; ++i) {
+    const double t = 0.1 * i;
+    const Rigid3d pose = i < 20   ? Pose({1.0, 1.5, 1.4}, -90.0)
+                         : i < 30 ? Pose({1.0, 1.5, 1.4}, -90.0 + 9.0 * (i - 19))
+                                  : Pose({1.0 + 0.12 * (i - 29), 1.5, 1.4}, 0.0);
+    const Fix fix = FixAt(pose);
+    const std::optional<Eigen::Quaterniond> attitude =
+        with_attitude ? std::optional(AttitudeOf(pose, t, rng)) : std::nullopt;
+    const World& w = i < 35 ? out_of_sight : floor_in_view;
+    const TrackResult r =
+        tracker.Track(See(w, pose, rng), t, GravityIn(pose), i < 20 ? &fix : nullptr, attitude);
+    tracker.Maintain();
+    if (!r.ok) {
+      lost = true;
+      continue;
+    }
+    out.resumed += r.resumed ? 1 : 0;
+    if (!lost) continue;
+    ++out.placed;
+    const double error_m = (r.position_in_floor - CentreInFloor(pose)).norm();
+    out.worst_m = std::max(out.worst_m, error_m);
+    out.worst_deg =
+        std::max(out.worst_deg, std::abs(HeadingDeg(r.cam_from_floor) - HeadingDeg(pose)));
+    if (i == 40) out.error_at_40_m = error_m;
+    if (i == frames - 1) out.error_at_end_m = error_m;
+  }
+  EXPECT_TRUE(lost) << "the steps out of sight have no length";
+  return out;
+}
+
+TEST(VoTracker, AMapLostWithNoPointsStartsAgainFromTheAttitude) {
+  const AfterWalkingOff with = WalkOffOutOfSight(true, 2.0);
+  EXPECT_GE(with.placed, 29) << "of the 29 frames from the floor's coming into view on";
+  EXPECT_GE(with.resumed, 1);
+  EXPECT_LT(with.worst_m, 1.0) << "the 6-8 steps of 0.12 m walked while lost are not seen";
+  EXPECT_LT(std::abs(with.error_at_end_m - with.error_at_40_m), 0.2)
+      << "the floor's steps carry the walk on at its pace";
+  EXPECT_LT(with.worst_deg, 3.0);
+  EXPECT_EQ(WalkOffOutOfSight(false, 2.0).placed, 0) << "without the attitude";
+  EXPECT_EQ(WalkOffOutOfSight(true, 0.0).placed, 0) << "max_resume_s 0";
+}
+
 // Down the corridor to x = 2.9 m, then frames the map has none of (the corridor's points with
 // new descriptors: its look changed) that move back the way the user came. The step from the
 // essential matrix goes against the way walked: refused (then only a turn may bridge, about the
@@ -1075,6 +1146,12 @@ TEST(VoTracker, OptionsAreChecked) {
   o = TrackerOptions{};
   o.max_blind_s = -0.5;
   EXPECT_EQ(*o.Check(), "max_blind_s must be >= 0");
+  o = TrackerOptions{};
+  o.max_resume_s = -1.0;
+  EXPECT_EQ(*o.Check(), "max_resume_s must be >= 0");
+  o = TrackerOptions{};
+  o.max_resume_attitude_age_s = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(*o.Check(), "max_resume_attitude_age_s must be >= 0");
   o = TrackerOptions{};
   o.blind_turn_agreement_deg = 90.0;
   EXPECT_EQ(*o.Check(), "blind_turn_agreement_deg must be in [0, 45]");

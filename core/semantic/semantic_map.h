@@ -31,6 +31,11 @@ struct SemanticMapOptions {
   // walks suite this keeps 68-70 % of the points, and their labels are right 95.2-96.1 % of the
   // time against 94.5-94.9 % (README, "The semantic map", has the other bounds measured).
   double max_depth_sigma_m = 0.25;
+  // And so are points made where the track knew its own place to worse than this
+  // (SemanticPoint::seen_from_sigma_m): a map started again from where a lost user was last
+  // placed is off by the steps walked unseen, and its points with it. Over the walks suite only
+  // such maps' points are over 0.75 m (README, "The semantic map").
+  double max_seen_from_sigma_m = 0.75;
 
   std::optional<std::string> Check() const;
 };
@@ -46,6 +51,9 @@ struct SemanticPoint {
   Eigen::Vector2d seen_pixel = Eigen::Vector2d::Zero();
   // One pixel's worth of its depth's uncertainty (MapPointView); 0: not known, not checked.
   double depth_sigma_m = 0.0;
+  // The horizontal position uncertainty (1 sigma) of the camera that made it
+  // (MapPointView::seen_from_sigma_m); 0: not known, not checked.
+  double seen_from_sigma_m = 0.0;
 };
 
 // The area of `point_in_floor` on `floor`, seen from `seen_from_in_floor`.
@@ -65,7 +73,8 @@ class SemanticMap {
 
   // Adds point `id`, or moves it (a bundle adjustment refined it) and labels it again. False
   // when the map is full and the point is new, or when the point is beyond max_range_m of the
-  // camera that made it or its depth_sigma_m is over max_depth_sigma_m (then it is also taken
+  // camera that made it, its depth_sigma_m is over max_depth_sigma_m or its seen_from_sigma_m
+  // over max_seen_from_sigma_m (then it is also taken
   // out of the map).
   bool Upsert(int64_t id, SemanticPoint point);
 

@@ -33,7 +33,8 @@ struct MapPoint {
   Eigen::Vector3d seen_from = Eigen::Vector3d::Zero();
   double seen_t_s = 0.0;
   Eigen::Vector2d seen_pixel = Eigen::Vector2d::Zero();
-  cv::Mat descriptor;  // one row: the latest keyframe's observation
+  double seen_from_sigma_m = 0.0;  // that keyframe's position_sigma_m
+  cv::Mat descriptor;              // one row: the latest keyframe's observation
   int observations = 0;
   int projected = 0;  // times it fell inside a tracked frame
   int found = 0;      // times it was matched there
@@ -48,8 +49,9 @@ struct Keyframe {
   std::optional<Eigen::Vector3d> down_in_cam;
   std::optional<Eigen::Quaterniond> ref_from_cam;  // the phone's attitude, when it sends one
   std::optional<BundlePrior> prior;
-  bool grown = false;  // new points made with the keyframes before it
-  int tracked = 0;     // map points it saw when it was made
+  bool grown = false;             // new points made with the keyframes before it
+  int tracked = 0;                // map points it saw when it was made
+  double position_sigma_m = 0.0;  // the track's horizontal uncertainty there (1 sigma)
 };
 
 double AngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
@@ -354,11 +356,15 @@ struct Tracker::State {
     last_fix_keyframe_t = -std::numeric_limits<double>::infinity();
   }
 
+  // A keyframe at `pose`, placed to within `position_covariance` (the frame's TrackResult's).
   Keyframe MakeKeyframe(const Features& f, const std::vector<Eigen::Vector3d>& rays, double t,
-                        const Rigid3d& pose, const std::optional<Eigen::Vector3d>& gravity,
+                        const Rigid3d& pose, const Eigen::Matrix3d& position_covariance,
+                        const std::optional<Eigen::Vector3d>& gravity,
                         const std::optional<Eigen::Quaterniond>& ref_from_cam) const {
     Keyframe kf;
     kf.t_s = t;
+    kf.position_sigma_m =
+        std::sqrt(std::max(0.0, position_covariance(0, 0) + position_covariance(1, 1)));
     kf.ref_from_cam = ref_from_cam;
     kf.cam_from_floor = pose;
     kf.features = f;
@@ -493,6 +499,7 @@ struct Tracker::State {
       p.position = *x;
       p.seen_from = CentreInFloor(b.cam_from_floor);
       p.seen_t_s = b.t_s;
+      p.seen_from_sigma_m = b.position_sigma_m;
       const cv::Point2f& pixel = b.features.keypoints[ib].pt;
       p.seen_pixel = {pixel.x, pixel.y};
       p.descriptor = b.features.descriptors.row(static_cast<int>(ib)).clone();
@@ -1000,8 +1007,8 @@ std::vector<MapPointView> Tracker::MaturePoints(int min_observations) const {
     const double depth_sigma_m = widest != parallax_rad.end() && widest->second > 0.0
                                      ? depth_m / (s.k.fx * widest->second)
                                      : std::numeric_limits<double>::infinity();
-    out.push_back(
-        {id, p.position, p.seen_from, p.seen_t_s, p.seen_pixel, p.observations, depth_sigma_m});
+    out.push_back({id, p.position, p.seen_from, p.seen_t_s, p.seen_pixel, p.observations,
+                   depth_sigma_m, p.seen_from_sigma_m});
   }
   return out;
 }
@@ -1149,7 +1156,8 @@ TrackResult Tracker::Track(const Features& f, double t,
       const double sigma = o.bridge_position_sigma_m + o.max_speed_mps * gap;
       r.position_covariance = Eigen::Matrix3d::Identity() * sigma * sigma;
       s.fix_variance = std::max(s.fix_variance, sigma * sigma);
-      Keyframe first = s.MakeKeyframe(f, rays, t, r.cam_from_floor, gravity, ref_from_cam);
+      Keyframe first = s.MakeKeyframe(f, rays, t, r.cam_from_floor, r.position_covariance, gravity,
+                                      ref_from_cam);
       first.grown = true;
       s.keyframes.push_back(std::move(first));
       r.keyframe = true;
@@ -1171,7 +1179,8 @@ TrackResult Tracker::Track(const Features& f, double t,
     s.floor = fix->floor;
     place_by_fix();
     if (!binary) return finish(r);
-    Keyframe kf = s.MakeKeyframe(f, rays, t, fix->cam_from_floor, gravity, ref_from_cam);
+    Keyframe kf = s.MakeKeyframe(f, rays, t, fix->cam_from_floor, r.position_covariance, gravity,
+                                 ref_from_cam);
     kf.prior = s.PriorOf(*fix);
     s.latest_fixed = kf;
     if (!s.pending) {
@@ -1342,7 +1351,8 @@ TrackResult Tracker::Track(const Features& f, double t,
       // The whole map moves with the correction, so that the next frames track from it.
       s.MoveMap(r.cam_from_floor.Inverse() * e.cam_from_floor);
       if (t - s.last_fix_keyframe_t >= o.fix_keyframe_interval_s) {
-        Keyframe kf = s.MakeKeyframe(f, rays, t, r.cam_from_floor, gravity, ref_from_cam);
+        Keyframe kf = s.MakeKeyframe(f, rays, t, r.cam_from_floor, r.position_covariance, gravity,
+                                     ref_from_cam);
         kf.prior = prior;
         s.AddKeyframe(std::move(kf), e.inliers);
         s.last_fix_keyframe_t = t;
@@ -1368,7 +1378,9 @@ TrackResult Tracker::Track(const Features& f, double t,
     const double turned_deg = AngleDeg(r.cam_from_floor.rotation, last.cam_from_floor.rotation);
     if (moved >= o.keyframe_translation_m || turned_deg >= o.keyframe_rotation_deg ||
         r.tracked < o.keyframe_tracked_share * last.tracked) {
-      s.AddKeyframe(s.MakeKeyframe(f, rays, t, r.cam_from_floor, gravity, ref_from_cam), e.inliers);
+      s.AddKeyframe(s.MakeKeyframe(f, rays, t, r.cam_from_floor, r.position_covariance, gravity,
+                                   ref_from_cam),
+                    e.inliers);
       r.keyframe = true;
     }
   }

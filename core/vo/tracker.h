@@ -250,6 +250,9 @@ struct MapPointView {
   // the widest parallax between the keyframe it was made in and the keyframes that see it (a
   // point seen along one ray has an unknown depth: infinity).
   double depth_sigma_m = 0.0;
+  // How well the keyframe it was made in was placed: the track's horizontal position
+  // uncertainty there (1 sigma, as TrackResult::position_covariance gives it).
+  double seen_from_sigma_m = 0.0;
 };
 
 struct MaintenanceStats {

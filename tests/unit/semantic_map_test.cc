@@ -69,6 +69,9 @@ TEST_F(SemanticMapTest, KeepsPointsByIdCountsThemAndIsBounded) {
   bad.max_depth_sigma_m = 0.0;
   EXPECT_TRUE(bad.Check().has_value());
   bad = SemanticMapOptions();
+  bad.max_seen_from_sigma_m = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(bad.Check(), "max_seen_from_sigma_m must be > 0");
+  bad = SemanticMapOptions();
   bad.max_range_m = 0.0;
   EXPECT_TRUE(bad.Check().has_value());
   bad = SemanticMapOptions();
@@ -100,6 +103,26 @@ TEST_F(SemanticMapTest, LeavesOutPointsWhoseDepthIsNotKnownWell) {
   EXPECT_FALSE(map.Upsert(1, p));
   EXPECT_EQ(map.points().size(), 1u);
   EXPECT_EQ(map.refused(), 0u);
+}
+
+TEST_F(SemanticMapTest, LeavesOutPointsMadeWhereTheTrackWasUncertain) {
+  SemanticMap map(*b_);
+  const Eigen::Vector3d corridor(20, 6.5, 1.5);
+  SemanticPoint p{0, {22, 6, 0}, corridor, std::nullopt, 0.5, {10, 20}};
+  p.seen_from_sigma_m = SemanticMapOptions{}.max_seen_from_sigma_m * 0.9;
+  EXPECT_TRUE(map.Upsert(1, p));
+  p.seen_from_sigma_m = 0.0;  // not known
+  EXPECT_TRUE(map.Upsert(2, p));
+  p.seen_from_sigma_m = SemanticMapOptions{}.max_seen_from_sigma_m * 1.1;
+  EXPECT_FALSE(map.Upsert(3, p));
+  p.seen_from_sigma_m = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(map.Upsert(4, p));
+  EXPECT_EQ(map.points().size(), 2u);
+  SemanticMapOptions loose;
+  loose.max_seen_from_sigma_m = 2.0;
+  SemanticMap kept(*b_, loose);
+  p.seen_from_sigma_m = 1.5;
+  EXPECT_TRUE(kept.Upsert(1, p));
 }
 
 }  // namespace

@@ -245,17 +245,20 @@ TEST(VoTracker, OneStrayFixIsIgnoredTwoThatAgreeRestartTheMap) {
   ASSERT_TRUE(r.ok);
   EXPECT_EQ(r.source, PoseSource::kTracked);
   EXPECT_FALSE(r.map_restarted);
+  EXPECT_TRUE(r.fix_disagreed) << "the next frame is to be located";
   EXPECT_LT((r.position_in_floor - Eigen::Vector3d(0.1 * i, 1.5, 1.4)).norm(), 0.15);
   ++i;
   // A fix that agrees (5 cm off) is fused.
   Fix good = FixAt(pose_at(i), Eigen::Vector3d(0.05, 0.0, 0.0));
   r = tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), &good);
   EXPECT_EQ(r.source, PoseSource::kFix);
+  EXPECT_FALSE(r.fix_disagreed);
   ++i;
   // Two fixes in a row 1.5 m off that agree with each other: the track was wrong.
   Fix a = FixAt(pose_at(i), Eigen::Vector3d(1.5, 0.0, 0.0));
   r = tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), &a);
   EXPECT_FALSE(r.map_restarted);
+  EXPECT_TRUE(r.fix_disagreed);
   ++i;
   Fix b = FixAt(pose_at(i), Eigen::Vector3d(1.5, 0.0, 0.0));
   r = tracker.Track(See(w, pose_at(i), rng), i * 0.1, GravityIn(pose_at(i)), &b);
@@ -925,6 +928,10 @@ struct AfterWalkingOff {
   // The position error at frame 40 (1 s after the floor comes into view) and at the last frame
   // (2.9 m further on).
   double error_at_40_m = 0.0, error_at_end_m = 0.0;
+  // The resumed frame's horizontal position uncertainty, and the least of the map's points'
+  // seen_from_sigma_m at the end (infinity: no points).
+  double resumed_sigma_m = 0.0;
+  double least_point_sigma_m = std::numeric_limits<double>::infinity();
 };
 AfterWalkingOff WalkOffOutOfSight(bool with_attitude, double max_resume_s) {
   std::mt19937 rng(11);
@@ -956,7 +963,10 @@ AfterWalkingOff WalkOffOutOfSight(bool with_attitude, double max_resume_s) {
       lost = true;
       continue;
     }
-    out.resumed += r.resumed ? 1 : 0;
+    if (r.resumed) {
+      ++out.resumed;
+      out.resumed_sigma_m = std::sqrt(r.position_covariance(0, 0) + r.position_covariance(1, 1));
+    }
     if (!lost) continue;
     ++out.placed;
     const double error_m = (r.position_in_floor - CentreInFloor(pose)).norm();
@@ -967,6 +977,9 @@ AfterWalkingOff WalkOffOutOfSight(bool with_attitude, double max_resume_s) {
     if (i == frames - 1) out.error_at_end_m = error_m;
   }
   EXPECT_TRUE(lost) << "the steps out of sight have no length";
+  for (const MapPointView& p : tracker.MaturePoints(2)) {
+    out.least_point_sigma_m = std::min(out.least_point_sigma_m, p.seen_from_sigma_m);
+  }
   return out;
 }
 
@@ -978,6 +991,10 @@ TEST(VoTracker, AMapLostWithNoPointsStartsAgainFromTheAttitude) {
   EXPECT_LT(std::abs(with.error_at_end_m - with.error_at_40_m), 0.2)
       << "the floor's steps carry the walk on at its pace";
   EXPECT_LT(with.worst_deg, 3.0);
+  EXPECT_GT(with.resumed_sigma_m, 0.5);
+  EXPECT_GE(with.least_point_sigma_m, with.resumed_sigma_m)
+      << "the map's points keep the resumed place's uncertainty until a fix";
+  EXPECT_LT(with.least_point_sigma_m, 5.0);
   EXPECT_EQ(WalkOffOutOfSight(false, 2.0).placed, 0) << "without the attitude";
   EXPECT_EQ(WalkOffOutOfSight(true, 0.0).placed, 0) << "max_resume_s 0";
 }

@@ -236,7 +236,8 @@ struct Tracker::State {
   double blind_s = 0.0;
   bool bridge_began_standing = false;
   // Since a resumed map's start, until a fix: every bridged step is measured on the floor where
-  // it can be, and the first measured step sets the walking speed (none was known).
+  // it can be (one of no known length loses the map again), and the first measured step sets
+  // the walking speed (none was known).
   bool speed_from_floor = false;
   bool speed_measured = false;
   // Frames in a row the map could not place that a fix did (max_fixes_off_map).
@@ -1161,11 +1162,18 @@ TrackResult Tracker::Track(const Features& f, double t,
       first.grown = true;
       s.keyframes.push_back(std::move(first));
       r.keyframe = true;
-      // Bridged from here as a user who stood: the first step any way, its length the floor's.
+      // Bridged from here: the first step any way, its length the floor's, and no turn where
+      // the user stands (they walked off) nor blind frames (no velocity is known).
       s.bridging_since = t;
-      s.bridge_began_standing = true;
+      s.bridge_began_standing = false;
       s.speed_from_floor = true;
-      return finish(r);
+      TrackResult resumed = finish(r);
+      s.velocity_known = false;
+      // Not shown: where the user is stays a guess until a step from here is measured.
+      resumed.ok = false;
+      resumed.source = PoseSource::kNone;
+      resumed.failure = "TRACKING_LOST";
+      return resumed;
     } else if (!fix) {
       r.failure = "NOT_INITIALIZED";
       return finish(r);

@@ -179,10 +179,12 @@ struct TrackerOptions {
   // max_resume_s after the last placed one starts it again: where the user was last placed
   // (stepped on at their walking speed the way the phone faces), turned by the attitude's change
   // since the last frame a fix or the map placed (at most max_resume_attitude_age_s before: the
-  // bridge's own turn drifts), its steps measured from the floor as a standing user's are. Its
-  // position is worth bridge_position_sigma_m + max_speed_mps x the time since, and the track
-  // keeps that uncertainty until the next fix. 0: the map stays lost until a fix.
-  double max_resume_s = 2.0;
+  // bridge's own turn drifts). That frame is not shown; the next ones are bridged from it, their
+  // steps measured from the floor (one of no known length loses the map again, and a later frame
+  // may start it again, within max_resume_s of the same last placed frame). Its position is
+  // worth bridge_position_sigma_m + max_speed_mps x the time since, and the track keeps that
+  // uncertainty until the next fix. 0: the map stays lost until a fix.
+  double max_resume_s = 1.0;
   double max_resume_attitude_age_s = 30.0;
   FloorStepOptions floor_step;
   double stand_window_s = 1.0;
@@ -225,10 +227,13 @@ struct TrackResult {
   Rigid3d cam_from_floor;
   Eigen::Vector3d position_in_floor = Eigen::Vector3d::Zero();
   Eigen::Matrix3d position_covariance = Eigen::Matrix3d::Zero();  // m^2
-  int tracked = 0;             // map points matched in this frame (inliers)
-  bool keyframe = false;       // this frame became a keyframe
-  bool bridged = false;        // placed by the motion from the previous frame, not the map
-  bool resumed = false;        // a lost map started again from the attitude (max_resume_s); bridged
+  int tracked = 0;        // map points matched in this frame (inliers)
+  bool keyframe = false;  // this frame became a keyframe
+  bool bridged = false;   // placed by the motion from the previous frame, not the map
+  // A lost map started again from this frame by the attitude (max_resume_s). The frame itself
+  // is not placed (ok false, TRACKING_LOST): the next ones are, from it, once the floor measures
+  // their steps.
+  bool resumed = false;
   bool map_restarted = false;  // a fix restarted the map
   // The fix disagreed with the track and was not used: a second one in a row that agrees with it
   // restarts the map (max_fix_disagreement_m), so the next frame should be located.

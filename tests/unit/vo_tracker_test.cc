@@ -959,13 +959,14 @@ AfterWalkingOff WalkOffOutOfSight(bool with_attitude, double max_resume_s) {
     const TrackResult r =
         tracker.Track(See(w, pose, rng), t, GravityIn(pose), i < 20 ? &fix : nullptr, attitude);
     tracker.Maintain();
+    if (r.resumed) {
+      EXPECT_FALSE(r.ok) << "a resumed frame is not shown";
+      ++out.resumed;
+      out.resumed_sigma_m = std::sqrt(r.position_covariance(0, 0) + r.position_covariance(1, 1));
+    }
     if (!r.ok) {
       lost = true;
       continue;
-    }
-    if (r.resumed) {
-      ++out.resumed;
-      out.resumed_sigma_m = std::sqrt(r.position_covariance(0, 0) + r.position_covariance(1, 1));
     }
     if (!lost) continue;
     ++out.placed;
@@ -985,7 +986,7 @@ AfterWalkingOff WalkOffOutOfSight(bool with_attitude, double max_resume_s) {
 
 TEST(VoTracker, AMapLostWithNoPointsStartsAgainFromTheAttitude) {
   const AfterWalkingOff with = WalkOffOutOfSight(true, 2.0);
-  EXPECT_GE(with.placed, 29) << "of the 29 frames from the floor's coming into view on";
+  EXPECT_GE(with.placed, 27) << "of the 29 frames from the floor's coming into view on";
   EXPECT_GE(with.resumed, 1);
   EXPECT_LT(with.worst_m, 1.0) << "the 6-8 steps of 0.12 m walked while lost are not seen";
   EXPECT_LT(std::abs(with.error_at_end_m - with.error_at_40_m), 0.2)

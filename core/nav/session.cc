@@ -125,14 +125,14 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
       // Only when the odometry will use them: a map to track, or a fix to start one.
       if (options_.odometry && features.type == FeatureType::kBrisk &&
           static_cast<int>(features.size()) < options_.odometry_min_features &&
-          ((u.fix && u.fix->ok) || tracker_.initialized() || tracker_.CanResume(frame.t_s))) {
+          ((u.fix && u.fix->ok) || tracker_.UsesFeatures(frame.t_s))) {
         Lap lap;
         odometry_features.brisk_threshold =
             std::max(odometry_features.brisk_min_threshold, odometry_features.brisk_threshold / 2);
         features = ExtractFeatures(frame.image, odometry_features);
         u.features_ms += lap();
       }
-    } else if (options_.odometry && (tracker_.initialized() || tracker_.CanResume(frame.t_s))) {
+    } else if (options_.odometry && tracker_.UsesFeatures(frame.t_s)) {
       // Only the map can place the frame (no cameras, or none that sees a POI in view).
       Lap lap;
       features = ExtractFeatures(frame.image, odometry_features);

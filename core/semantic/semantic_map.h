@@ -33,8 +33,10 @@ struct SemanticMapOptions {
   double max_depth_sigma_m = 0.25;
   // And so are points made where the track knew its own place to worse than this
   // (SemanticPoint::seen_from_sigma_m): a map started again from where a lost user was last
-  // placed is off by the steps walked unseen, and its points with it. Over the walks suite only
-  // such maps' points are over 0.75 m (README, "The semantic map").
+  // placed is off by the steps walked unseen, and its points with it. Over the walks suite this
+  // leaves out 47 and 57 such points (seeds 1 and 2), and 14-31 of stand A to stand B's and 5 of
+  // lobby to meeting room's (a drifting track), whose labels stay as they were to 0.04 % (README,
+  // "A map lost with no points, started again").
   double max_seen_from_sigma_m = 0.75;
 
   std::optional<std::string> Check() const;

@@ -978,7 +978,7 @@ Tracker::Tracker(Tracker&&) noexcept = default;
 Tracker& Tracker::operator=(Tracker&&) noexcept = default;
 
 bool Tracker::initialized() const { return !s_->keyframes.empty(); }
-bool Tracker::CanResume(double t_s) const { return s_->CanResume(t_s, true); }
+bool Tracker::UsesFeatures(double t_s) const { return initialized() || s_->CanResume(t_s, true); }
 size_t Tracker::keyframes() const { return s_->keyframes.size(); }
 size_t Tracker::points() const { return s_->points.size(); }
 
@@ -1064,7 +1064,8 @@ TrackResult Tracker::Track(const Features& f, double t,
       while (s.recent.size() > 2 && t - s.recent.front().first > o.stand_window_s) {
         s.recent.pop_front();
       }
-      if (!bridged || bridged->travelled) s.velocity_known = true;
+      // (A resumed frame's place is a guess: no velocity from it.)
+      if ((!bridged || bridged->travelled) && !out.resumed) s.velocity_known = true;
       if (ref_from_cam && !bridged && !out.resumed &&
           (out.source == PoseSource::kFix || out.source == PoseSource::kTracked)) {
         s.ref_from_floor = ref_from_cam->toRotationMatrix() * out.cam_from_floor.rotation;
@@ -1150,9 +1151,8 @@ TrackResult Tracker::Track(const Features& f, double t,
       if (facing.norm() > 1e-6 && at.walking_speed >= o.stand_speed_mps) {
         centre += facing.normalized() * std::min(at.walking_speed, o.max_speed_mps) * gap;
       }
-      r.ok = true;
-      r.source = PoseSource::kTracked;
-      r.bridged = r.resumed = true;
+      r.ok = true;  // for finish's bookkeeping: the bridge's reference (not shown, below)
+      r.resumed = true;
       r.cam_from_floor = CamFromFloor(cam_from_floor, centre);
       const double sigma = o.bridge_position_sigma_m + o.max_speed_mps * gap;
       r.position_covariance = Eigen::Matrix3d::Identity() * sigma * sigma;
@@ -1168,7 +1168,6 @@ TrackResult Tracker::Track(const Features& f, double t,
       s.bridge_began_standing = false;
       s.speed_from_floor = true;
       TrackResult resumed = finish(r);
-      s.velocity_known = false;
       // Not shown: where the user is stays a guess until a step from here is measured.
       resumed.ok = false;
       resumed.source = PoseSource::kNone;

@@ -290,9 +290,9 @@ class Tracker {
   MaintenanceStats Maintain();
 
   bool initialized() const;
-  // The map is lost with no points and a frame at `t_s` with the attitude may start it again
-  // (TrackerOptions::max_resume_s): the frame's features are wanted, as when initialized.
-  bool CanResume(double t_s) const;
+  // Whether a frame at `t_s` without a fix can use its features: there is a map to track, or a
+  // lost one that the frame may start again (TrackerOptions::max_resume_s).
+  bool UsesFeatures(double t_s) const;
   size_t keyframes() const;
   size_t points() const;
   // The height the user holds the phone at: the median of the last fixes' camera heights (of

@@ -83,22 +83,29 @@ TEST_F(SemanticMapTest, KeepsPointsByIdCountsThemAndIsBounded) {
   EXPECT_FALSE(SemanticMapOptions{}.Check());
 }
 
-TEST_F(SemanticMapTest, LeavesOutPointsWhoseDepthIsNotKnownWell) {
-  SemanticMap map(*b_);
-  const Eigen::Vector3d corridor(20, 6.5, 1.5);
-  SemanticPoint p{0, {22, 6, 0}, corridor, std::nullopt, 0.5, {10, 20}};
-  p.depth_sigma_m = SemanticMapOptions{}.max_depth_sigma_m * 0.9;
+// A point's uncertainty `sigma` (a member of SemanticPoint) just under `bound` is kept, as one
+// not known (0); just over it, infinite (seen along one ray only) or NaN, it is left out. Adds
+// points 1 to 5 to `map`, keeping 1 and 2.
+void ExpectBound(SemanticMap& map, double SemanticPoint::*sigma, double bound) {
+  SemanticPoint p{0, {22, 6, 0}, {20, 6.5, 1.5}, std::nullopt, 0.5, {10, 20}};
+  p.*sigma = bound * 0.9;
   EXPECT_TRUE(map.Upsert(1, p));
-  p.depth_sigma_m = 0.0;  // not known: as the points read back from a store
+  p.*sigma = 0.0;  // not known: as the points read back from a store
   EXPECT_TRUE(map.Upsert(2, p));
-  p.depth_sigma_m = SemanticMapOptions{}.max_depth_sigma_m * 1.1;
+  p.*sigma = bound * 1.1;
   EXPECT_FALSE(map.Upsert(3, p));
-  p.depth_sigma_m = std::numeric_limits<double>::infinity();  // seen along one ray only
+  p.*sigma = std::numeric_limits<double>::infinity();
   EXPECT_FALSE(map.Upsert(4, p));
-  p.depth_sigma_m = std::numeric_limits<double>::quiet_NaN();
+  p.*sigma = std::numeric_limits<double>::quiet_NaN();
   EXPECT_FALSE(map.Upsert(5, p));
   EXPECT_EQ(map.points().size(), 2u);
+}
+
+TEST_F(SemanticMapTest, LeavesOutPointsWhoseDepthIsNotKnownWell) {
+  SemanticMap map(*b_);
+  ExpectBound(map, &SemanticPoint::depth_sigma_m, SemanticMapOptions{}.max_depth_sigma_m);
   // A kept point whose depth a refinement makes less certain goes.
+  SemanticPoint p{0, {22, 6, 0}, {20, 6.5, 1.5}, std::nullopt, 0.5, {10, 20}};
   p.depth_sigma_m = 1.0;
   EXPECT_FALSE(map.Upsert(1, p));
   EXPECT_EQ(map.points().size(), 1u);
@@ -107,20 +114,11 @@ TEST_F(SemanticMapTest, LeavesOutPointsWhoseDepthIsNotKnownWell) {
 
 TEST_F(SemanticMapTest, LeavesOutPointsMadeWhereTheTrackWasUncertain) {
   SemanticMap map(*b_);
-  const Eigen::Vector3d corridor(20, 6.5, 1.5);
-  SemanticPoint p{0, {22, 6, 0}, corridor, std::nullopt, 0.5, {10, 20}};
-  p.seen_from_sigma_m = SemanticMapOptions{}.max_seen_from_sigma_m * 0.9;
-  EXPECT_TRUE(map.Upsert(1, p));
-  p.seen_from_sigma_m = 0.0;  // not known
-  EXPECT_TRUE(map.Upsert(2, p));
-  p.seen_from_sigma_m = SemanticMapOptions{}.max_seen_from_sigma_m * 1.1;
-  EXPECT_FALSE(map.Upsert(3, p));
-  p.seen_from_sigma_m = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_FALSE(map.Upsert(4, p));
-  EXPECT_EQ(map.points().size(), 2u);
+  ExpectBound(map, &SemanticPoint::seen_from_sigma_m, SemanticMapOptions{}.max_seen_from_sigma_m);
   SemanticMapOptions loose;
   loose.max_seen_from_sigma_m = 2.0;
   SemanticMap kept(*b_, loose);
+  SemanticPoint p{0, {22, 6, 0}, {20, 6.5, 1.5}, std::nullopt, 0.5, {10, 20}};
   p.seen_from_sigma_m = 1.5;
   EXPECT_TRUE(kept.Upsert(1, p));
 }

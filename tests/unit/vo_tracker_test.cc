@@ -933,7 +933,8 @@ struct AfterWalkingOff {
   double resumed_sigma_m = 0.0;
   double least_point_sigma_m = std::numeric_limits<double>::infinity();
 };
-AfterWalkingOff WalkOffOutOfSight(bool with_attitude, double max_resume_s) {
+AfterWalkingOff WalkOffOutOfSight(bool with_attitude, double max_resume_s,
+                                  double max_resume_attitude_age_s = 30.0) {
   std::mt19937 rng(11);
   const World floor_in_view = TiledFloor(rng, Corridor(rng, 3000));
   World out_of_sight = floor_in_view;
@@ -942,6 +943,7 @@ AfterWalkingOff WalkOffOutOfSight(bool with_attitude, double max_resume_s) {
   }
   TrackerOptions o;
   o.max_resume_s = max_resume_s;
+  o.max_resume_attitude_age_s = max_resume_attitude_age_s;
   o.max_blind_s = 0.2;
   Tracker tracker(kPhone, o);
   bool lost = false;
@@ -998,6 +1000,8 @@ TEST(VoTracker, AMapLostWithNoPointsStartsAgainFromTheAttitude) {
   EXPECT_LT(with.least_point_sigma_m, 5.0);
   EXPECT_EQ(WalkOffOutOfSight(false, 2.0).placed, 0) << "without the attitude";
   EXPECT_EQ(WalkOffOutOfSight(true, 0.0).placed, 0) << "max_resume_s 0";
+  EXPECT_EQ(WalkOffOutOfSight(true, 2.0, 0.05).resumed, 0)
+      << "the attitude's reference always a frame (0.1 s) or more old";
 }
 
 // Down the corridor to x = 2.9 m, then frames the map has none of (the corridor's points with

@@ -88,6 +88,11 @@ std::vector<bool> CamerasWithPoisInView(const Building& building, const Intrinsi
   return out;
 }
 
+bool MapTracked(const TrackResult& r, int min_tracked, bool map_initialized) {
+  return r.ok && !r.bridged && !r.fix_disagreed && r.source != PoseSource::kRelocalized &&
+         r.tracked >= min_tracked && map_initialized;
+}
+
 NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
   NavUpdate u;
   u.frame = frames_++;
@@ -151,9 +156,7 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
       const TrackResult tr = tracker_.Track(features, frame.t_s, gravity, fix, ref_from_cam);
       u.track_ms = tr.track_ms;
       u.tracked_points = tr.tracked;
-      map_tracks_ = tr.ok && !tr.bridged && !tr.fix_disagreed &&
-                    tr.source != PoseSource::kRelocalized &&
-                    tr.tracked >= options_.tracker.min_tracked && tracker_.initialized();
+      map_tracks_ = MapTracked(tr, options_.tracker.min_tracked, tracker_.initialized());
       if (tr.ok) {
         known_ = Known{tr.floor, tr.cam_from_floor, tr.position_in_floor, tr.position_covariance,
                        frame.t_s};

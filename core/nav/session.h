@@ -112,6 +112,13 @@ std::vector<bool> CamerasWithPoisInView(const Building& building, const Intrinsi
                                         size_t floor, const Rigid3d& cam_from_floor, double margin,
                                         double range_m);
 
+// Whether the map itself placed a frame well enough that the next one need only try the cameras
+// with a POI in its view (for SessionOptions::locate_interval_s): placed by the map (not bridged,
+// not relocalized, not by a fix alone) on at least `min_tracked` points, with no fix disagreeing.
+// A disagreeing fix needs a second one in a row to restart a wrong map: the next frame tries
+// every camera.
+bool MapTracked(const TrackResult& result, int min_tracked, bool map_initialized);
+
 class Session {
  public:
   // `graph` must be the building's (shared by all sessions of one building version).

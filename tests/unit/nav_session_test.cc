@@ -113,6 +113,30 @@ TEST(NavSession, CamerasWithPoisInViewOfThePhone) {
                    .at(*b->FindCamera("cam-corridor-west")));
 }
 
+// The map's own pose lets the next frame skip the cameras with no POI in view; anything less
+// (a fix that disagreed, a bridged or relocalized frame, too few points) has it try every camera.
+TEST(NavSession, OnlyAFrameTheMapPlacedSkipsCameras) {
+  TrackResult tracked;
+  tracked.ok = true;
+  tracked.source = PoseSource::kTracked;
+  tracked.tracked = 40;
+  EXPECT_TRUE(MapTracked(tracked, 15, true));
+  EXPECT_FALSE(MapTracked(tracked, 15, false));  // no map (a fix alone placed it)
+  EXPECT_FALSE(MapTracked(tracked, 41, true));
+  TrackResult r = tracked;
+  r.fix_disagreed = true;  // the second disagreeing fix must come at once
+  EXPECT_FALSE(MapTracked(r, 15, true));
+  r = tracked;
+  r.bridged = true;
+  EXPECT_FALSE(MapTracked(r, 15, true));
+  r = tracked;
+  r.source = PoseSource::kRelocalized;
+  EXPECT_FALSE(MapTracked(r, 15, true));
+  r = tracked;
+  r.ok = false;
+  EXPECT_FALSE(MapTracked(r, 15, true));
+}
+
 TEST(Implausible, OutsideTheFloorOrBehindAWall) {
   const auto b = Demo();
   Fix fix;

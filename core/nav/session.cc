@@ -117,6 +117,14 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
         return c->camera >= in_view.size() || !in_view[c->camera];
       });
     }
+    // The phone's attitude, when it sends a valid one (a lost map can start again only with it).
+    std::optional<Eigen::Quaterniond> ref_from_cam;
+    if (frame.attitude && !CheckAttitude(frame.attitude)) {
+      const Eigen::Vector4d& q = *frame.attitude;
+      ref_from_cam = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized();
+    }
+    const bool odometry_uses_features =
+        options_.odometry && tracker_.UsesFeatures(frame.t_s, ref_from_cam.has_value());
     Features features;
     if (!tried.empty()) {
       PhoneFix located = LocatePhoneImage(*building_, frame.image, phone_, tried,
@@ -130,14 +138,14 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
       // Only when the odometry will use them: a map to track, or a fix to start one.
       if (options_.odometry && features.type == FeatureType::kBrisk &&
           static_cast<int>(features.size()) < options_.odometry_min_features &&
-          ((u.fix && u.fix->ok) || tracker_.UsesFeatures(frame.t_s))) {
+          ((u.fix && u.fix->ok) || odometry_uses_features)) {
         Lap lap;
         odometry_features.brisk_threshold =
             std::max(odometry_features.brisk_min_threshold, odometry_features.brisk_threshold / 2);
         features = ExtractFeatures(frame.image, odometry_features);
         u.features_ms += lap();
       }
-    } else if (options_.odometry && tracker_.UsesFeatures(frame.t_s)) {
+    } else if (odometry_uses_features) {
       // Only the map can place the frame (no cameras, or none that sees a POI in view).
       Lap lap;
       features = ExtractFeatures(frame.image, odometry_features);
@@ -148,11 +156,6 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
     if (options_.odometry) {
       const std::optional<Eigen::Vector3d> gravity =
           CheckGravity(frame.gravity_in_phone) ? std::nullopt : frame.gravity_in_phone;
-      std::optional<Eigen::Quaterniond> ref_from_cam;
-      if (frame.attitude && !CheckAttitude(frame.attitude)) {
-        const Eigen::Vector4d& q = *frame.attitude;
-        ref_from_cam = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized();
-      }
       const TrackResult tr = tracker_.Track(features, frame.t_s, gravity, fix, ref_from_cam);
       u.track_ms = tr.track_ms;
       u.tracked_points = tr.tracked;

@@ -978,7 +978,9 @@ Tracker::Tracker(Tracker&&) noexcept = default;
 Tracker& Tracker::operator=(Tracker&&) noexcept = default;
 
 bool Tracker::initialized() const { return !s_->keyframes.empty(); }
-bool Tracker::UsesFeatures(double t_s) const { return initialized() || s_->CanResume(t_s, true); }
+bool Tracker::UsesFeatures(double t_s, bool with_attitude) const {
+  return initialized() || s_->CanResume(t_s, with_attitude);
+}
 size_t Tracker::keyframes() const { return s_->keyframes.size(); }
 size_t Tracker::points() const { return s_->points.size(); }
 

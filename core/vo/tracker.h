@@ -291,8 +291,9 @@ class Tracker {
 
   bool initialized() const;
   // Whether a frame at `t_s` without a fix can use its features: there is a map to track, or a
-  // lost one that the frame may start again (TrackerOptions::max_resume_s).
-  bool UsesFeatures(double t_s) const;
+  // lost one that the frame, `with_attitude` (it comes with the phone's attitude), may start
+  // again (TrackerOptions::max_resume_s).
+  bool UsesFeatures(double t_s, bool with_attitude) const;
   size_t keyframes() const;
   size_t points() const;
   // The height the user holds the phone at: the median of the last fixes' camera heights (of

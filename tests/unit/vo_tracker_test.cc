@@ -932,6 +932,7 @@ struct AfterWalkingOff {
   // seen_from_sigma_m at the end (infinity: no points).
   double resumed_sigma_m = 0.0;
   double least_point_sigma_m = std::numeric_limits<double>::infinity();
+  int lost_frames_wanting_features = 0;  // UsesFeatures with no map
 };
 AfterWalkingOff WalkOffOutOfSight(bool with_attitude, double max_resume_s,
                                   double max_resume_attitude_age_s = 30.0) {
@@ -958,11 +959,14 @@ AfterWalkingOff WalkOffOutOfSight(bool with_attitude, double max_resume_s,
     const std::optional<Eigen::Quaterniond> attitude =
         with_attitude ? std::optional(AttitudeOf(pose, t, rng)) : std::nullopt;
     const World& w = i < 35 ? out_of_sight : floor_in_view;
+    const bool wanted = tracker.UsesFeatures(t, attitude.has_value());
+    if (wanted && !tracker.initialized()) ++out.lost_frames_wanting_features;
     const TrackResult r =
         tracker.Track(See(w, pose, rng), t, GravityIn(pose), i < 20 ? &fix : nullptr, attitude);
     tracker.Maintain();
     if (r.resumed) {
       EXPECT_FALSE(r.ok) << "a resumed frame is not shown";
+      EXPECT_TRUE(wanted) << "the session extracts the features of a frame that may resume";
       ++out.resumed;
       out.resumed_sigma_m = std::sqrt(r.position_covariance(0, 0) + r.position_covariance(1, 1));
     }
@@ -998,10 +1002,17 @@ TEST(VoTracker, AMapLostWithNoPointsStartsAgainFromTheAttitude) {
   EXPECT_GE(with.least_point_sigma_m, with.resumed_sigma_m)
       << "the map's points keep the resumed place's uncertainty until a fix";
   EXPECT_LT(with.least_point_sigma_m, 5.0);
-  EXPECT_EQ(WalkOffOutOfSight(false, 2.0).placed, 0) << "without the attitude";
-  EXPECT_EQ(WalkOffOutOfSight(true, 0.0).placed, 0) << "max_resume_s 0";
-  EXPECT_EQ(WalkOffOutOfSight(true, 2.0, 0.05).resumed, 0)
-      << "the attitude's reference always a frame (0.1 s) or more old";
+  EXPECT_GE(with.lost_frames_wanting_features, 1);
+  const AfterWalkingOff without = WalkOffOutOfSight(false, 2.0);
+  EXPECT_EQ(without.placed, 0) << "without the attitude";
+  EXPECT_EQ(without.lost_frames_wanting_features, 0)
+      << "no features for a frame that cannot resume";
+  const AfterWalkingOff never = WalkOffOutOfSight(true, 0.0);
+  EXPECT_EQ(never.placed, 0) << "max_resume_s 0";
+  EXPECT_EQ(never.lost_frames_wanting_features, 0);
+  const AfterWalkingOff stale = WalkOffOutOfSight(true, 2.0, 0.05);
+  EXPECT_EQ(stale.resumed, 0) << "the attitude's reference always a frame (0.1 s) or more old";
+  EXPECT_EQ(stale.lost_frames_wanting_features, 0);
 }
 
 // Down the corridor to x = 2.9 m, then frames the map has none of (the corridor's points with

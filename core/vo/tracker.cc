@@ -164,6 +164,7 @@ std::optional<std::string> TrackerOptions::Check() const {
   if (!(min_fix_sigma_m > 0)) return "min_fix_sigma_m must be > 0";
   if (!(prior_rotation_deg > 0)) return "prior_rotation_deg must be > 0";
   if (!(drift_per_m >= 0)) return "drift_per_m must be >= 0";
+  if (auto e = fix_bias.Check()) return "fix_bias: " + *e;
   if (!(max_fix_disagreement_m > 0)) return "max_fix_disagreement_m must be > 0";
   if (max_fixes_off_map < 0) return "max_fixes_off_map must be >= 0";
   if (!(max_prediction_error_m > 0)) return "max_prediction_error_m must be > 0";
@@ -269,6 +270,7 @@ struct Tracker::State {
   double last_fix_keyframe_t = -std::numeric_limits<double>::infinity();
   double distance_since_fix = 0.0;
   double fix_variance = 0.01;  // per axis, m^2: the last fix's, after fusing it with the track
+  FixBias fix_bias;            // the recent agreeing fixes' innovations (TrackerOptions)
   // The last fix that disagreed with the track, and when.
   std::optional<Eigen::Vector3d> disagreeing_in_floor;
   double disagreeing_t = 0.0;
@@ -352,6 +354,7 @@ struct Tracker::State {
     blind_s = 0.0;
     speed_from_floor = speed_measured = false;
     fixes_off_map = 0;
+    fix_bias.Clear();
     prev_features = Features();
     prev_rays.clear();
     last_fix_keyframe_t = -std::numeric_limits<double>::infinity();
@@ -971,6 +974,7 @@ Tracker::Tracker(const Intrinsics& intrinsics, TrackerOptions options)
     : s_(std::make_unique<State>()) {
   s_->k = intrinsics;
   s_->o = std::move(options);
+  s_->fix_bias = FixBias(s_->o.fix_bias);
   s_->scale = std::max(0.25, intrinsics.width / 640.0);
 }
 Tracker::~Tracker() = default;
@@ -1346,10 +1350,17 @@ TrackResult Tracker::Track(const Features& f, double t,
         d.norm() <= std::max(o.max_fix_disagreement_m, 3.0 * std::sqrt(sum.trace()));
     if (agrees) {
       s.disagreeing_in_floor.reset();
-      // Kalman update of the position; the rotation moves by the same share.
-      const Eigen::Matrix3d gain = r.position_covariance * sum.inverse();
+      // Kalman update of the position; the rotation moves by the same share. A track the
+      // recent fixes keep pulling one way is that far off (FixBias): its covariance says so.
+      if (const auto bias = s.fix_bias.Add(t, d.head<2>(), (sum(0, 0) + sum(1, 1)) / 2.0)) {
+        const Eigen::Vector3d b(bias->x(), bias->y(), 0.0);
+        r.position_covariance += b * b.transpose();
+        r.fix_bias = true;
+      }
+      const Eigen::Matrix3d fused = r.position_covariance + prior.position_covariance;
+      const Eigen::Matrix3d gain = r.position_covariance * fused.inverse();
       const Eigen::Vector3d c = tracked_c + gain * d;
-      const double w = r.position_covariance.trace() / sum.trace();
+      const double w = r.position_covariance.trace() / fused.trace();
       r.cam_from_floor = CamFromFloor(
           Slerp(e.cam_from_floor.rotation, fix->cam_from_floor.rotation, std::clamp(w, 0.0, 1.0)),
           c);

@@ -23,6 +23,7 @@
 #include "core/geometry/camera.h"
 #include "core/geometry/rigid3.h"
 #include "core/locate/fix.h"
+#include "core/vo/fix_bias.h"
 #include "core/vo/floor_step.h"
 
 namespace camnav {
@@ -97,6 +98,11 @@ struct TrackerOptions {
   // Drift the track is assumed to gather per metre walked since the last fix (1 sigma, share of
   // the distance): it weighs a new fix against the tracked position.
   double drift_per_m = 0.03;
+  // A run of agreeing fixes that keep pulling the track the same way (core/vo/fix_bias.h): the
+  // track's bias, their mean innovation, is added to its covariance before the next update.
+  // Without it, a track whose map follows a passer-by ended up 0.5 m behind fixes that were
+  // each within 0.1 m of the truth (README, "The walk evaluation"). window_s 0: off.
+  FixBiasOptions fix_bias;
   // A fix farther from the tracked position than this and than 3 sigma of its own and the
   // track's uncertainty disagrees and is not used; two disagreeing fixes in a row that agree
   // with each other restart the map from them. An agreeing fix moves the map (a rigid
@@ -238,6 +244,8 @@ struct TrackResult {
   // The fix disagreed with the track and was not used: a second one in a row that agrees with it
   // restarts the map (max_fix_disagreement_m), so the next frame should be located.
   bool fix_disagreed = false;
+  // The fix was fused with the track's covariance widened by its bias (TrackerOptions::fix_bias).
+  bool fix_bias = false;
   double distance_since_fix_m = 0.0;
   double track_ms = 0.0;
 };

@@ -3,6 +3,7 @@
 // descriptor bits). The accuracy on rendered walks is measured by `camnav eval` instead.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 
@@ -266,6 +267,40 @@ TEST(VoTracker, OneStrayFixIsIgnoredTwoThatAgreeRestartTheMap) {
   EXPECT_EQ(r.source, PoseSource::kFix);
   EXPECT_LT((r.position_in_floor - b.position_in_floor).norm(), 1e-9);
   EXPECT_FALSE(tracker.initialized());  // waiting for a second fix to start a new map
+}
+
+// After a map built from fixes, a run of fixes 0.35 m to one side of the track, each within
+// its own uncertainty (0.2 m) of it: the track that keeps being pulled one way is biased, and
+// follows them (TrackerOptions::fix_bias); without the test it closes only a part of the gap.
+TEST(VoTracker, ARunOfFixesPullingOneWayIsFollowed) {
+  const auto gap_after_run = [](const TrackerOptions& o) {
+    std::mt19937 rng(5);
+    const World w = Corridor(rng, 2500);
+    Tracker tracker(kPhone, o);
+    int i = WalkDownTheCorridor(tracker, w, rng, 20, 20);
+    double gap = 0.0;
+    for (int k = 0; k < 20; ++i, ++k) {
+      Fix fix = FixAt(CorridorPose(i), Eigen::Vector3d(0.0, 0.35, 0.0));
+      fix.position_covariance = Eigen::Matrix3d::Identity() * 0.2 * 0.2;
+      const TrackResult r =
+          tracker.Track(See(w, CorridorPose(i), rng), i * 0.1, GravityIn(CorridorPose(i)), &fix);
+      tracker.Maintain();
+      EXPECT_TRUE(r.ok);
+      EXPECT_FALSE(r.fix_disagreed);
+      if (o.fix_bias.window_s == 0.0) {
+        EXPECT_FALSE(r.fix_bias);
+      }
+      gap = (r.position_in_floor - fix.position_in_floor).head<2>().norm();
+    }
+    return gap;
+  };
+  TrackerOptions off;
+  off.fix_bias.window_s = 0.0;
+  const double with_test = gap_after_run(TrackerOptions{});
+  const double without = gap_after_run(off);
+  std::printf("gap after 20 fixes: %.3f m with the bias test, %.3f m without\n", with_test,
+              without);
+  EXPECT_LT(with_test, 0.5 * without);
 }
 
 // Two fixes that agree with each other and not with the track restart the map, and the fixes
@@ -1170,6 +1205,9 @@ TEST(VoTracker, OptionsAreChecked) {
   o = TrackerOptions{};
   o.floor_step.min_points = 2;
   EXPECT_EQ(*o.Check(), "floor_step: min_points must be >= 3");
+  o = TrackerOptions{};
+  o.fix_bias.chi2 = 0.0;
+  EXPECT_EQ(*o.Check(), "fix_bias: chi2 must be > 0");
   o = TrackerOptions{};
   o.bridge_attitude_min_inliers = 1;
   EXPECT_EQ(*o.Check(), "bridge_attitude_min_inliers must be >= 2");

@@ -1508,8 +1508,8 @@ MaintenanceStats Tracker::Maintain() {
     // A fixed newest keyframe moves as its fix's prior pulls it, and the map around it with it:
     // so does the motion model, or the next frame, tracked against the adjusted map, would be
     // far from its guess and refused. (Other keyframes' moves are not followed: without a prior
-    // they wobble by 0.1-0.3 m, and following them let the track wander; README, "The walk
-    // evaluation".)
+    // they wobble by 0.1-0.3 m, and following them let the track wander;
+    // docs/walk-evaluation.md.)
     if (!bkfs.empty() && kf_of_bundle.back() == n - 1 && s.keyframes[n - 1].prior) {
       s.MoveMotion(bkfs.back().cam_from_floor.Inverse() * s.keyframes[n - 1].cam_from_floor);
     }

@@ -54,7 +54,7 @@ struct TrackerOptions {
   // provisional: a later fix at least init_baseline_m from the fixed frame its start waited with,
   // within init_window_s, starts the map again from the two. Without it, a walk whose fixes end
   // there is lost until the next fix (door to reception, walks suite, seed 1: lost on 69 of its
-  // 148 frames; README, "The walk evaluation").
+  // 148 frames; docs/walk-evaluation.md).
   bool walking_restart_from_one_fix = true;
   // A new point needs this much parallax between its two views and a reprojection error under
   // max_point_error_px in both.
@@ -101,7 +101,7 @@ struct TrackerOptions {
   // A run of agreeing fixes that keep pulling the track the same way (core/vo/fix_bias.h): the
   // track's bias, their mean innovation, is added to its covariance before the next update.
   // Without it, a track whose map follows a passer-by ended up 0.5 m behind fixes that were
-  // each within 0.1 m of the truth (README, "The walk evaluation"). window_s 0: off.
+  // each within 0.1 m of the truth (docs/walk-evaluation.md). window_s 0: off.
   FixBiasOptions fix_bias;
   // A fix farther from the tracked position than this and than 3 sigma of its own and the
   // track's uncertainty disagrees and is not used; two disagreeing fixes in a row that agree
@@ -112,7 +112,7 @@ struct TrackerOptions {
   // max_fixes_off_map such frames in a row; the next one starts the map again from its fix. A
   // young map built between jittering fixes loses a frame now and then (its pose off the motion
   // model's): starting again on each left a map only a few frames old when the fixes ended
-  // (README, "The walk evaluation"). 0: start again on the first. A fix there farther from the
+  // (docs/walk-evaluation.md). 0: start again on the first. A fix there farther from the
   // motion model's guess than max_fix_disagreement_m + max_speed_mps x dt + 3 sigma is a stray,
   // as one that disagrees on a tracked frame.
   int max_fixes_off_map = 1;
@@ -120,7 +120,7 @@ struct TrackerOptions {
   // the motion model expected it is refused: the motion model's velocity may be this far off
   // (m/s) over the time since the last pose. A map that puts the user 0.3-0.4 m ahead of a
   // steady walk from one frame to the next (points ahead triangulated at too short a depth) is
-  // wrong, not the walk: 2 m/s let such jumps through at 10 fps (README, "The walk evaluation",
+  // wrong, not the walk: 2 m/s let such jumps through at 10 fps (docs/walk-evaluation.md
   // has the values measured).
   double max_prediction_error_m = 0.2;
   double max_velocity_error_mps = 1.0;
@@ -150,8 +150,8 @@ struct TrackerOptions {
   double bridge_ransac_px = 1.5;
   double max_bridge_turn_deg = 100.0;
   // 3 s rather than 2: lobby to meeting room (walks suite, seed 1), lost when its bridge ended
-  // at 2 s, arrives, and 32 of the suite's 36 walks arrive instead of 31 (README, "The walk
-  // evaluation"). A standing user's turn keeps its own limit, max_standing_turn_s.
+  // at 2 s, arrives, and 32 of the suite's 36 walks arrive instead of 31
+  // (docs/walk-evaluation.md). A standing user's turn keeps its own limit, max_standing_turn_s.
   double max_bridge_s = 3.0;
   double max_standing_turn_s = 2.0;
   double turn_inlier_deg = 1.0;
@@ -199,13 +199,13 @@ struct TrackerOptions {
   // keyframes' relative rotation to the attitude's turn between them, to within
   // attitude_sigma_deg + attitude_drift_deg_per_s x the time between them (a gyroscope drifts
   // slowly, the images' rotation over a bridge far more). 0: unused, the default: at 0.5 degrees
-  // the walks were not better (README, "The walk evaluation").
+  // the walks were not better (docs/walk-evaluation.md).
   double attitude_sigma_deg = 0.0;
   double attitude_drift_deg_per_s = 0.5;
   // A user holds the phone at about one height while they walk: in the local bundle adjustment,
   // each keyframe's camera can be held at the phone's height (above) to within
-  // camera_height_sigma_m (a Huber loss at 2 sigma). 0: unused, the default (README, "The walk
-  // evaluation", has what it gave).
+  // camera_height_sigma_m (a Huber loss at 2 sigma). 0: unused, the default
+  // (docs/walk-evaluation.md has what it gave).
   double camera_height_sigma_m = 0.0;
   // Relocalization when tracking fails: the frame against this many of the most recent
   // keyframes' map points (PnP RANSAC), needing reloc_min_inliers.

@@ -55,6 +55,16 @@ TEST(FixBias, TooFewFixesOrAnOldStreakFindNone) {
   EXPECT_FALSE(bias.Add(5.4, {1.0, 0.0}, 0.01).has_value());
 }
 
+TEST(FixBias, AClockThatGoesBackStartsTheWindowAgain) {
+  FixBias bias;
+  for (int i = 0; i < 5; ++i) bias.Add(10.0 + 0.1 * i, {1.0, 0.0}, 0.01);
+  EXPECT_TRUE(bias.Add(10.5, {1.0, 0.0}, 0.01).has_value());
+  // A new session's clock (or a replay from its start): the streak before it is not counted.
+  EXPECT_FALSE(bias.Add(0.0, {1.0, 0.0}, 0.01).has_value());
+  EXPECT_FALSE(bias.Add(0.1, {1.0, 0.0}, 0.01).has_value());
+  EXPECT_TRUE(bias.Add(0.2, {1.0, 0.0}, 0.01).has_value());
+}
+
 TEST(FixBias, OffAndBadInputFindNone) {
   FixBiasOptions off;
   off.window_s = 0.0;
@@ -65,6 +75,7 @@ TEST(FixBias, OffAndBadInputFindNone) {
   for (int i = 0; i < 5; ++i) {
     EXPECT_FALSE(bias.Add(0.1 * i, {nan, 0.0}, 0.01).has_value());
     EXPECT_FALSE(bias.Add(0.1 * i, {1.0, 0.0}, 0.0).has_value());
+    EXPECT_FALSE(bias.Add(0.1 * i, {1.0, 0.0}, std::numeric_limits<double>::infinity()));
   }
 }
 
@@ -72,13 +83,16 @@ TEST(FixBias, OptionsAreChecked) {
   EXPECT_FALSE(FixBiasOptions{}.Check().has_value());
   FixBiasOptions o;
   o.window_s = -1;
-  EXPECT_TRUE(o.Check().has_value());
+  EXPECT_EQ(o.Check(), "window_s must be >= 0");
+  o = {};
+  o.window_s = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(o.Check(), "window_s must be >= 0");
   o = {};
   o.min_fixes = 1;
-  EXPECT_TRUE(o.Check().has_value());
+  EXPECT_EQ(o.Check(), "min_fixes must be >= 2");
   o = {};
   o.chi2 = 0;
-  EXPECT_TRUE(o.Check().has_value());
+  EXPECT_EQ(o.Check(), "chi2 must be > 0");
 }
 
 }  // namespace

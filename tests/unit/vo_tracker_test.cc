@@ -273,7 +273,8 @@ TEST(VoTracker, OneStrayFixIsIgnoredTwoThatAgreeRestartTheMap) {
 // its own uncertainty (0.2 m) of it: the track that keeps being pulled one way is biased, and
 // follows them (TrackerOptions::fix_bias); without the test it closes only a part of the gap.
 TEST(VoTracker, ARunOfFixesPullingOneWayIsFollowed) {
-  const auto gap_after_run = [](const TrackerOptions& o) {
+  int widened = 0;  // fixes fused with the track's covariance widened by its bias
+  const auto gap_after_run = [&widened](const TrackerOptions& o) {
     std::mt19937 rng(5);
     const World w = Corridor(rng, 2500);
     Tracker tracker(kPhone, o);
@@ -290,6 +291,7 @@ TEST(VoTracker, ARunOfFixesPullingOneWayIsFollowed) {
       if (o.fix_bias.window_s == 0.0) {
         EXPECT_FALSE(r.fix_bias);
       }
+      if (r.fix_bias) ++widened;
       gap = (r.position_in_floor - fix.position_in_floor).head<2>().norm();
     }
     return gap;
@@ -297,6 +299,7 @@ TEST(VoTracker, ARunOfFixesPullingOneWayIsFollowed) {
   TrackerOptions off;
   off.fix_bias.window_s = 0.0;
   const double with_test = gap_after_run(TrackerOptions{});
+  EXPECT_GE(widened, 1) << "the run is found";
   const double without = gap_after_run(off);
   std::printf("gap after 20 fixes: %.3f m with the bias test, %.3f m without\n", with_test,
               without);

@@ -204,6 +204,42 @@ await runTest(checks, browser, [["camnavd", proc], ["camnavd with TLS", secure.p
       return [rotate(q, [1, 0, 0]), rotate(q, [0, 1, 0]), rotate(q, [0, 0, 1])];
     });
   });
+  // Gravity while walking: the phone bounces by 2 m/s² at 2 Hz, sideways and up and down, held
+  // upright in portrait (gravity along the image's down, camera y). With the browser's
+  // acceleration (without gravity) the bounce is taken out exactly; without it the low-pass
+  // filter keeps the reading's tilt within 3 degrees once it has settled (1 s), where the raw
+  // accelerometer is up to 12 degrees off.
+  const bounce = await probe.evaluate(async () => {
+    const { GravitySensor } = await import("/js/sources.js");
+    const tiltDeg = (r) => (Math.acos(r[1] / Math.hypot(...r)) * 180) / Math.PI;
+    const walk = (withAcceleration) => {
+      const g = new GravitySensor();
+      let worst = 0;
+      let worstRaw = 0;
+      for (let i = 0; i <= 180; ++i) {
+        const t = i / 60;
+        const sway = 2 * Math.sin(2 * Math.PI * 2 * t);
+        const bob = 2 * Math.cos(2 * Math.PI * 2 * t);
+        const ev = { accelerationIncludingGravity: { x: sway, y: 9.81 + bob, z: 0 } };
+        if (withAcceleration) ev.acceleration = { x: sway, y: bob, z: 0 };
+        g.take(ev, t * 1000);
+        if (t >= 1) worst = Math.max(worst, tiltDeg(g.reading));
+        worstRaw = Math.max(worstRaw, tiltDeg([-sway, 9.81 + bob, 0]));
+      }
+      return { worst, worstRaw, last: g.reading };
+    };
+    const g = new GravitySensor();
+    g.take({ accelerationIncludingGravity: { x: 0, y: 9.81, z: 0 } }, 0);
+    g.take({ accelerationIncludingGravity: { x: NaN, y: 9.81, z: 0 } }, 10);
+    g.take({ accelerationIncludingGravity: null }, 20);
+    return { fused: walk(true), filtered: walk(false), kept: g.reading };
+  });
+  check(bounce.fused.worst < 1e-9 && Math.abs(bounce.fused.last[1] - 9.81) < 1e-9,
+    "gravity: the browser's acceleration taken out of a walking phone's reading (" + bounce.fused.worst + "°)");
+  check(bounce.filtered.worst < 3 && bounce.filtered.worstRaw > 10,
+    "gravity: a bare accelerometer filtered to " + bounce.filtered.worst.toFixed(2) + "° of tilt (raw " +
+      bounce.filtered.worstRaw.toFixed(1) + "°)");
+  check(JSON.stringify(bounce.kept) === JSON.stringify([-0, 9.81, 0]), "gravity: a reading that is not a number is ignored");
   await probe.close();
   const near = (u, v) => u.every((x, i) => Math.abs(x - v[i]) < 1e-9);
   check(near(columns[0][2], [0, 1, 0]) && near(columns[0][1], [0, 0, -1]) && near(columns[0][0], [1, 0, 0]),

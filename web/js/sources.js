@@ -87,27 +87,58 @@ async function listenToSensor(eventClass, name, handler) {
   return true;
 }
 
+/** Whether `v` has finite x, y and z. */
+function finite3(v) {
+  return !!v && [v.x, v.y, v.z].every((c) => typeof c === "number" && Number.isFinite(c));
+}
+
+/** Time constant (s) of the low-pass filter that takes gravity from a bare accelerometer. */
+export const GRAVITY_TIME_CONSTANT_S = 0.5;
+
 /**
- * The accelerometer's reading, as the direction gravity pulls in the phone camera's axes
- * (OpenCV: x right, y down, z out of the back camera), m/s². The W3C device frame is x right,
- * y up the screen, z out of the screen, and accelerationIncludingGravity points up at rest, so
- * in portrait: gravity_cam = (-a.x, a.y, a.z); other screen orientations rotate x and y.
+ * Gravity, as the direction it pulls in the phone camera's axes (OpenCV: x right, y down, z out
+ * of the back camera), m/s². The W3C device frame is x right, y up the screen, z out of the
+ * screen, and accelerationIncludingGravity points up at rest, so in portrait:
+ * gravity_cam = (-a.x, a.y, a.z); other screen orientations rotate x and y.
+ *
+ * accelerationIncludingGravity also holds the user's own acceleration: walking, the phone
+ * bounces by 1-3 m/s² at the pace of the steps, which would tilt the reading by 6-17°
+ * (camnavd takes it as the camera's tilt to about a degree). Where the browser also gives
+ * `acceleration` (the same without gravity, from its sensor fusion), gravity is the difference;
+ * otherwise the readings are low-pass filtered (GRAVITY_TIME_CONSTANT_S), which takes a 2 Hz
+ * bounce down to a sixth.
  */
 export class GravitySensor {
   constructor() {
     this.reading = null;
-    this.onMotion = (ev) => {
-      const a = ev.accelerationIncludingGravity;
-      if (!a || a.x == null || a.y == null || a.z == null) return;
-      const angle = (screen.orientation && screen.orientation.angle) || window.orientation || 0;
-      // The reading along the image's right and up: the screen (and the image) is turned by
-      // `angle` degrees against the device.
-      const r = (angle * Math.PI) / 180;
-      const dx = a.x * Math.cos(r) - a.y * Math.sin(r);
-      const dy = a.x * Math.sin(r) + a.y * Math.cos(r);
-      this.reading = [-dx, dy, a.z];
-      this.at = performance.now();
-    };
+    this.filtered = null; // the low-pass filter's state, W3C device axes
+    this.onMotion = (ev) => this.take(ev, performance.now());
+  }
+
+  /** One devicemotion event at `now` (ms). */
+  take(ev, now) {
+    const a = ev.accelerationIncludingGravity;
+    if (!finite3(a)) return;
+    let g;
+    if (finite3(ev.acceleration)) {
+      g = [a.x - ev.acceleration.x, a.y - ev.acceleration.y, a.z - ev.acceleration.z];
+      this.filtered = null;
+    } else {
+      const dt = this.filtered ? Math.max(0, (now - this.filteredAt) / 1000) : 0;
+      const w = this.filtered ? 1 - Math.exp(-dt / GRAVITY_TIME_CONSTANT_S) : 1;
+      const f = this.filtered || [a.x, a.y, a.z];
+      this.filtered = [f[0] + w * (a.x - f[0]), f[1] + w * (a.y - f[1]), f[2] + w * (a.z - f[2])];
+      this.filteredAt = now;
+      g = this.filtered;
+    }
+    const angle = (screen.orientation && screen.orientation.angle) || window.orientation || 0;
+    // The reading along the image's right and up: the screen (and the image) is turned by
+    // `angle` degrees against the device.
+    const r = (angle * Math.PI) / 180;
+    const dx = g[0] * Math.cos(r) - g[1] * Math.sin(r);
+    const dy = g[0] * Math.sin(r) + g[1] * Math.cos(r);
+    this.reading = [-dx, dy, g[2]];
+    this.at = now;
   }
 
   /** Asks for the motion sensor where the browser requires it (iOS); call from a tap. */
@@ -118,6 +149,7 @@ export class GravitySensor {
   stop() {
     window.removeEventListener("devicemotion", this.onMotion);
     this.reading = null;
+    this.filtered = null;
   }
 
   /** The latest reading when it is under half a second old. */

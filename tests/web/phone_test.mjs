@@ -210,7 +210,7 @@ await runTest(checks, browser, [["camnavd", proc], ["camnavd with TLS", secure.p
   // filter keeps the reading's tilt within 3 degrees once it has settled (1 s), where the raw
   // accelerometer is up to 12 degrees off.
   const bounce = await probe.evaluate(async () => {
-    const { GravitySensor } = await import("/js/sources.js");
+    const { GravitySensor, GRAVITY_TIME_CONSTANT_S } = await import("/js/sources.js");
     const tiltDeg = (r) => (Math.acos(r[1] / Math.hypot(...r)) * 180) / Math.PI;
     const walk = (withAcceleration) => {
       const g = new GravitySensor();
@@ -232,7 +232,17 @@ await runTest(checks, browser, [["camnavd", proc], ["camnavd with TLS", secure.p
     g.take({ accelerationIncludingGravity: { x: 0, y: 9.81, z: 0 } }, 0);
     g.take({ accelerationIncludingGravity: { x: NaN, y: 9.81, z: 0 } }, 10);
     g.take({ accelerationIncludingGravity: null }, 20);
-    return { fused: walk(true), filtered: walk(false), kept: g.reading };
+    const kept = g.reading;
+    // The phone tilted by 30° while the events stopped for 10 s (20 time constants): the next
+    // reading is the new one, not a blend with the old; so is the first bare reading after the
+    // browser's acceleration stops coming.
+    const tilted = { x: 9.81 * Math.sin(Math.PI / 6), y: 9.81 * Math.cos(Math.PI / 6), z: 0 };
+    g.take({ accelerationIncludingGravity: tilted }, 10020);
+    const afterGap = tiltDeg(g.reading);
+    g.take({ accelerationIncludingGravity: { x: 0, y: 11.81, z: 0 }, acceleration: { x: 0, y: 2, z: 0 } }, 10040);
+    g.take({ accelerationIncludingGravity: tilted }, 10060);
+    const afterFused = tiltDeg(g.reading);
+    return { fused: walk(true), filtered: walk(false), kept, afterGap, afterFused, tau: GRAVITY_TIME_CONSTANT_S };
   });
   check(bounce.fused.worst < 1e-9 && Math.abs(bounce.fused.last[1] - 9.81) < 1e-9,
     "gravity: the browser's acceleration taken out of a walking phone's reading (" + bounce.fused.worst + "°)");
@@ -240,6 +250,9 @@ await runTest(checks, browser, [["camnavd", proc], ["camnavd with TLS", secure.p
     "gravity: a bare accelerometer filtered to " + bounce.filtered.worst.toFixed(2) + "° of tilt (raw " +
       bounce.filtered.worstRaw.toFixed(1) + "°)");
   check(JSON.stringify(bounce.kept) === JSON.stringify([-0, 9.81, 0]), "gravity: a reading that is not a number is ignored");
+  check(Math.abs(bounce.afterGap - 30) < 1e-6 && Math.abs(bounce.afterFused - 30) < 1e-9,
+    "gravity: the filter starts again after a gap of " + 10 / bounce.tau + " time constants (" +
+      bounce.afterGap.toFixed(6) + "°) and after the browser's acceleration (" + bounce.afterFused.toFixed(6) + "°)");
   await probe.close();
   const near = (u, v) => u.every((x, i) => Math.abs(x - v[i]) < 1e-9);
   check(near(columns[0][2], [0, 1, 0]) && near(columns[0][1], [0, 0, -1]) && near(columns[0][0], [1, 0, 0]),

@@ -89,7 +89,12 @@ async function listenToSensor(eventClass, name, handler) {
 
 /** Whether `v` has finite x, y and z. */
 function finite3(v) {
-  return !!v && [v.x, v.y, v.z].every((c) => typeof c === "number" && Number.isFinite(c));
+  return !!v && [v.x, v.y, v.z].every(Number.isFinite);
+}
+
+/** How far the screen (and the image) is turned against the device, degrees. */
+function screenAngleDeg() {
+  return (screen.orientation && screen.orientation.angle) || window.orientation || 0;
 }
 
 /** Time constant (s) of the low-pass filter that takes gravity from a bare accelerometer. */
@@ -119,22 +124,23 @@ export class GravitySensor {
   take(ev, now) {
     const a = ev.accelerationIncludingGravity;
     if (!finite3(a)) return;
+    const raw = [a.x, a.y, a.z];
     let g;
     if (finite3(ev.acceleration)) {
       g = [a.x - ev.acceleration.x, a.y - ev.acceleration.y, a.z - ev.acceleration.z];
       this.filtered = null;
     } else {
-      const dt = this.filtered ? Math.max(0, (now - this.filteredAt) / 1000) : 0;
-      const w = this.filtered ? 1 - Math.exp(-dt / GRAVITY_TIME_CONSTANT_S) : 1;
-      const f = this.filtered || [a.x, a.y, a.z];
-      this.filtered = [f[0] + w * (a.x - f[0]), f[1] + w * (a.y - f[1]), f[2] + w * (a.z - f[2])];
+      // (The first reading is taken as it is; after a gap of many time constants, nearly so.)
+      const before = this.filtered || raw;
+      const dt = this.filtered ? Math.max(0, now - this.filteredAt) / 1000 : 0;
+      const w = 1 - Math.exp(-dt / GRAVITY_TIME_CONSTANT_S);
+      this.filtered = before.map((f, i) => f + w * (raw[i] - f));
       this.filteredAt = now;
       g = this.filtered;
     }
-    const angle = (screen.orientation && screen.orientation.angle) || window.orientation || 0;
-    // The reading along the image's right and up: the screen (and the image) is turned by
-    // `angle` degrees against the device.
-    const r = (angle * Math.PI) / 180;
+    // The reading along the image's right and up: the screen (and the image) is turned against
+    // the device.
+    const r = (screenAngleDeg() * Math.PI) / 180;
     const dx = g[0] * Math.cos(r) - g[1] * Math.sin(r);
     const dy = g[0] * Math.sin(r) + g[1] * Math.cos(r);
     this.reading = [-dx, dy, g[2]];
@@ -210,8 +216,7 @@ export class AttitudeSensor {
     this.reading = null;
     this.onOrientation = (ev) => {
       if (ev.alpha == null || ev.beta == null || ev.gamma == null) return;
-      const angle = (screen.orientation && screen.orientation.angle) || window.orientation || 0;
-      this.reading = attitudeFromOrientation(ev.alpha, ev.beta, ev.gamma, angle);
+      this.reading = attitudeFromOrientation(ev.alpha, ev.beta, ev.gamma, screenAngleDeg());
       this.at = performance.now();
     };
   }

@@ -173,6 +173,14 @@ std::optional<SensorFieldError> ReadPhoneSensors(const json& header, PhoneFrame&
     frame.attitude = Eigen::Vector4d((*q)[0], (*q)[1], (*q)[2], (*q)[3]);
     if (const auto bad = CheckAttitude(frame.attitude)) return SensorFieldError{"attitude", *bad};
   }
+  if (header.contains("steps") && !header["steps"].is_null()) {
+    const json& v = header["steps"];
+    if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0) {
+      return SensorFieldError{"steps",
+                              "\"steps\" must be a number >= 0 (the pedometer's count of steps)"};
+    }
+    frame.steps = v.get<double>();
+  }
   return std::nullopt;
 }
 

@@ -251,7 +251,8 @@ ScenarioLoad LoadScenarioFile(const std::string& file) {
     if (phone != nullptr &&
         r.Object(*phone, "/phone",
                  {"intrinsics", "response", "jpeg_quality", "exposure_time_s", "gravity_noise",
-                  "attitude_noise_deg", "attitude_drift_deg_s", "attitude_lag_s"})) {
+                  "attitude_noise_deg", "attitude_drift_deg_s", "attitude_lag_s", "step_miss_share",
+                  "step_jitter_s", "step_latency_s", "false_steps_per_s"})) {
       if (const json* k = r.Member(*phone, "/phone", "intrinsics", true)) {
         if (auto intrinsics = ReadIntrinsics(r, *k, "/phone/intrinsics")) s.phone = *intrinsics;
       }
@@ -277,6 +278,21 @@ ScenarioLoad LoadScenarioFile(const std::string& file) {
       if (auto v =
               r.Number(*phone, "/phone", "attitude_lag_s", false, JsonReader::Between(0, 0.2))) {
         s.attitude_lag_s = *v;
+      }
+      if (auto v =
+              r.Number(*phone, "/phone", "step_miss_share", false, JsonReader::Between(0, 0.5))) {
+        s.step_miss_share = *v;
+      }
+      if (auto v =
+              r.Number(*phone, "/phone", "step_jitter_s", false, JsonReader::Between(0, 0.5))) {
+        s.step_jitter_s = *v;
+      }
+      if (auto v = r.Number(*phone, "/phone", "step_latency_s", false, JsonReader::Between(0, 2))) {
+        s.step_latency_s = *v;
+      }
+      if (auto v =
+              r.Number(*phone, "/phone", "false_steps_per_s", false, JsonReader::Between(0, 5))) {
+        s.false_steps_per_s = *v;
       }
     }
     if (const json* cams = r.Member(root, "", "cameras", false)) {

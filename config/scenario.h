@@ -71,6 +71,14 @@ struct ScenarioSpec {
   double attitude_noise_deg = 0.1;
   double attitude_drift_deg_s = 0.5;
   double attitude_lag_s = 0.02;
+  // The simulated pedometer: a step counted at each of the walker's steps (the walking bob's
+  // period), each missed with probability step_miss_share, counted step_jitter_s late or early
+  // (1 sigma) and up to step_latency_s late (drawn per step), and while the user stands, false
+  // steps at false_steps_per_s.
+  double step_miss_share = 0.03;
+  double step_jitter_s = 0.04;
+  double step_latency_s = 0.2;
+  double false_steps_per_s = 0.1;
   double camera_fps = 0.0;  // 0: each camera's fps from the building file
   sim::CameraResponse camera_response;
   int samples_per_axis = 2;

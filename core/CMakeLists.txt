@@ -40,7 +40,8 @@ camnav_core_layer(route
 # Visual odometry between fixes: the local map, tracking by PnP, keyframes, local bundle
 # adjustment (the navigation session now; the trace mode next).
 camnav_core_layer(vo
-  SOURCES vo/tracker.cc vo/bundle.cc vo/floor_step.cc vo/fix_bias.cc
+  SOURCES vo/tracker.cc vo/bundle.cc vo/floor_step.cc vo/fix_bias.cc vo/heading_reference.cc
+          vo/dead_reckoning.cc
   DEPS locate
   LIBS opencv_calib3d Ceres::ceres)
 

@@ -68,6 +68,7 @@ struct FrameMessage {
   double t_s = 0.0;
   std::optional<Eigen::Vector3d> gravity;
   std::optional<Eigen::Vector4d> attitude;
+  std::optional<double> steps;
   Clock::time_point received;
 };
 
@@ -223,10 +224,14 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
     }
     PhoneFrame sensors;
     if (const auto bad = config::ReadPhoneSensors(header, sensors)) {
-      return Error(bad->field == "gravity" ? "BAD_GRAVITY" : "BAD_ATTITUDE", bad->message);
+      return Error(bad->field == "gravity"    ? "BAD_GRAVITY"
+                   : bad->field == "attitude" ? "BAD_ATTITUDE"
+                                              : "BAD_STEPS",
+                   bad->message);
     }
     frame.gravity = sensors.gravity_in_phone;
     frame.attitude = sensors.attitude;
+    frame.steps = sensors.steps;
     frame.jpeg = data.substr(4 + n);
     const auto size = media::JpegSize(frame.jpeg);
     if (!size) return Error("BAD_JPEG", "the frame's image is not a JPEG");
@@ -291,7 +296,7 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
           FrameRefs refs;
           for (const auto& c : cameras) refs.push_back(c.get());
           const NavUpdate u = self->session_->Process(
-              PhoneFrame{frame.t_s, image, frame.gravity, frame.attitude}, refs);
+              PhoneFrame{frame.t_s, image, frame.gravity, frame.attitude, frame.steps}, refs);
           out = config::NavUpdateJson(*self->state_->building, u);
           if (self->state_->metrics) {
             // Frames the map placed alone did not try the cameras.

@@ -14,6 +14,7 @@ camnav_executable(camnav_unit_tests
     unit/nav_session_test.cc
     unit/vo_tracker_test.cc
     unit/floor_step_test.cc unit/fix_bias_test.cc
+    unit/heading_reference_test.cc unit/dead_reckoning_test.cc
     unit/semantic_map_test.cc
     unit/calibration_test.cc
     config/building_loader_test.cc

@@ -52,6 +52,7 @@ struct EvalArgs {
   bool json = false;
   bool gravity = true;   // give the pipeline the phone's simulated gravity readings
   bool attitude = true;  // give the walks' sessions the simulated attitude readings
+  bool steps = false;    // and dead-reckon their simulated steps
   bool align = true;     // LocateOptions::align_poi
   int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 };
@@ -248,6 +249,12 @@ std::optional<std::string> Rendered(const std::string& scenario, const EvalArgs&
     if (!m.is_discarded() && m.value("scenario", "") == fs::absolute(scenario).string() &&
         m.value("seed", uint64_t{0}) == seed && m.value("renderer", 0) == kRendererVersion &&
         fs::last_write_time(manifest) >= fs::last_write_time(scenario)) {
+      if (m.value("sensors", 1) != kSensorsVersion) {
+        std::cerr << "eval: writing the sensor readings of " << out.string() << " again\n";
+        if (RunSim(scenario, out.string(), seed, args.jobs, std::cerr, true) != kOk) {
+          return std::nullopt;
+        }
+      }
       return out.string();
     }
   }
@@ -290,6 +297,7 @@ int EvalWalks(const std::string& name, const fs::path& dir, const json& manifest
       r.method = method;
       r.vocabulary = args.vocabulary;
       r.attitude = args.attitude;
+      r.steps = args.steps;
       r.out = (dir / (id + "." + method + ".track.jsonl")).string();
       r.semantic_out = (dir / (id + "." + method + ".semantic.json")).string();
       std::ostringstream log;
@@ -554,9 +562,9 @@ int RunEval(const EvalArgs& args) {
     }
   }
   json report = {{"features", args.features}, {"gravity", args.gravity},
-                 {"attitude", args.attitude}, {"align", args.align},
-                 {"groups", json::object()},  {"total", json::object()},
-                 {"cases", json::array()}};
+                 {"attitude", args.attitude}, {"steps", args.steps},
+                 {"align", args.align},       {"groups", json::object()},
+                 {"total", json::object()},   {"cases", json::array()}};
   for (const auto& [k, v] : groups) report["groups"][k] = Summarize(v);
   for (const auto& [k, v] : totals) report["total"][k] = Summarize(v);
   for (const auto& [k, v] : ranges) report["range_5_15m_15_45deg"][k] = Summarize(v);
@@ -673,6 +681,8 @@ void AddEvalCommand(CLI::App& app, CommandContext& context) {
                 "Withhold the phones' gravity readings (iSAT's upright-phone assumption)");
   cmd->add_flag("!--no-attitude", a->attitude,
                 "Withhold the walks' attitude readings (phones without a gyroscope)");
+  cmd->add_flag("--steps", a->steps,
+                "Dead-reckon the walks' simulated steps with the attitude (off by default)");
   cmd->callback([&context, a] { context.exit_code = RunEval(*a); });
 }
 

@@ -36,6 +36,7 @@ struct SensorLine {
   std::optional<double> t;
   std::optional<Eigen::Vector3d> gravity;
   std::optional<Eigen::Vector4d> attitude;
+  std::optional<double> steps;
 };
 
 std::optional<std::string> ReadSensors(const std::string& path,
@@ -62,6 +63,7 @@ std::optional<std::string> ReadSensors(const std::string& path,
     }
     s.gravity = read.gravity_in_phone;
     s.attitude = read.attitude;
+    s.steps = read.steps;
     out[j["frame"].get<int64_t>()] = s;
   }
   return std::nullopt;
@@ -93,6 +95,7 @@ int RunReplay(const ReplayArgs& a, std::ostream& log) {
   SessionOptions options;
   options.method = *method;
   options.route.accessible = a.accessible;
+  options.use_steps = a.steps;
   std::string vocabulary_error;
   options.locate.vocabulary = config::LoadVocabularyOption(a.vocabulary, vocabulary_error);
   if (!vocabulary_error.empty()) {
@@ -201,6 +204,7 @@ int RunReplay(const ReplayArgs& a, std::ostream& log) {
       if (it->second.t) frame.t_s = *it->second.t;
       frame.gravity_in_phone = it->second.gravity;
       if (a.attitude) frame.attitude = it->second.attitude;
+      frame.steps = it->second.steps;
     }
     // Each camera's frame at the same moment.
     FrameRefs cameras;
@@ -290,11 +294,14 @@ void AddReplayCommand(CLI::App& app, CommandContext& context) {
                   "CAM_ID=VIDEO, a camera's footage over the same time (default: its source)");
   cmd->add_option(
       "--sensors", a->sensors,
-      "JSON lines {frame, t, gravity, attitude} with each phone frame (camnav sim writes them)");
+      "JSON lines {frame, t, gravity, attitude, steps} with each phone frame (camnav sim writes "
+      "them)");
   cmd->add_option("--to", a->to, "Destination: landmark id, area id or name");
   cmd->add_flag("--accessible", a->accessible, "Step-free routes only");
   cmd->add_flag("!--no-attitude", a->attitude,
                 "Withhold the sensors file's attitude readings (a phone without a gyroscope)");
+  cmd->add_flag("--steps", a->steps,
+                "Dead-reckon the sensors file's steps with the attitude (off by default)");
   cmd->add_option("--out", a->out, "Write the JSON lines here (default: stdout)");
   cmd->add_option("--fps", a->fps, "The phone video's rate when --sensors gives no times")
       ->capture_default_str();

@@ -1,5 +1,6 @@
 // camnav sim --scenario S.scenario.json --out DIR [--seed N] [--jobs J]: renders a scenario into
 // camera footage, phone frames, intrinsics files and ground truth (docs/scenario-format.md).
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -109,6 +110,9 @@ class Simulation {
         jobs_(jobs) {}
 
   int Run(std::ostream& report);
+  // Only the phone's sensor readings again (sensors.jsonl), into a rendering of the same
+  // scenario and seed made by an older sensor model: the frames are as they were.
+  int RunSensors(const fs::path& manifest_path, std::ostream& report);
 
  private:
   void BuildStyle();
@@ -120,6 +124,8 @@ class Simulation {
   void RenderCameras(json& manifest);
   void RenderPhone(json& manifest);
   void WriteBuilding();
+  std::vector<int> StepCounts(const Sequence& s) const;
+  void WriteSensors() const;
   std::vector<json> VisiblePois(const sim::Rendering& r, const sim::Scene& scene) const;
   Eigen::Quaterniond Attitude(size_t frame, std::mt19937_64& rng) const;
 
@@ -406,6 +412,68 @@ Eigen::Quaterniond Simulation::Attitude(size_t frame, std::mt19937_64& rng) cons
   return (heading * noisy * floor_from_cam).normalized();
 }
 
+// The pedometer's count with each frame of a walk (ScenarioSpec: its misses, jitter, latency
+// and false steps): a step at each multiple of the walker's step length walked.
+std::vector<int> Simulation::StepCounts(const Sequence& s) const {
+  std::vector<int> counts(s.frames, 0);
+  if (s.spec->kind != config::SequenceSpec::Kind::kWalk || s.frames == 0) return counts;
+  const double step_m = s.spec->walk.speed_mps / sim::StepHz(s.spec->walk);
+  std::mt19937_64 rng(Mix(seed_, "steps#" + s.spec->id));
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::normal_distribution<double> jitter(0.0, spec_.step_jitter_s);
+  std::vector<double> counted_at;
+  int next = 1;
+  for (size_t i = 1; i < s.frames; ++i) {
+    const sim::PhonePose& a = frames_[s.first_frame + i - 1].pose;
+    const sim::PhonePose& b = frames_[s.first_frame + i].pose;
+    if (b.distance_m > a.distance_m) {
+      for (; next * step_m <= b.distance_m; ++next) {
+        const double at =
+            a.t + (b.t - a.t) * (next * step_m - a.distance_m) / (b.distance_m - a.distance_m);
+        if (unit(rng) >= spec_.step_miss_share) {
+          counted_at.push_back(at + jitter(rng) + spec_.step_latency_s * unit(rng));
+        }
+      }
+    } else if (unit(rng) < spec_.false_steps_per_s * (b.t - a.t)) {
+      counted_at.push_back(b.t + spec_.step_latency_s * unit(rng));
+    }
+  }
+  std::sort(counted_at.begin(), counted_at.end());
+  size_t k = 0;
+  for (size_t i = 0; i < s.frames; ++i) {
+    while (k < counted_at.size() && counted_at[k] <= frames_[s.first_frame + i].pose.t) ++k;
+    counts[i] = static_cast<int>(k);
+  }
+  return counts;
+}
+
+// What the phone's sensors report with each frame, one sensors.jsonl per sequence: the
+// accelerometer's gravity, the gyroscope's attitude, the pedometer's count (walks).
+void Simulation::WriteSensors() const {
+  for (const Sequence& s : sequences_) {
+    const std::vector<int> steps = StepCounts(s);
+    fs::create_directories(fs::path(out_) / "phone" / s.spec->id);
+    std::ofstream out(fs::path(out_) / "phone" / s.spec->id / "sensors.jsonl");
+    for (size_t j = 0; j < s.frames; ++j) {
+      const size_t i = s.first_frame + j;
+      const Frame& f = frames_[i];
+      // The phone's accelerometer: the direction gravity pulls, in the phone camera's axes.
+      std::mt19937_64 rng(Mix(seed_, "gravity#" + s.spec->id + "#" + std::to_string(f.index)));
+      std::normal_distribution<double> noise(0.0, spec_.gravity_noise);
+      const Eigen::Vector3d g = f.pose.cam_from_floor.rotation * Eigen::Vector3d(0, 0, -9.81) +
+                                Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+      const Eigen::Quaterniond ref_from_cam = Attitude(i, rng);
+      json line = {
+          {"frame", f.index},
+          {"t", f.pose.t},
+          {"gravity", {g.x(), g.y(), g.z()}},
+          {"attitude", {ref_from_cam.w(), ref_from_cam.x(), ref_from_cam.y(), ref_from_cam.z()}}};
+      if (s.spec->kind == config::SequenceSpec::Kind::kWalk) line["steps"] = steps[j];
+      out << line.dump() << "\n";
+    }
+  }
+}
+
 void Simulation::RenderPhone(json& manifest) {
   fs::create_directories(fs::path(out_) / "phone");
   fs::create_directories(fs::path(out_) / "truth");
@@ -417,7 +485,7 @@ void Simulation::RenderPhone(json& manifest) {
   }
   sim::RenderOptions options;
   options.samples_per_axis = spec_.samples_per_axis;
-  std::vector<json> truth(frames_.size()), sensors(frames_.size());
+  std::vector<json> truth(frames_.size());
   std::atomic<size_t> done{0};
   ParallelFor(frames_.size(), jobs_, [&](size_t i) {
     const Frame& f = frames_[i];
@@ -464,29 +532,17 @@ void Simulation::RenderPhone(json& manifest) {
       line["people_mask"] = mask;
     }
     truth[i] = std::move(line);
-    // The phone's accelerometer: the direction gravity pulls, in the phone camera's axes.
-    std::mt19937_64 rng(Mix(seed_, "gravity#" + s.spec->id + "#" + std::to_string(f.index)));
-    std::normal_distribution<double> noise(0.0, spec_.gravity_noise);
-    const Eigen::Vector3d g = f.pose.cam_from_floor.rotation * Eigen::Vector3d(0, 0, -9.81) +
-                              Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
-    const Eigen::Quaterniond ref_from_cam = Attitude(i, rng);
-    sensors[i] = {
-        {"frame", f.index},
-        {"t", f.pose.t},
-        {"gravity", {g.x(), g.y(), g.z()}},
-        {"attitude", {ref_from_cam.w(), ref_from_cam.x(), ref_from_cam.y(), ref_from_cam.z()}}};
     const size_t n = ++done;
     if (n % 50 == 0 || n == frames_.size()) {
       std::cerr << "sim: phone frames " << n << "/" << frames_.size() << "\n";
     }
   });
+  WriteSensors();
   json sequences = json::array();
   for (const Sequence& s : sequences_) {
     const std::string id = s.spec->id;
     std::ofstream out(fs::path(out_) / "truth" / (id + ".jsonl"));
     for (size_t i = 0; i < s.frames; ++i) out << truth[s.first_frame + i].dump() << "\n";
-    std::ofstream sensor_out(fs::path(out_) / "phone" / id / "sensors.jsonl");
-    for (size_t i = 0; i < s.frames; ++i) sensor_out << sensors[s.first_frame + i].dump() << "\n";
     json entry = {{"id", id},
                   {"kind", s.spec->kind == config::SequenceSpec::Kind::kWalk ? "walk" : "pose"},
                   {"frames", "phone/" + id + "/%05d.jpg"},
@@ -530,15 +586,11 @@ int Simulation::Run(std::ostream& report) {
   fs::create_directories(out_);
   BuildStyle();
   LayOutTimeline();
-  json manifest = {{"format", "camnav.sim/1"},
-                   {"renderer", kRendererVersion},
-                   {"scenario", fs::absolute(spec_.path).string()},
-                   {"name", spec_.name},
-                   {"seed", seed_},
-                   {"building", "building.json"},
-                   {"floor", b_->floors()[floor_].id},
-                   {"duration_s", duration_},
-                   {"people", people_.size()}};
+  json manifest = {{"format", "camnav.sim/1"},    {"renderer", kRendererVersion},
+                   {"sensors", kSensorsVersion},  {"scenario", fs::absolute(spec_.path).string()},
+                   {"name", spec_.name},          {"seed", seed_},
+                   {"building", "building.json"}, {"floor", b_->floors()[floor_].id},
+                   {"duration_s", duration_},     {"people", people_.size()}};
   RenderCameras(manifest);
   RenderPhone(manifest);
   WriteBuilding();
@@ -550,10 +602,23 @@ int Simulation::Run(std::ostream& report) {
   return kOk;
 }
 
+int Simulation::RunSensors(const fs::path& manifest_path, std::ostream& report) {
+  LayOutTimeline();
+  std::ifstream in(manifest_path);
+  json manifest = json::parse(in, nullptr, false);
+  if (manifest.is_discarded()) throw std::runtime_error("cannot read " + manifest_path.string());
+  WriteSensors();
+  manifest["sensors"] = kSensorsVersion;
+  std::ofstream(manifest_path) << manifest.dump(2) << "\n";
+  report << "wrote the sensor readings of " << frames_.size() << " phone frames in " << out_
+         << "\n";
+  return kOk;
+}
+
 }  // namespace
 
 int RunSim(const std::string& scenario_path, const std::string& out, std::optional<uint64_t> seed,
-           int jobs, std::ostream& report) {
+           int jobs, std::ostream& report, bool sensors_only) {
   const auto loaded = config::LoadScenarioFile(scenario_path);
   for (const auto& w : loaded.warnings) std::cerr << "warning: " << w.ToString() << "\n";
   if (!loaded.scenario) {
@@ -589,6 +654,7 @@ int RunSim(const std::string& scenario_path, const std::string& out, std::option
     }
   }
   Simulation sim(spec, building.building, *floor, seed.value_or(spec.seed), out, jobs);
+  if (sensors_only) return sim.RunSensors(fs::path(out) / "manifest.json", report);
   return sim.Run(report);
 }
 

@@ -18,14 +18,19 @@ struct CommandContext {
   int exit_code = kOk;
 };
 
-// Bumped whenever camnav sim's output changes, so that camnav eval renders cached scenarios
-// again (it is written to each rendering's manifest).
+// Bumped whenever camnav sim's images or truth change, so that camnav eval renders cached
+// scenarios again (it is written to each rendering's manifest).
 constexpr int kRendererVersion = 4;
+// Bumped whenever only the simulated sensor readings change (2: the pedometer's steps): camnav
+// eval then writes a cached rendering's sensors.jsonl again, not its images. A manifest without
+// it is of version 1.
+constexpr int kSensorsVersion = 2;
 
 // Renders a scenario into `out` (camnav sim); also what camnav eval renders with. The summary
-// line goes to `report`.
+// line goes to `report`. `sensors_only`: into a rendering of the same scenario and seed there,
+// only the phone's sensor readings again.
 int RunSim(const std::string& scenario_path, const std::string& out, std::optional<uint64_t> seed,
-           int jobs, std::ostream& report);
+           int jobs, std::ostream& report, bool sensors_only = false);
 
 // Prints a failure as {"ok": false, "error": {code, message}} (with --json) or a line on stderr,
 // and returns `exit_code`.
@@ -51,6 +56,7 @@ struct ReplayArgs {
   double camera_start_s = 0.0;
   bool accessible = false;
   bool attitude = true;  // give the session the sensors file's attitude readings
+  bool steps = false;    // dead-reckon the phone's steps (SessionOptions::use_steps)
 };
 
 // One navigation session offline; failures are reported on stderr (ReportFailure), the

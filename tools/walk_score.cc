@@ -121,7 +121,7 @@ WalkScore ScoreWalk(const Building& b, const std::vector<json>& truth,
       s.errors_m.push_back(e);
       if (source == "fix") {
         last_fix = {walked, e};
-      } else if ((source == "vo" || source == "relocalized") && last_fix) {
+      } else if ((source == "vo" || source == "relocalized" || source == "steps") && last_fix) {
         const double since = walked - last_fix->first;
         if (since >= o.min_drift_walk_m) {
           s.drift_pct.push_back(100.0 * std::max(0.0, e - last_fix->second) / since);

@@ -26,6 +26,20 @@ std::optional<std::string> SessionOptions::Check() const {
   if (auto e = guidance.Check()) return "guidance: " + *e;
   if (auto e = tracker.Check()) return "tracker: " + *e;
   if (!(hold_s >= 0 && std::isfinite(hold_s))) return "hold_s must be >= 0";
+  if (auto e = steps.Check()) return "steps: " + *e;
+  if (!(steps_pull_per_s > 0 && std::isfinite(steps_pull_per_s))) {
+    return "steps_pull_per_s must be > 0";
+  }
+  if (!(steps_within_sigmas > 0 && std::isfinite(steps_within_sigmas))) {
+    return "steps_within_sigmas must be > 0";
+  }
+  if (!(steps_jump_sigmas == 0 ||
+        (steps_jump_sigmas > steps_within_sigmas && std::isfinite(steps_jump_sigmas)))) {
+    return "steps_jump_sigmas must be 0 or more than steps_within_sigmas";
+  }
+  if (!(steps_max_sigma_m >= 0 && std::isfinite(steps_max_sigma_m))) {
+    return "steps_max_sigma_m must be >= 0";
+  }
   if (auto e = semantic.Check()) return "semantic: " + *e;
   if (semantic_min_observations < 2) return "semantic_min_observations must be >= 2";
   if (odometry_min_features < 0) return "odometry_min_features must be >= 0";
@@ -46,6 +60,7 @@ Session::Session(std::shared_ptr<const Building> building, std::shared_ptr<const
       phone_(phone),
       options_(std::move(options)),
       tracker_(phone_, options_.tracker),
+      steps_(options_.steps),
       semantic_(*building_, options_.semantic) {}
 
 std::optional<std::string> Session::SetDestination(std::string_view query) {
@@ -156,10 +171,13 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
     if (options_.odometry) {
       const std::optional<Eigen::Vector3d> gravity =
           CheckGravity(frame.gravity_in_phone) ? std::nullopt : frame.gravity_in_phone;
-      const TrackResult tr = tracker_.Track(features, frame.t_s, gravity, fix, ref_from_cam);
+      const bool use_steps = options_.use_steps;
+      if (use_steps) steps_.Advance(frame.t_s, frame.steps, ref_from_cam);
+      TrackResult tr = tracker_.Track(features, frame.t_s, gravity, fix, ref_from_cam);
       u.track_ms = tr.track_ms;
       u.tracked_points = tr.tracked;
       map_tracks_ = MapTracked(tr, options_.tracker.min_tracked, tracker_.initialized());
+      if (use_steps) PullTowardsSteps(frame.t_s, ref_from_cam, tr, u);
       if (tr.ok) {
         known_ = Known{tr.floor, tr.cam_from_floor, tr.position_in_floor, tr.position_covariance,
                        frame.t_s};
@@ -186,7 +204,51 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
     u.state = known_ ? NavState::kLost : NavState::kLocating;
   }
   AddGuidance(u);
+  last_frame_t_s_ = frame.t_s;
   return u;
+}
+
+void Session::PullTowardsSteps(double t_s, const std::optional<Eigen::Quaterniond>& ref_from_cam,
+                               TrackResult& tr, NavUpdate& u) {
+  if (tr.ok && known_ && tr.floor != known_->floor) steps_.Unanchor();
+  if (tr.ok && tr.source == PoseSource::kFix) {
+    steps_.Anchor(t_s, tr.cam_from_floor, ref_from_cam);
+    return;
+  }
+  const std::optional<Eigen::Vector2d> by_steps = steps_.Position();
+  if (!by_steps) return;
+  const double steps_sigma = steps_.SigmaM();
+  if (tr.ok) {
+    // Only the gap beyond what the two may be off by is pulled in, a share a second.
+    const Eigen::Vector2d gap = *by_steps - tr.position_in_floor.head<2>();
+    const double within =
+        options_.steps_within_sigmas *
+        std::sqrt(tr.position_covariance.topLeftCorner<2, 2>().trace() + steps_sigma * steps_sigma);
+    const double apart = gap.norm();
+    if (apart <= within) return;
+    const double dt = last_frame_t_s_ ? std::max(0.0, t_s - *last_frame_t_s_) : 0.0;
+    // So far apart that the odometry went wrong: all of it at once.
+    const double share =
+        options_.steps_jump_sigmas > 0 &&
+                apart > options_.steps_jump_sigmas / options_.steps_within_sigmas * within
+            ? 1.0
+            : 1.0 - std::exp(-options_.steps_pull_per_s * dt);
+    const Eigen::Vector2d pulled = share * (apart - within) / apart * gap;
+    const Eigen::Vector3d by(pulled.x(), pulled.y(), 0.0);
+    tracker_.Shift(by);
+    tr.position_in_floor += by;
+    tr.cam_from_floor = CamFromFloor(tr.cam_from_floor.rotation, tr.position_in_floor);
+    return;
+  }
+  // Nothing else placed the frame: the steps do, for a while.
+  if (!known_ || !ref_from_cam || steps_sigma > options_.steps_max_sigma_m) return;
+  const std::optional<Eigen::Matrix3d> floor_from_cam = steps_.FloorFromCam(t_s, *ref_from_cam);
+  if (!floor_from_cam) return;
+  const Eigen::Vector3d centre(by_steps->x(), by_steps->y(), known_->position_in_floor.z());
+  const double variance = steps_sigma * steps_sigma;
+  known_ = Known{known_->floor, CamFromFloor(floor_from_cam->transpose(), centre), centre,
+                 Eigen::Vector3d(variance, variance, 0.0).asDiagonal(), t_s};
+  u.source = "steps";
 }
 
 MaintenanceStats Session::Maintain() {

@@ -23,6 +23,7 @@
 #include "core/route/guide.h"
 #include "core/route/route.h"
 #include "core/semantic/semantic_map.h"
+#include "core/vo/dead_reckoning.h"
 #include "core/vo/tracker.h"
 
 namespace camnav {
@@ -56,6 +57,24 @@ struct SessionOptions {
   // When neither a fix nor the odometry places a frame, the last position is held this long;
   // then the user is lost.
   double hold_s = 1.0;
+  // Dead reckoning by the phone's steps (with its pedometer's count and its attitude;
+  // core/vo/dead_reckoning.h). A frame the odometry places without a fix, farther from the
+  // steps' position than steps_within_sigmas x the two's uncertainty together, is pulled towards
+  // it by 1 - exp(-steps_pull_per_s x the time since the last frame) of the gap beyond that, the
+  // odometry's map with it: the images tell the user's way better than the steps, until they go
+  // wrong (a passer-by walking along taken for the scene, a plain wall, a blurred turn). Beyond
+  // steps_jump_sigmas the odometry has gone wrong: all of that gap at once (0: never). A frame
+  // that neither a fix nor the odometry places is placed by the steps (source "steps") while
+  // their uncertainty (DeadReckoning::SigmaM) is at most steps_max_sigma_m. Off by default
+  // (use_steps): over the walks suite it brought more walks to their destination but made the
+  // error's 95th percentile, the drift or the labels worse on some renderings
+  // (docs/walk-evaluation.md).
+  bool use_steps = false;
+  DeadReckoningOptions steps;
+  double steps_pull_per_s = 0.3;
+  double steps_within_sigmas = 1.0;
+  double steps_jump_sigmas = 3.0;
+  double steps_max_sigma_m = 1.0;
   // The semantic map: the odometry's points seen by this many keyframes, labelled by area.
   SemanticMapOptions semantic;
   int semantic_min_observations = 3;
@@ -71,6 +90,8 @@ struct PhoneFrame {
   // The phone's attitude, a unit quaternion [w, x, y, z] turning the phone camera's axes into a
   // reference fixed for the session (of any heading, as a gyroscope's game rotation vector).
   std::optional<Eigen::Vector4d> attitude;
+  // The phone's pedometer: the steps it counted (any origin; only the change counts).
+  std::optional<double> steps;
 };
 
 struct NavUpdate {
@@ -85,7 +106,8 @@ struct NavUpdate {
   double position_sigma_m = 0.0;  // 1 sigma of the position on the floor
   double since_fix_s = 0.0;       // time since the last fix
   // Where the position comes from: "fix", "vo" (tracked since a fix), "relocalized" (tracking
-  // found again against the session's own map), "held" (the last position, nothing placed this
+  // found again against the session's own map), "steps" (carried by the phone's steps from the
+  // last placed frame, SessionOptions::steps), "held" (the last position, nothing placed this
   // frame); empty while there is none.
   std::string source;
   int tracked_points = 0;  // map points the odometry matched in this frame
@@ -148,6 +170,9 @@ class Session {
 
  private:
   void AddGuidance(NavUpdate& update);
+  // The steps' dead reckoning after the odometry's frame (SessionOptions::steps).
+  void PullTowardsSteps(double t_s, const std::optional<Eigen::Quaterniond>& ref_from_cam,
+                        TrackResult& tr, NavUpdate& update);
 
   std::shared_ptr<const Building> building_;
   std::shared_ptr<const RouteGraph> graph_;
@@ -158,6 +183,7 @@ class Session {
   int64_t frames_ = 0;
   bool arrived_ = false;
   Tracker tracker_;
+  DeadReckoning steps_;
   SemanticMap semantic_;
   // The last known pose, where it came from, and the last fix's time.
   struct Known {
@@ -173,6 +199,7 @@ class Session {
   // when all of them were last tried.
   bool map_tracks_ = false;
   std::optional<double> last_locate_t_s_;
+  std::optional<double> last_frame_t_s_;
 };
 
 }  // namespace camnav

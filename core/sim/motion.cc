@@ -82,6 +82,8 @@ PhonePose MakePhonePose(const Eigen::Vector3d& position_in_floor, double yaw_deg
   return pose;
 }
 
+double StepHz(const PhoneWalk& walk) { return 1.8 * walk.speed_mps / 1.2; }
+
 std::vector<PhonePose> SamplePhoneWalk(const PhoneWalk& walk, uint64_t seed) {
   std::vector<PhonePose> poses;
   if (walk.Check()) return poses;
@@ -91,7 +93,7 @@ std::vector<PhonePose> SamplePhoneWalk(const PhoneWalk& walk, uint64_t seed) {
   // Standing first (looking at the point, then turning to the way ahead), then walking.
   const double standing = walk.look_first_at_in_floor ? walk.look_first_s + walk.look_turn_s : 0.0;
   const double duration = standing + length / walk.speed_mps;
-  const double step_hz = 1.8 * walk.speed_mps / 1.2;
+  const double step_hz = StepHz(walk);
   // Yaw and pitch (degrees) of the way ahead at arc length s.
   const auto way_ahead = [&](double s, const Eigen::Vector2d& here) {
     Eigen::Vector2d end_direction;

@@ -50,6 +50,9 @@ double PolylineLength(const std::vector<Eigen::Vector2d>& points);
 Eigen::Vector2d PointAlong(const std::vector<Eigen::Vector2d>& points, double s,
                            Eigen::Vector2d* direction = nullptr);
 
+// The walker's steps a second (the walking bob's frequency): 1.8 at 1.2 m/s, in proportion.
+double StepHz(const PhoneWalk& walk);
+
 // One pose per frame from the first waypoint to the last. Deterministic for a seed.
 std::vector<PhonePose> SamplePhoneWalk(const PhoneWalk& walk, uint64_t seed);
 

@@ -147,6 +147,10 @@ open(bad, "w").write('{"frame": 0, "gravity": [0, 9.8, 0]}\n{"frame": 1, "attitu
 r = replay("--sensors", bad)
 check(r.returncode == 2 and "bad.jsonl:2: attitude" in r.stderr and "unit quaternion" in r.stderr,
       "bad attitude named: " + r.stderr[-200:])
+open(bad, "w").write('{"frame": 0, "steps": 3}\n{"frame": 1, "steps": -1}\n')
+r = replay("--sensors", bad)
+check(r.returncode == 2 and "bad.jsonl:2: steps" in r.stderr and "pedometer" in r.stderr,
+      "bad step count named: " + r.stderr[-200:])
 r = subprocess.run([CAMNAV, "replay", "--building", os.path.join(work, "building.json"),
                     "--phone-video", os.path.join(work, "nothing", "%05d.jpg"),
                     "--phone-intrinsics", os.path.join(work, "phone", "intrinsics.json")],

@@ -84,6 +84,13 @@ try:
         measured = mul(transpose(rotation_of(sensors[i]["attitude"])), rotation_of(sensors[i - 1]["attitude"]))
         worst = max(worst, angle_deg(mul(measured, transpose(true_turn))))
     check(worst < 1.0, "the attitude's change is the camera's rotation (worst %.2f degrees)" % worst)
+    # The pedometer: a count that never goes back, about a step each 0.67 m walked (2 m here:
+    # 3 steps, a miss or a false one either way, the last perhaps not yet counted).
+    steps = [x["steps"] for x in sensors]
+    check(all(b >= a for a, b in zip(steps, steps[1:])), "the step count never goes back")
+    check(1 <= steps[-1] <= 4, "about a step each 0.67 m walked (%d over 2 m)" % steps[-1])
+    check(all("steps" not in json.loads(l) for l in open(os.path.join(a, seqs["sign-5m"]["sensors"]))),
+          "no steps with a single pose")
     # Determinism: same seed, other thread count -> identical bytes; other seed -> different.
     r = sim(b, "--jobs", "2")
     check(r.returncode == 0, "second run exits 0")
@@ -102,13 +109,15 @@ try:
     bad["walks"][0]["waypoints"] = [[1, 1]]
     bad["phone"]["attitude_lag_s"] = 0.5  # the simulated attitude's limits: lag up to 0.2 s
     bad["phone"]["attitude_drift_deg_s"] = -1
+    bad["phone"]["step_miss_share"] = 0.9  # the pedometer misses at most half the steps
     bad_path = os.path.join(tmp, "bad.scenario.json")
     json.dump(bad, open(bad_path, "w"))
     r = subprocess.run([CAMNAV, "sim", "--scenario", bad_path, "--out", os.path.join(tmp, "d")],
                        capture_output=True, text=True)
     check(r.returncode == 2, "bad scenario: exit 2")
     check("/phone/intrinsics/fx" in r.stderr and "/walks/0/waypoints" in r.stderr and
-          "/phone/attitude_lag_s" in r.stderr and "/phone/attitude_drift_deg_s" in r.stderr,
+          "/phone/attitude_lag_s" in r.stderr and "/phone/attitude_drift_deg_s" in r.stderr and
+          "/phone/step_miss_share" in r.stderr,
           "bad scenario: every problem named by path: " + r.stderr[-400:])
     # A walk that first looks at a POI the building does not have.
     bad = json.load(open(SCENARIO))

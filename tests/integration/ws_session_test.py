@@ -283,6 +283,10 @@ try:
     expect_error("BAD_ATTITUDE", "an attitude that is not a unit quaternion")
     bad.send_frame({"t": 0, "attitude": [1, 0, 0]}, jpeg0)
     expect_error("BAD_ATTITUDE", "an attitude of three numbers")
+    bad.send_frame({"t": 0, "steps": "many"}, jpeg0)
+    expect_error("BAD_STEPS", "a step count that is not a number")
+    bad.send_frame({"t": 0, "steps": -2}, jpeg0)
+    expect_error("BAD_STEPS", "a negative step count")
     bad.send_frame({"t": 0}, b"GIF89a not a jpeg")
     expect_error("BAD_JPEG", "not a JPEG")
     w, h = 100, 50

@@ -26,7 +26,7 @@ TEST(NavSession, LocatingWithoutCamerasAndNeverAGuess) {
   Session s = DemoSession(b);
   ASSERT_FALSE(s.SetDestination("Room 209"));
   const PhoneFrame frame{0.0, cv::Mat(480, 640, CV_8UC3, cv::Scalar(90, 90, 90)), std::nullopt,
-                         std::nullopt};
+                         std::nullopt, std::nullopt};
   for (int i = 0; i < 3; ++i) {
     const NavUpdate u = s.Process(frame, {});
     EXPECT_EQ(u.frame, i);
@@ -41,13 +41,13 @@ TEST(NavSession, RefusesAFrameOfTheWrongSizeAndGoesOn) {
   const auto b = Demo();
   Session s = DemoSession(b);
   CameraFrameFeatures camera;
-  const PhoneFrame wrong{0.0, cv::Mat(240, 320, CV_8UC1, cv::Scalar(0)), std::nullopt,
+  const PhoneFrame wrong{0.0, cv::Mat(240, 320, CV_8UC1, cv::Scalar(0)), std::nullopt, std::nullopt,
                          std::nullopt};
   const NavUpdate u = s.Process(wrong, {&camera});
   ASSERT_TRUE(u.fix);
   EXPECT_EQ(u.fix->failure, "BAD_INPUT");
   EXPECT_NE(u.fix->message.find("320x240"), std::string::npos) << u.fix->message;
-  const PhoneFrame right{0.1, cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)), std::nullopt,
+  const PhoneFrame right{0.1, cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)), std::nullopt, std::nullopt,
                          std::nullopt};
   const NavUpdate v = s.Process(right, {&camera});
   ASSERT_TRUE(v.fix);

@@ -1,0 +1,174 @@
+#include "core/vo/dead_reckoning.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace camnav {
+namespace {
+
+constexpr double kRadPerDeg = M_PI / 180.0;
+
+// The heading of the camera's optical axis on the floor (radians).
+double AxisHeadingRad(const Eigen::Matrix3d& floor_from_cam) {
+  return std::atan2(floor_from_cam(1, 2), floor_from_cam(0, 2));
+}
+
+}  // namespace
+
+std::optional<std::string> DeadReckoningOptions::Check() const {
+  if (!(default_step_m >= min_step_m && default_step_m <= max_step_m)) {
+    return "default_step_m must be within [min_step_m, max_step_m]";
+  }
+  if (!(default_step_share >= 0 && std::isfinite(default_step_share))) {
+    return "default_step_share must be >= 0";
+  }
+  if (!(calibration_m > 0 && std::isfinite(calibration_m))) return "calibration_m must be > 0";
+  if (!(calibration_window_s > 0 && std::isfinite(calibration_window_s))) {
+    return "calibration_window_s must be > 0";
+  }
+  if (!(calibration_max_turn_deg > 0 && calibration_max_turn_deg <= 180)) {
+    return "calibration_max_turn_deg must be in (0, 180]";
+  }
+  if (calibration_samples < 1) return "calibration_samples must be >= 1";
+  if (!(calibration_min_steps >= 1 && std::isfinite(calibration_min_steps))) {
+    return "calibration_min_steps must be >= 1";
+  }
+  if (!(min_step_m > 0 && min_step_m < max_step_m && std::isfinite(max_step_m))) {
+    return "min_step_m and max_step_m must satisfy 0 < min_step_m < max_step_m";
+  }
+  if (cadence_steps < 1) return "cadence_steps must be >= 1";
+  if (!(max_step_gap_s >= 0 && std::isfinite(max_step_gap_s))) {
+    return "max_step_gap_s must be >= 0";
+  }
+  if (!(max_steps_per_s > 0 && std::isfinite(max_steps_per_s))) {
+    return "max_steps_per_s must be > 0";
+  }
+  if (!(step_error_share >= 0 && std::isfinite(step_error_share))) {
+    return "step_error_share must be >= 0";
+  }
+  if (auto e = heading.Check()) return "heading: " + *e;
+  return std::nullopt;
+}
+
+DeadReckoning::DeadReckoning(DeadReckoningOptions options)
+    : o_(options), heading_(options.heading) {}
+
+std::optional<double> DeadReckoning::StepsAt(double t_s) const {
+  if (counts_.empty()) return std::nullopt;
+  const auto& [last_t, last_n] = counts_.back();
+  if (!(t_s > last_t) || t_s - last_t > o_.max_step_gap_s) return last_n;
+  // The cadence over the last counts, those of the steps still going on.
+  const double oldest_t = last_t - o_.max_step_gap_s * o_.cadence_steps;
+  for (const auto& [t, n] : counts_) {
+    if (t < oldest_t || t >= last_t) continue;
+    const double cadence = (last_n - n) / (last_t - t);
+    return last_n + std::min(1.0, cadence * (t_s - last_t));
+  }
+  return last_n;
+}
+
+void DeadReckoning::Advance(double t_s, const std::optional<double>& steps,
+                            const std::optional<Eigen::Quaterniond>& ref_from_cam) {
+  if (steps && std::isfinite(*steps) && std::isfinite(t_s)) {
+    if (!counts_.empty()) {
+      const auto& [last_t, last_n] = counts_.back();
+      const double dt = t_s - last_t;
+      if (dt < 0 || *steps < last_n || *steps - last_n > 1.0 + o_.max_steps_per_s * dt) {
+        // A pedometer that restarted, or a clock that went back: count again from here.
+        counts_.clear();
+        fixed_.clear();
+        last_steps_.reset();
+        last_step_t_.reset();
+      }
+    }
+    if (counts_.empty() || *steps != counts_.back().second) {
+      // (The first count is not a step: the steps before it are of unknown time.)
+      if (!counts_.empty()) last_step_t_ = t_s;
+      counts_.emplace_back(t_s, *steps);
+    }
+    while (static_cast<int>(counts_.size()) > o_.cadence_steps + 1) counts_.pop_front();
+  }
+  std::optional<double> now = steps ? StepsAt(t_s) : std::nullopt;
+  // The cadence may have run ahead of the count (the user slowed or stopped): hold there until
+  // the count passes it.
+  if (now && last_steps_ && *now < *last_steps_) now = last_steps_;
+  if (position_) {
+    const std::optional<Eigen::Matrix3d> floor_from_cam =
+        ref_from_cam ? FloorFromCam(t_s, *ref_from_cam) : std::nullopt;
+    if (!now || !last_steps_ || !floor_from_cam) {
+      // Steps that cannot be placed: the position is not known until the next fix.
+      position_.reset();
+    } else {
+      const Eigen::Vector2d axis = floor_from_cam->col(2).head<2>();
+      const double walked = std::max(0.0, *now - *last_steps_) * step_length_m();
+      if (axis.norm() < 0.3) {
+        if (walked > 0) position_.reset();  // the phone looks at the floor: no heading
+      } else {
+        *position_ += walked * axis.normalized();
+        carried_m_ += walked;
+      }
+      if (const auto p = heading_.Predict(t_s)) heading_sigma_rad_ = p->sigma_rad;
+    }
+  }
+  last_steps_ = now;
+}
+
+void DeadReckoning::Anchor(double t_s, const Rigid3d& cam_from_floor,
+                           const std::optional<Eigen::Quaterniond>& ref_from_cam) {
+  const Eigen::Matrix3d floor_from_cam = cam_from_floor.rotation.transpose();
+  if (ref_from_cam) {
+    heading_.Add(t_s, floor_from_cam * ref_from_cam->toRotationMatrix().transpose());
+  }
+  const Eigen::Vector2d centre = CentreInFloor(cam_from_floor).head<2>();
+  position_ = centre;
+  carried_m_ = 0.0;
+  heading_sigma_rad_ = 0.0;
+  // The step length is measured between frames on which a step was counted: between two such,
+  // the count is the steps walked (elsewhere it is short by a share of a step).
+  if (!last_steps_ || counts_.empty() || last_step_t_ != t_s) return;
+  const double counted = counts_.back().second;
+  // The step length: the straight way from the oldest fixed frame far enough back that faced
+  // the same way.
+  const double heading = AxisHeadingRad(floor_from_cam);
+  while (!fixed_.empty() && t_s - fixed_.front().t_s > o_.calibration_window_s) fixed_.pop_front();
+  for (const Fixed& a : fixed_) {
+    const double distance = (centre - a.centre).norm();
+    if (distance < o_.calibration_m) break;
+    const double turn = std::abs(std::remainder(heading - a.heading_rad, 2.0 * M_PI));
+    if (turn > o_.calibration_max_turn_deg * kRadPerDeg) continue;
+    const double steps = counted - a.steps;
+    if (steps >= o_.calibration_min_steps) {
+      const double length = distance / steps;
+      if (length >= o_.min_step_m && length <= o_.max_step_m) {
+        samples_.push_back(length);
+        while (static_cast<int>(samples_.size()) > o_.calibration_samples) samples_.pop_front();
+      }
+    }
+    break;
+  }
+  fixed_.push_back({t_s, centre, heading, counted});
+}
+
+std::optional<Eigen::Vector2d> DeadReckoning::Position() const { return position_; }
+
+double DeadReckoning::SigmaM() const {
+  const double share = step_length_measured() ? o_.step_error_share : o_.default_step_share;
+  return carried_m_ * std::hypot(share, std::sin(heading_sigma_rad_));
+}
+
+std::optional<Eigen::Matrix3d> DeadReckoning::FloorFromCam(
+    double t_s, const Eigen::Quaterniond& ref_from_cam) const {
+  const std::optional<HeadingPrediction> p = heading_.Predict(t_s);
+  if (!p) return std::nullopt;
+  return Eigen::AngleAxisd(p->floor_from_ref_yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+         ref_from_cam.toRotationMatrix();
+}
+
+double DeadReckoning::step_length_m() const {
+  if (samples_.empty()) return o_.default_step_m;
+  return std::accumulate(samples_.begin(), samples_.end(), 0.0) /
+         static_cast<double>(samples_.size());
+}
+
+}  // namespace camnav

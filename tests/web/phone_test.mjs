@@ -253,6 +253,48 @@ await runTest(checks, browser, [["camnavd", proc], ["camnavd with TLS", secure.p
   check(Math.abs(bounce.afterGap - 30) < 1e-6 && Math.abs(bounce.afterFused - 30) < 1e-9,
     "gravity: the filter starts again after a gap of " + 10 / bounce.tau + " time constants (" +
       bounce.afterGap.toFixed(6) + "°) and after the browser's acceleration (" + bounce.afterFused.toFixed(6) + "°)");
+  // The pedometer: 10 s of walking at 2 steps a second (the phone's acceleration along gravity
+  // swinging by 2 m/s² each way, with a sideways sway and noise), upright and tilted by 40°,
+  // with and without the browser's acceleration; then 10 s of standing (noise only).
+  const counted = await probe.evaluate(async () => {
+    const { GravitySensor, StepCounter } = await import("/js/sources.js");
+    let seed = 7;
+    const noise = () => {
+      seed = (seed * 1103515245 + 12345) % 2147483648;
+      return (seed / 2147483648 - 0.5) * 0.6; // within +-0.3 m/s²
+    };
+    const run = (tiltDeg, withAcceleration, walking) => {
+      const g = new GravitySensor();
+      const steps = new StepCounter(g);
+      const c = Math.cos((tiltDeg * Math.PI) / 180);
+      const s = Math.sin((tiltDeg * Math.PI) / 180);
+      for (let i = 0; i <= 600; ++i) {
+        const t = i / 60;
+        const up = walking ? 2 * Math.sin(2 * Math.PI * 2 * t) : 0;
+        const side = walking ? 1 * Math.sin(2 * Math.PI * 1 * t) : 0;
+        // Gravity's reading (up, 9.81) turned by the tilt about the device's z axis.
+        const lin = [side * c + up * s + noise(), -side * s + up * c + noise(), noise()];
+        const grav = [9.81 * s, 9.81 * c, 0];
+        const ev = { accelerationIncludingGravity: { x: grav[0] + lin[0], y: grav[1] + lin[1], z: grav[2] + lin[2] } };
+        if (withAcceleration) ev.acceleration = { x: lin[0], y: lin[1], z: lin[2] };
+        g.take(ev, t * 1000);
+        steps.take(ev, t * 1000);
+      }
+      steps.take({ accelerationIncludingGravity: { x: NaN, y: 30, z: 0 } }, 10100);
+      return steps.count;
+    };
+    return {
+      upright: run(0, true, true),
+      tilted: run(40, true, true),
+      filtered: run(0, false, true),
+      tiltedFiltered: run(40, false, true),
+      standing: run(0, false, false),
+    };
+  });
+  check([counted.upright, counted.tilted, counted.filtered, counted.tiltedFiltered].every((n) => Math.abs(n - 20) <= 1),
+    "steps: 20 steps counted as " + [counted.upright, counted.tilted, counted.filtered, counted.tiltedFiltered].join(", ") +
+      " (upright, tilted, and both from a bare accelerometer)");
+  check(counted.standing === 0, "steps: none while standing (" + counted.standing + ")");
   await probe.close();
   const near = (u, v) => u.every((x, i) => Math.abs(x - v[i]) < 1e-9);
   check(near(columns[0][2], [0, 1, 0]) && near(columns[0][1], [0, 0, -1]) && near(columns[0][0], [1, 0, 0]),

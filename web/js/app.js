@@ -362,6 +362,7 @@ class App {
       const header = { t: frame.t };
       if (frame.gravity) header.gravity = frame.gravity;
       if (frame.attitude) header.attitude = frame.attitude;
+      if (Number.isFinite(frame.steps)) header.steps = frame.steps;
       session.sendFrame(header, frame.jpeg);
       this.inFlight = true;
       this.sentAt = performance.now();

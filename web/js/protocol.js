@@ -1,7 +1,7 @@
 // The WebSocket protocol of docs/interfaces.md: text messages as JSON, each phone frame as one
 // binary message (a 4-byte big-endian header length, the UTF-8 JSON header, the JPEG bytes).
 
-/** One binary frame message from a JPEG and its header fields ({t, gravity?, attitude?}). */
+/** One binary frame message from a JPEG and its header fields ({t, gravity?, attitude?, steps?}). */
 export function encodeFrame(header, jpegBytes) {
   const head = new TextEncoder().encode(JSON.stringify(header));
   const jpeg = new Uint8Array(jpegBytes);

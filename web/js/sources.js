@@ -144,6 +144,7 @@ export class GravitySensor {
     const dx = g[0] * Math.cos(r) - g[1] * Math.sin(r);
     const dy = g[0] * Math.sin(r) + g[1] * Math.cos(r);
     this.reading = [-dx, dy, g[2]];
+    this.deviceGravity = g;
     this.at = now;
   }
 
@@ -156,6 +157,7 @@ export class GravitySensor {
     window.removeEventListener("devicemotion", this.onMotion);
     this.reading = null;
     this.filtered = null;
+    this.deviceGravity = null;
   }
 
   /** The latest reading when it is under half a second old. */
@@ -242,12 +244,67 @@ export class AttitudeSensor {
 }
 
 /** The rear camera, shown in `video`; frames encoded through an offscreen canvas. */
+/** A step: the acceleration along gravity (gravity taken out) rising past this, m/s². */
+export const STEP_RISE_MS2 = 1.0;
+/** Steps closer together than this (ms) are one: a person walks at most 4 steps a second. */
+export const STEP_MIN_INTERVAL_MS = 250;
+
+/**
+ * The phone's pedometer, counted from devicemotion: a walking phone's acceleration along gravity
+ * swings up and down once a step (1-3 m/s² each way); a step is counted when it rises past
+ * STEP_RISE_MS2 after having been below zero, at most one each STEP_MIN_INTERVAL_MS. Gravity is
+ * the GravitySensor's (its listener must run first, on the same events). camnavd takes the count
+ * as a step counter's (only its change is used).
+ */
+export class StepCounter {
+  constructor(gravity) {
+    this.gravity = gravity;
+    this.count = 0;
+    this.armed = false;
+    this.lastStep = -Infinity;
+    this.onMotion = (ev) => this.take(ev, performance.now());
+  }
+
+  /** One devicemotion event at `now` (ms), after the GravitySensor took it. */
+  take(ev, now) {
+    const a = ev.accelerationIncludingGravity;
+    const g = this.gravity.deviceGravity;
+    if (!finite3(a) || !g) return;
+    const n = Math.hypot(g[0], g[1], g[2]);
+    if (!(n > 1)) return;
+    const up = ((a.x - g[0]) * g[0] + (a.y - g[1]) * g[1] + (a.z - g[2]) * g[2]) / n;
+    if (up < 0) {
+      this.armed = true;
+    } else if (this.armed && up > STEP_RISE_MS2 && now - this.lastStep >= STEP_MIN_INTERVAL_MS) {
+      this.count += 1;
+      this.lastStep = now;
+      this.armed = false;
+    }
+    this.at = now;
+  }
+
+  start() {
+    window.addEventListener("devicemotion", this.onMotion);
+  }
+
+  stop() {
+    window.removeEventListener("devicemotion", this.onMotion);
+    this.at = undefined;
+  }
+
+  /** The count while the motion sensor reports (a reading under half a second old). */
+  current() {
+    return this.at !== undefined && performance.now() - this.at < 500 ? this.count : null;
+  }
+}
+
 export class CameraSource {
   constructor(video) {
     this.video = video;
     this.canvas = document.createElement("canvas");
     this.gravity = new GravitySensor();
     this.attitude = new AttitudeSensor();
+    this.steps = new StepCounter(this.gravity);
     this.label = "camera";
   }
 
@@ -268,6 +325,7 @@ export class CameraSource {
     this.video.setAttribute("playsinline", "");
     await this.video.play();
     await this.gravity.start();
+    this.steps.start(); // (after the gravity's listener: it reads that gravity)
     await this.attitude.start();
     const w = this.video.videoWidth;
     const h = this.video.videoHeight;
@@ -292,10 +350,12 @@ export class CameraSource {
       t: Math.round(performance.timeOrigin + performance.now()),
       gravity: this.gravity.current(),
       attitude: this.attitude.current(),
+      steps: this.steps.current(),
     };
   }
 
   stop() {
+    this.steps.stop();
     this.gravity.stop();
     this.attitude.stop();
     if (this.stream) this.stream.getTracks().forEach((t) => t.stop());

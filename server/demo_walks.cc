@@ -34,7 +34,8 @@ std::variant<json, std::string> ReadJsonFile(const fs::path& path) {
 }
 
 // One JSON object per line, each with a "gravity" and, when the walk has them, an "attitude"
-// (the fields of a WebSocket frame header): into walk.gravity and walk.attitude.
+// and "steps" (the fields of a WebSocket frame header): into walk.gravity, walk.attitude and
+// walk.steps.
 std::optional<std::string> ReadSensors(const fs::path& path, DemoWalk& walk) {
   std::ifstream in(path);
   if (!in) return "cannot read " + path.string();
@@ -56,6 +57,7 @@ std::optional<std::string> ReadSensors(const fs::path& path, DemoWalk& walk) {
       const Eigen::Vector4d& q = *read.attitude;
       walk.attitude.push_back({q[0], q[1], q[2], q[3]});
     }
+    if (read.steps) walk.steps.push_back(*read.steps);
   }
   if (lines != walk.count) {
     return path.string() + ": " + std::to_string(lines) + " lines for " +
@@ -64,6 +66,10 @@ std::optional<std::string> ReadSensors(const fs::path& path, DemoWalk& walk) {
   if (!walk.attitude.empty() && static_cast<int>(walk.attitude.size()) != walk.count) {
     return path.string() + ": " + std::to_string(walk.attitude.size()) +
            " lines with an attitude for " + std::to_string(walk.count) + " frames";
+  }
+  if (!walk.steps.empty() && static_cast<int>(walk.steps.size()) != walk.count) {
+    return path.string() + ": " + std::to_string(walk.steps.size()) + " lines with steps for " +
+           std::to_string(walk.count) + " frames";
   }
   return std::nullopt;
 }
@@ -184,7 +190,8 @@ json DemoWalksJson(const DemoWalks& demo) {
                      {"frames", w.count},
                      {"intrinsics", config::IntrinsicsJson(w.intrinsics)},
                      {"gravity", w.gravity.empty() ? json(nullptr) : gravity},
-                     {"attitude", w.attitude.empty() ? json(nullptr) : attitude}});
+                     {"attitude", w.attitude.empty() ? json(nullptr) : attitude},
+                     {"steps", w.steps.empty() ? json(nullptr) : json(w.steps)}});
   }
   return {{"building", demo.building_id}, {"walks", walks}};
 }

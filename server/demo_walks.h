@@ -1,6 +1,7 @@
 // The rendered walks the web client's "Try the demo walk" plays through the WebSocket in place
 // of a camera: the phone sequences of a `camnav sim` output folder (its manifest.json), their
-// frames, intrinsics and sensor readings (gravity, attitude). Never the ground truth beside them.
+// frames, intrinsics and sensor readings (gravity, attitude, steps). Never the ground truth beside
+// them.
 #pragma once
 
 #include <array>
@@ -24,6 +25,7 @@ struct DemoWalk {
   Intrinsics intrinsics;                        // the rendered phone's
   std::vector<std::array<double, 3>> gravity;   // per frame (empty: no sensors file)
   std::vector<std::array<double, 4>> attitude;  // per frame, [w, x, y, z] (empty: none sent)
+  std::vector<double> steps;                    // per frame, the pedometer's (empty: none sent)
 };
 
 struct DemoWalks {
@@ -40,7 +42,8 @@ struct DemoWalks {
 // frames each.
 std::variant<DemoWalks, std::string> LoadDemoWalks(const std::string& dir);
 
-// {"building", "walks": [{"id", "to", "fps", "frames", "intrinsics", "gravity", "attitude"}]}
+// {"building", "walks": [{"id", "to", "fps", "frames", "intrinsics", "gravity", "attitude",
+// "steps"}]}
 nlohmann::json DemoWalksJson(const DemoWalks& demo);
 
 }  // namespace camnav::server

@@ -34,8 +34,9 @@ class DemoWalksTest : public ::testing::Test {
     Write("phone/w1/00000.jpg", "\xff\xd8 frame zero");
     Write("phone/w1/00001.jpg", "\xff\xd8 frame one");
     Write("phone/w1/sensors.jsonl",
-          "{\"frame\":0,\"t\":0,\"gravity\":[0,9.8,0.5],\"attitude\":[1,0,0,0]}\n"
-          "{\"frame\":1,\"t\":0.1,\"gravity\":[0.1,9.7,0.6],\"attitude\":[0.6,0.8,0,0]}\n");
+          "{\"frame\":0,\"t\":0,\"gravity\":[0,9.8,0.5],\"attitude\":[1,0,0,0],\"steps\":0}\n"
+          "{\"frame\":1,\"t\":0.1,\"gravity\":[0.1,9.7,0.6],\"attitude\":[0.6,0.8,0,0],"
+          "\"steps\":1}\n");
     Write("truth/w1.jsonl", "{\"position\": [1, 2, 3]}\n");
     manifest_ = {{"format", "camnav.sim/1"},
                  {"building", "building.json"},
@@ -95,6 +96,7 @@ TEST_F(DemoWalksTest, LoadsTheWalksAndServesTheirFrames) {
   EXPECT_EQ(body["walks"][0]["intrinsics"]["fx"], 520.0);
   EXPECT_EQ(body["walks"][0]["gravity"][1][2], 0.6);
   EXPECT_EQ(body["walks"][0]["attitude"][1][1], 0.8);
+  EXPECT_EQ(body["walks"][0]["steps"][1], 1.0);
   EXPECT_EQ(list.body().find("truth"), std::string::npos);
 
   const auto frame = get("/api/v1/demo/walks/w1/frames/1");

@@ -405,7 +405,8 @@ export class DemoSource {
     this.img.src = this.url;
     const gravity = this.walk.gravity ? this.walk.gravity[i] : null;
     const attitude = this.walk.attitude ? this.walk.attitude[i] : null;
-    return { jpeg, t: Math.round((i / this.walk.fps) * 1000), gravity, attitude };
+    const steps = this.walk.steps ? this.walk.steps[i] : null;
+    return { jpeg, t: Math.round((i / this.walk.fps) * 1000), gravity, attitude, steps };
   }
 
   stop() {

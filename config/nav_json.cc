@@ -1,5 +1,6 @@
 #include "config/nav_json.h"
 
+#include <cctype>
 #include <cmath>
 
 #include <nlohmann/json.hpp>
@@ -143,6 +144,12 @@ json SemanticMapJson(const Building& b, const SemanticMap& map, std::optional<si
          {"pixel", {Round(p.seen_pixel.x(), 0.01), Round(p.seen_pixel.y(), 0.01)}}});
   }
   return {{"building", b.id()}, {"floors", floors}, {"points", points}, {"truncated", truncated}};
+}
+
+std::string SensorFieldError::Code() const {
+  std::string code = "BAD_";
+  for (const char c : field) code += static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return code;
 }
 
 std::optional<SensorFieldError> ReadPhoneSensors(const json& header, PhoneFrame& frame) {

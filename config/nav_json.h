@@ -46,6 +46,8 @@ nlohmann::json SemanticMapJson(const Building& building, const SemanticMap& map,
 struct SensorFieldError {
   std::string field;
   std::string message;
+  // The WebSocket error code: BAD_ and the field (BAD_GRAVITY, BAD_ATTITUDE, BAD_STEPS).
+  std::string Code() const;
 };
 std::optional<SensorFieldError> ReadPhoneSensors(const nlohmann::json& header, PhoneFrame& frame);
 

@@ -224,10 +224,7 @@ class WsSession : public Closable, public std::enable_shared_from_this<WsSession
     }
     PhoneFrame sensors;
     if (const auto bad = config::ReadPhoneSensors(header, sensors)) {
-      return Error(bad->field == "gravity"    ? "BAD_GRAVITY"
-                   : bad->field == "attitude" ? "BAD_ATTITUDE"
-                                              : "BAD_STEPS",
-                   bad->message);
+      return Error(bad->Code(), bad->message);
     }
     frame.gravity = sensors.gravity_in_phone;
     frame.attitude = sensors.attitude;

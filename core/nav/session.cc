@@ -219,20 +219,17 @@ void Session::PullTowardsSteps(double t_s, const std::optional<Eigen::Quaternion
   if (!by_steps) return;
   const double steps_sigma = steps_.SigmaM();
   if (tr.ok) {
-    // Only the gap beyond what the two may be off by is pulled in, a share a second.
+    // Only the gap beyond what the two may be off by together is pulled in, a share a second;
+    // so far apart that the odometry went wrong, all of it at once.
     const Eigen::Vector2d gap = *by_steps - tr.position_in_floor.head<2>();
-    const double within =
-        options_.steps_within_sigmas *
+    const double sigma =
         std::sqrt(tr.position_covariance.topLeftCorner<2, 2>().trace() + steps_sigma * steps_sigma);
+    const double within = options_.steps_within_sigmas * sigma;
     const double apart = gap.norm();
     if (apart <= within) return;
     const double dt = last_frame_t_s_ ? std::max(0.0, t_s - *last_frame_t_s_) : 0.0;
-    // So far apart that the odometry went wrong: all of it at once.
-    const double share =
-        options_.steps_jump_sigmas > 0 &&
-                apart > options_.steps_jump_sigmas / options_.steps_within_sigmas * within
-            ? 1.0
-            : 1.0 - std::exp(-options_.steps_pull_per_s * dt);
+    const bool jump = options_.steps_jump_sigmas > 0 && apart > options_.steps_jump_sigmas * sigma;
+    const double share = jump ? 1.0 : 1.0 - std::exp(-options_.steps_pull_per_s * dt);
     const Eigen::Vector2d pulled = share * (apart - within) / apart * gap;
     const Eigen::Vector3d by(pulled.x(), pulled.y(), 0.0);
     tracker_.Shift(by);

@@ -4,17 +4,9 @@
 #include <cmath>
 #include <numeric>
 
+#include "core/locate/fix.h"
+
 namespace camnav {
-namespace {
-
-constexpr double kRadPerDeg = M_PI / 180.0;
-
-// The heading of the camera's optical axis on the floor (radians).
-double AxisHeadingRad(const Eigen::Matrix3d& floor_from_cam) {
-  return std::atan2(floor_from_cam(1, 2), floor_from_cam(0, 2));
-}
-
-}  // namespace
 
 std::optional<std::string> DeadReckoningOptions::Check() const {
   if (!(default_step_m >= min_step_m && default_step_m <= max_step_m)) {
@@ -124,19 +116,22 @@ void DeadReckoning::Anchor(double t_s, const Rigid3d& cam_from_floor,
   position_ = centre;
   carried_m_ = 0.0;
   heading_sigma_rad_ = 0.0;
-  // The step length is measured between frames on which a step was counted: between two such,
-  // the count is the steps walked (elsewhere it is short by a share of a step).
-  if (!last_steps_ || counts_.empty() || last_step_t_ != t_s) return;
+  // The step length is measured between frames on which a step was counted (this frame's
+  // Advance counted one): between two such, the count is the steps walked (elsewhere it is
+  // short by a share of a step).
+  if (last_step_t_ != t_s) return;
   const double counted = counts_.back().second;
   // The step length: the straight way from the oldest fixed frame far enough back that faced
   // the same way.
-  const double heading = AxisHeadingRad(floor_from_cam);
+  const double heading_deg = HeadingDeg(cam_from_floor);
   while (!fixed_.empty() && t_s - fixed_.front().t_s > o_.calibration_window_s) fixed_.pop_front();
   for (const Fixed& a : fixed_) {
     const double distance = (centre - a.centre).norm();
     if (distance < o_.calibration_m) break;
-    const double turn = std::abs(std::remainder(heading - a.heading_rad, 2.0 * M_PI));
-    if (turn > o_.calibration_max_turn_deg * kRadPerDeg) continue;
+    if (std::abs(std::remainder(heading_deg - a.heading_deg, 360.0)) >
+        o_.calibration_max_turn_deg) {
+      continue;
+    }
     const double steps = counted - a.steps;
     if (steps >= o_.calibration_min_steps) {
       const double length = distance / steps;
@@ -147,7 +142,7 @@ void DeadReckoning::Anchor(double t_s, const Rigid3d& cam_from_floor,
     }
     break;
   }
-  fixed_.push_back({t_s, centre, heading, counted});
+  fixed_.push_back({t_s, centre, heading_deg, counted});
 }
 
 std::optional<Eigen::Vector2d> DeadReckoning::Position() const { return position_; }

@@ -99,7 +99,7 @@ class DeadReckoning {
   struct Fixed {
     double t_s;
     Eigen::Vector2d centre;
-    double heading_rad;
+    double heading_deg;
     double steps;
   };
   std::deque<Fixed> fixed_;

@@ -48,6 +48,25 @@ try:
     r = run_eval()
     check(r.returncode == 0 and "TOTAL auto" in r.stdout, "table output")
     check("rendering" not in r.stderr, "second run reuses the rendering")
+    # A rendering made by an older sensor model (its manifest without "sensors"): only its sensor
+    # readings are written again, the same bytes for the same model; its frames are kept.
+    folder = os.path.join(work, [d for d in os.listdir(work) if os.path.isdir(os.path.join(work, d))][0])
+    manifest_path = os.path.join(folder, "manifest.json")
+    manifest = json.load(open(manifest_path))
+    sensor_files = [os.path.join(folder, q["sensors"]) for q in manifest["sequences"]]
+    sensors_before = [open(f, "rb").read() for f in sensor_files]
+    frame = os.path.join(folder, manifest["sequences"][0]["frames"] % 0)
+    frame_mtime = os.stat(frame).st_mtime_ns
+    version = manifest.pop("sensors")
+    json.dump(manifest, open(manifest_path, "w"))
+    for f in sensor_files:
+        open(f, "w").write("")
+    r = run_eval()
+    check(r.returncode == 0 and "writing the sensor readings" in r.stderr and "rendering" not in r.stderr,
+          "an older sensor model: only the readings written again: " + r.stderr[-300:])
+    check([open(f, "rb").read() for f in sensor_files] == sensors_before, "the same readings as rendered")
+    check(os.stat(frame).st_mtime_ns == frame_mtime, "the frames kept")
+    check(json.load(open(manifest_path))["sensors"] == version, "the manifest at the sensor model's version")
     # Another eval holding the rendering (its tracks half written): refused at once, exit 3.
     folders = [d for d in os.listdir(work) if os.path.isdir(os.path.join(work, d))]
     check(len(folders) == 1, "one rendering folder: %s" % folders)

@@ -162,6 +162,14 @@ TEST_F(DemoWalksTest, NamesWhatIsWrong) {
         "{\"frame\":0,\"gravity\":[0,9.8,0.5],\"attitude\":[1,0,0,0]}\n"
         "{\"frame\":1,\"gravity\":[0,9.8,0.5]}\n");
   EXPECT_NE(Problem().find("1 lines with an attitude for 2 frames"), std::string::npos);
+  Write("phone/w1/sensors.jsonl",
+        "{\"frame\":0,\"gravity\":[0,9.8,0.5],\"steps\":0}\n"
+        "{\"frame\":1,\"gravity\":[0,9.8,0.5]}\n");
+  EXPECT_NE(Problem().find("1 lines with steps for 2 frames"), std::string::npos) << Problem();
+  Write("phone/w1/sensors.jsonl",
+        "{\"frame\":0,\"gravity\":[0,9.8,0.5],\"steps\":0}\n"
+        "{\"frame\":1,\"gravity\":[0,9.8,0.5],\"steps\":-1}\n");
+  EXPECT_NE(Problem().find("sensors.jsonl:2: steps"), std::string::npos) << Problem();
   Write("phone/intrinsics.json", R"({"width": 640, "height": 480, "fx": -5, "fy": 520,
                                      "cx": 320, "cy": 240})");
   EXPECT_NE(Problem().find("intrinsics.json"), std::string::npos);

@@ -19,14 +19,9 @@ Eigen::Matrix3d Yaw(double deg) {
   return Eigen::AngleAxisd(deg * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix();
 }
 
-// A level camera looking along `heading_deg` on the floor: floor_from_cam (x right, y down,
-// z forward).
+// A level camera looking along `heading_deg` on the floor: floor_from_cam.
 Eigen::Matrix3d FloorFromCam(double heading_deg) {
-  Eigen::Matrix3d level;  // looking along +x: cam z = floor x, cam x = floor -y, cam y = -z
-  level.col(0) = Eigen::Vector3d(0, -1, 0);
-  level.col(1) = Eigen::Vector3d(0, 0, -1);
-  level.col(2) = Eigen::Vector3d(1, 0, 0);
-  return Yaw(heading_deg) * level;
+  return CamFromFloorRotation(heading_deg, 0.0, 0.0).transpose();
 }
 
 struct WalkedFrame {

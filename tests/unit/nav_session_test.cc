@@ -91,6 +91,23 @@ TEST(NavSession, OptionsAreChecked) {
   o.poi_view_range_m = 0;
   ASSERT_TRUE(o.Check());
   EXPECT_EQ(*o.Check(), "poi_view_range_m must be > 0");
+  o = SessionOptions{};
+  o.steps_pull_per_s = 0;
+  ASSERT_TRUE(o.Check());
+  EXPECT_EQ(*o.Check(), "steps_pull_per_s must be > 0");
+  o = SessionOptions{};
+  o.steps_jump_sigmas = 0.5;  // not beyond the band that is left alone (1 sigma)
+  ASSERT_TRUE(o.Check());
+  EXPECT_EQ(*o.Check(), "steps_jump_sigmas must be 0 or more than steps_within_sigmas");
+  o.steps_jump_sigmas = 0;  // never
+  EXPECT_FALSE(o.Check());
+  o.steps_max_sigma_m = -1;
+  ASSERT_TRUE(o.Check());
+  EXPECT_EQ(*o.Check(), "steps_max_sigma_m must be >= 0");
+  o = SessionOptions{};
+  o.steps.default_step_m = 5.0;
+  ASSERT_TRUE(o.Check());
+  EXPECT_EQ(o.Check()->rfind("steps: ", 0), 0u);
 }
 
 // While tracking, a frame is located only against the cameras whose POIs the phone may see.

@@ -210,11 +210,20 @@ NavUpdate Session::Process(const PhoneFrame& frame, const FrameRefs& cameras) {
 
 void Session::PullTowardsSteps(double t_s, const std::optional<Eigen::Quaterniond>& ref_from_cam,
                                TrackResult& tr, NavUpdate& u) {
-  if (tr.ok && known_ && tr.floor != known_->floor) steps_.Unanchor();
+  if (tr.ok && known_ && tr.floor != known_->floor) {
+    steps_.Unanchor();
+    steps_offset_in_floor_.setZero();
+  }
   if (tr.ok && tr.source == PoseSource::kFix) {
+    steps_offset_in_floor_.setZero();
     steps_.Anchor(t_s, tr.cam_from_floor, ref_from_cam);
     return;
   }
+  const auto move = [&tr](const Eigen::Vector2d& by) {
+    tr.position_in_floor.head<2>() += by;
+    tr.cam_from_floor = CamFromFloor(tr.cam_from_floor.rotation, tr.position_in_floor);
+  };
+  if (tr.ok) move(steps_offset_in_floor_);
   const std::optional<Eigen::Vector2d> by_steps = steps_.Position();
   if (!by_steps) return;
   const double steps_sigma = steps_.SigmaM();
@@ -231,10 +240,8 @@ void Session::PullTowardsSteps(double t_s, const std::optional<Eigen::Quaternion
     const bool jump = options_.steps_jump_sigmas > 0 && apart > options_.steps_jump_sigmas * sigma;
     const double share = jump ? 1.0 : 1.0 - std::exp(-options_.steps_pull_per_s * dt);
     const Eigen::Vector2d pulled = share * (apart - within) / apart * gap;
-    const Eigen::Vector3d by(pulled.x(), pulled.y(), 0.0);
-    tracker_.Shift(by);
-    tr.position_in_floor += by;
-    tr.cam_from_floor = CamFromFloor(tr.cam_from_floor.rotation, tr.position_in_floor);
+    steps_offset_in_floor_ += pulled;
+    move(pulled);
     return;
   }
   // Nothing else placed the frame: the steps do, for a while.

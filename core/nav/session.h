@@ -60,15 +60,16 @@ struct SessionOptions {
   // Dead reckoning by the phone's steps (with its pedometer's count and its attitude;
   // core/vo/dead_reckoning.h). A frame the odometry places without a fix, farther from the
   // steps' position than steps_within_sigmas x the two's uncertainty together, is pulled towards
-  // it by 1 - exp(-steps_pull_per_s x the time since the last frame) of the gap beyond that, the
-  // odometry's map with it: the images tell the user's way better than the steps, until they go
-  // wrong (a passer-by walking along taken for the scene, a plain wall, a blurred turn). Beyond
-  // steps_jump_sigmas the odometry has gone wrong: all of that gap at once (0: never). A frame
+  // it by 1 - exp(-steps_pull_per_s x the time since the last frame) of the gap beyond that: the
+  // images tell the user's way better than the steps, until they go wrong (a passer-by walking
+  // along taken for the scene, a plain wall, a blurred turn). Beyond steps_jump_sigmas the
+  // odometry has gone wrong: all of that gap at once (0: never). The pulls add up to an offset
+  // on the positions shown until the next fix; the odometry's map stays as the images and the
+  // fixes put it (its points' labels too). A frame
   // that neither a fix nor the odometry places is placed by the steps (source "steps") while
   // their uncertainty (DeadReckoning::SigmaM) is at most steps_max_sigma_m. Off by default
-  // (use_steps): over the walks suite it brought more walks to their destination but made the
-  // error's 95th percentile, the drift or the labels worse on some renderings
-  // (docs/walk-evaluation.md).
+  // (use_steps): over the walks suite it brings more walks to their destination but makes the
+  // drift worse (docs/walk-evaluation.md).
   bool use_steps = false;
   DeadReckoningOptions steps;
   double steps_pull_per_s = 0.3;
@@ -184,6 +185,8 @@ class Session {
   bool arrived_ = false;
   Tracker tracker_;
   DeadReckoning steps_;
+  // What the steps moved the odometry's track by since the last fix (SessionOptions::steps_*).
+  Eigen::Vector2d steps_offset_in_floor_ = Eigen::Vector2d::Zero();
   SemanticMap semantic_;
   // The last known pose, where it came from, and the last fix's time.
   struct Known {

@@ -30,6 +30,12 @@ std::optional<std::string> DeadReckoningOptions::Check() const {
     return "min_step_m and max_step_m must satisfy 0 < min_step_m < max_step_m";
   }
   if (cadence_steps < 1) return "cadence_steps must be >= 1";
+  if (!(min_cadence_steps >= 1 && min_cadence_steps <= cadence_steps)) {
+    return "min_cadence_steps must be within [1, cadence_steps]";
+  }
+  if (!(overdue_steps >= 1 && std::isfinite(overdue_steps))) {
+    return "overdue_steps must be >= 1";
+  }
   if (!(max_step_gap_s >= 0 && std::isfinite(max_step_gap_s))) {
     return "max_step_gap_s must be >= 0";
   }
@@ -49,15 +55,25 @@ DeadReckoning::DeadReckoning(DeadReckoningOptions options)
 std::optional<double> DeadReckoning::StepsAt(double t_s) const {
   if (counts_.empty()) return std::nullopt;
   const auto& [last_t, last_n] = counts_.back();
-  if (!(t_s > last_t) || t_s - last_t > o_.max_step_gap_s) return last_n;
-  // The cadence over the last counts, those of the steps still going on.
-  const double oldest_t = last_t - o_.max_step_gap_s * o_.cadence_steps;
-  for (const auto& [t, n] : counts_) {
-    if (t < oldest_t || t >= last_t) continue;
-    const double cadence = (last_n - n) / (last_t - t);
-    return last_n + std::min(1.0, cadence * (t_s - last_t));
+  if (!(t_s > last_t)) return last_n;
+  // The cadence of the steps still going on: the last counts, each within max_step_gap_s of
+  // the next, the first count not among them (it is not a step); at least min_cadence_steps
+  // steps (a lone step, as one counted while the user stands, is no cadence).
+  double run_t = last_t;
+  double run_n = last_n;
+  for (auto it = counts_.rbegin() + 1; it != counts_.rend(); ++it) {
+    if (run_t - it->first > o_.max_step_gap_s || it->first <= first_count_t_) break;
+    run_t = it->first;
+    run_n = it->second;
   }
-  return last_n;
+  const double steps = last_n - run_n;
+  if (steps < o_.min_cadence_steps || !(last_t > run_t)) return last_n;
+  const double cadence = steps / (last_t - run_t);
+  // Ahead of the count by at most a step, until the next step is overdue: the user stopped,
+  // and the count says where.
+  const double since = t_s - last_t;
+  if (cadence * since > o_.overdue_steps) return last_n;
+  return last_n + std::min(1.0, cadence * since);
 }
 
 void DeadReckoning::Advance(double t_s, const std::optional<double>& steps,
@@ -76,15 +92,18 @@ void DeadReckoning::Advance(double t_s, const std::optional<double>& steps,
     }
     if (counts_.empty() || *steps != counts_.back().second) {
       // (The first count is not a step: the steps before it are of unknown time.)
-      if (!counts_.empty()) last_step_t_ = t_s;
+      if (counts_.empty()) {
+        first_count_t_ = t_s;
+      } else {
+        last_step_t_ = t_s;
+      }
       counts_.emplace_back(t_s, *steps);
     }
     while (static_cast<int>(counts_.size()) > o_.cadence_steps + 1) counts_.pop_front();
   }
-  std::optional<double> now = steps ? StepsAt(t_s) : std::nullopt;
-  // The cadence may have run ahead of the count (the user slowed or stopped): hold there until
-  // the count passes it.
-  if (now && last_steps_ && *now < *last_steps_) now = last_steps_;
+  // (Once the next step is overdue, the walked steps go back to the count: the cadence ran
+  // ahead of a user who stopped.)
+  const std::optional<double> now = steps ? StepsAt(t_s) : std::nullopt;
   if (position_) {
     const std::optional<Eigen::Matrix3d> floor_from_cam =
         ref_from_cam ? FloorFromCam(t_s, *ref_from_cam) : std::nullopt;
@@ -93,12 +112,12 @@ void DeadReckoning::Advance(double t_s, const std::optional<double>& steps,
       position_.reset();
     } else {
       const Eigen::Vector2d axis = floor_from_cam->col(2).head<2>();
-      const double walked = std::max(0.0, *now - *last_steps_) * step_length_m();
+      const double walked = (*now - *last_steps_) * step_length_m();
       if (axis.norm() < 0.3) {
-        if (walked > 0) position_.reset();  // the phone looks at the floor: no heading
+        if (walked != 0) position_.reset();  // the phone looks at the floor: no heading
       } else {
         *position_ += walked * axis.normalized();
-        carried_m_ += walked;
+        carried_m_ += std::abs(walked);
       }
       if (const auto p = heading_.Predict(t_s)) heading_sigma_rad_ = p->sigma_rad;
     }

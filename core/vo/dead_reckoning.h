@@ -37,10 +37,14 @@ struct DeadReckoningOptions {
   double min_step_m = 0.3;
   double max_step_m = 1.2;
   // Between two counts the distance walked grows at the cadence of the last cadence_steps
-  // steps (at most one step ahead of the count), for at most max_step_gap_s after the last
-  // step (a user who stops).
+  // steps, when at least min_cadence_steps of them came each within max_step_gap_s of the
+  // last (a lone step, as one a pedometer counts while the user stands, is no cadence): at
+  // most one step ahead of the count, and back at the count once overdue_steps steps of that
+  // cadence have passed with none counted (a user who stops).
   int cadence_steps = 3;
+  double min_cadence_steps = 2.0;
   double max_step_gap_s = 1.5;
+  double overdue_steps = 1.5;
   // A count that goes back or jumps by more than a step and max_steps_per_s x the time since
   // the last (a pedometer that restarted) starts the count again from it, with no distance
   // walked.
@@ -92,6 +96,7 @@ class DeadReckoning {
   std::deque<std::pair<double, double>> counts_;
   std::optional<double> last_steps_;   // the walked steps (StepsAt) at the last frame
   std::optional<double> last_step_t_;  // when the count last went up
+  double first_count_t_ = 0.0;         // when the first count (not a step) came
   std::optional<Eigen::Vector2d> position_;
   double carried_m_ = 0.0;
   double heading_sigma_rad_ = 0.0;  // the attitude's heading's uncertainty at the last frame

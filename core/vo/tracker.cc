@@ -981,12 +981,6 @@ Tracker::~Tracker() = default;
 Tracker::Tracker(Tracker&&) noexcept = default;
 Tracker& Tracker::operator=(Tracker&&) noexcept = default;
 
-void Tracker::Shift(const Eigen::Vector3d& by_in_floor) {
-  Rigid3d new_from_old;
-  new_from_old.translation = by_in_floor;
-  s_->MoveMap(new_from_old);
-}
-
 bool Tracker::initialized() const { return !s_->keyframes.empty(); }
 bool Tracker::UsesFeatures(double t_s, bool with_attitude) const {
   return initialized() || s_->CanResume(t_s, with_attitude);

@@ -297,10 +297,6 @@ class Tracker {
   bool NeedsMaintenance() const;
   MaintenanceStats Maintain();
 
-  // Moves the map, and the track with it, by `by_in_floor` (metres): a correction of the track
-  // from outside the images (the steps' dead reckoning, core/vo/dead_reckoning.h).
-  void Shift(const Eigen::Vector3d& by_in_floor);
-
   bool initialized() const;
   // Whether a frame at `t_s` without a fix can use its features: there is a map to track, or a
   // lost one that the frame, `with_attitude` (it comes with the phone's attitude), may start

@@ -143,6 +143,31 @@ TEST(DeadReckoning, AStandingUserStaysWhereTheyStand) {
   EXPECT_NEAR((*dr.Position() - at).norm(), 0.0, 1e-9);
 }
 
+TEST(DeadReckoning, AStepCountedWhileTheUserStandsIsNoCadence) {
+  // The user stands 3 s at the fixes, and the pedometer counts a step that was not at 0.5 s
+  // (the first count, at 0 s, is not a step: it is no cadence's start either); then they walk.
+  std::vector<WalkedFrame> frames = Walk(
+      11.0, [](double) { return 0.0; }, 3.0);
+  for (WalkedFrame& f : frames) {
+    if (f.t >= 0.5) f.steps += 1.0;
+  }
+  DeadReckoningOptions o;
+  o.default_step_m = kStepM;  // (no fix measures it: they all come while the user stands)
+  DeadReckoning dr(o);
+  const auto placed = WalkWith(dr, frames, 2.5);
+  const size_t first = frames.size() - placed.size();
+  for (size_t i = 0; i < placed.size(); ++i) {
+    ASSERT_TRUE(placed[i]) << "frame " << first + i;
+    const WalkedFrame& f = frames[first + i];
+    // Standing, where they stand; walking, within a step, and not a step behind for good.
+    if (f.t <= 3.0) {
+      EXPECT_LT((*placed[i] - f.position).norm(), 1e-9) << "frame " << first + i;
+    }
+    EXPECT_LT((*placed[i] - f.position).norm(), kStepM) << "frame " << first + i;
+  }
+  EXPECT_LT((*placed.back() - frames.back().position).norm(), 0.25);
+}
+
 TEST(DeadReckoning, APedometerThatRestartsLosesThePositionUntilTheNextFix) {
   DeadReckoning dr;
   const std::vector<WalkedFrame> frames = Walk(6.0, [](double) { return 0.0; });
@@ -186,6 +211,12 @@ TEST(DeadReckoningOptions, Checks) {
   EXPECT_TRUE(o.Check());
   o = {};
   o.max_step_gap_s = -1.0;
+  EXPECT_TRUE(o.Check());
+  o = {};
+  o.min_cadence_steps = 4.0;  // more than cadence_steps
+  EXPECT_TRUE(o.Check());
+  o = {};
+  o.overdue_steps = 0.5;
   EXPECT_TRUE(o.Check());
   o = {};
   o.heading.fix_sigma_deg = 0.0;

@@ -68,8 +68,8 @@ struct SessionOptions {
   // fixes put it (its points' labels too). A frame
   // that neither a fix nor the odometry places is placed by the steps (source "steps") while
   // their uncertainty (DeadReckoning::SigmaM) is at most steps_max_sigma_m. Off by default
-  // (use_steps): over the walks suite it brings more walks to their destination but makes the
-  // drift worse (docs/walk-evaluation.md).
+  // (use_steps): over the walks suite it brings more walks to their destination, the drift about
+  // the same (docs/walk-evaluation.md), but a real phone's step counts are not measured yet.
   bool use_steps = false;
   DeadReckoningOptions steps;
   double steps_pull_per_s = 0.3;

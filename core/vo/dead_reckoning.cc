@@ -45,6 +45,9 @@ std::optional<std::string> DeadReckoningOptions::Check() const {
   if (!(step_error_share >= 0 && std::isfinite(step_error_share))) {
     return "step_error_share must be >= 0";
   }
+  if (!(count_phase_share >= 0 && std::isfinite(count_phase_share))) {
+    return "count_phase_share must be >= 0";
+  }
   if (auto e = heading.Check()) return "heading: " + *e;
   return std::nullopt;
 }
@@ -168,7 +171,8 @@ std::optional<Eigen::Vector2d> DeadReckoning::Position() const { return position
 
 double DeadReckoning::SigmaM() const {
   const double share = step_length_measured() ? o_.step_error_share : o_.default_step_share;
-  return carried_m_ * std::hypot(share, std::sin(heading_sigma_rad_));
+  return std::hypot(carried_m_ * std::hypot(share, std::sin(heading_sigma_rad_)),
+                    o_.count_phase_share * step_length_m());
 }
 
 std::optional<Eigen::Matrix3d> DeadReckoning::FloorFromCam(

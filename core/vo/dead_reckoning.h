@@ -53,6 +53,9 @@ struct DeadReckoningOptions {
   // since the last fix once the fixes measured the step length (default_step_share before),
   // and the heading's uncertainty across it.
   double step_error_share = 0.05;
+  // Beside that, the count is a share of a step behind or ahead of the steps walked (the first
+  // step after standing is counted once it is walked): count_phase_share of a step.
+  double count_phase_share = 0.5;
   HeadingReferenceOptions heading;
 
   std::optional<std::string> Check() const;

@@ -88,14 +88,16 @@ TEST(DeadReckoning, NothingWithoutAFixThenTheDefaultStepLength) {
   ASSERT_TRUE(dr.Position());
   EXPECT_FALSE(dr.step_length_measured());
   EXPECT_EQ(dr.step_length_m(), DeadReckoningOptions{}.default_step_m);
+  // Half a step off where it starts: the count's phase (the user may be mid-step).
+  EXPECT_NEAR(dr.SigmaM(), 0.5 * 0.7, 1e-9);
   // Two steps on: the default's length each, along the attitude's heading tied by the fix.
   dr.Advance(0.1, 1.0, Attitude(0.0, 40.0));
   dr.Advance(2.0, 2.0, Attitude(0.0, 40.0));
   ASSERT_TRUE(dr.Position());
   EXPECT_NEAR(dr.Position()->x(), 2 * DeadReckoningOptions{}.default_step_m, 1e-9);
   EXPECT_NEAR(dr.Position()->y(), 0.0, 1e-9);
-  // Off by the default's share of the way.
-  EXPECT_NEAR(dr.SigmaM(), 2 * 0.7 * 0.15, 0.005);
+  // Off by the default's share of the way, and the count's phase.
+  EXPECT_NEAR(dr.SigmaM(), std::hypot(2 * 0.7 * 0.15, 0.5 * 0.7), 0.005);
 }
 
 TEST(DeadReckoning, AStraightWalkOnStepsAfterTheFixes) {
@@ -217,6 +219,9 @@ TEST(DeadReckoningOptions, Checks) {
   EXPECT_TRUE(o.Check());
   o = {};
   o.overdue_steps = 0.5;
+  EXPECT_TRUE(o.Check());
+  o = {};
+  o.count_phase_share = -0.1;
   EXPECT_TRUE(o.Check());
   o = {};
   o.heading.fix_sigma_deg = 0.0;

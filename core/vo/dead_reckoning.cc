@@ -108,13 +108,14 @@ void DeadReckoning::Advance(double t_s, const std::optional<double>& steps,
   // ahead of a user who stopped.)
   const std::optional<double> now = steps ? StepsAt(t_s) : std::nullopt;
   if (position_) {
-    const std::optional<Eigen::Matrix3d> floor_from_cam =
-        ref_from_cam ? FloorFromCam(t_s, *ref_from_cam) : std::nullopt;
-    if (!now || !last_steps_ || !floor_from_cam) {
+    // (One prediction gives both the heading and its uncertainty.)
+    const std::optional<HeadingPrediction> heading =
+        ref_from_cam ? heading_.Predict(t_s) : std::nullopt;
+    if (!now || !last_steps_ || !heading) {
       // Steps that cannot be placed: the position is not known until the next fix.
       position_.reset();
     } else {
-      const Eigen::Vector2d axis = floor_from_cam->col(2).head<2>();
+      const Eigen::Vector2d axis = FloorFromCam(*heading, *ref_from_cam).col(2).head<2>();
       const double walked = (*now - *last_steps_) * step_length_m();
       if (axis.norm() < 0.3) {
         if (walked != 0) position_.reset();  // the phone looks at the floor: no heading
@@ -122,7 +123,7 @@ void DeadReckoning::Advance(double t_s, const std::optional<double>& steps,
         *position_ += walked * axis.normalized();
         carried_m_ += std::abs(walked);
       }
-      if (const auto p = heading_.Predict(t_s)) heading_sigma_rad_ = p->sigma_rad;
+      heading_sigma_rad_ = heading->sigma_rad;
     }
   }
   last_steps_ = now;
@@ -179,7 +180,13 @@ std::optional<Eigen::Matrix3d> DeadReckoning::FloorFromCam(
     double t_s, const Eigen::Quaterniond& ref_from_cam) const {
   const std::optional<HeadingPrediction> p = heading_.Predict(t_s);
   if (!p) return std::nullopt;
-  return Eigen::AngleAxisd(p->floor_from_ref_yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+  return FloorFromCam(*p, ref_from_cam);
+}
+
+Eigen::Matrix3d DeadReckoning::FloorFromCam(const HeadingPrediction& heading,
+                                            const Eigen::Quaterniond& ref_from_cam) {
+  return Eigen::AngleAxisd(heading.floor_from_ref_yaw_rad, Eigen::Vector3d::UnitZ())
+             .toRotationMatrix() *
          ref_from_cam.toRotationMatrix();
 }
 

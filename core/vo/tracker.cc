@@ -673,10 +673,11 @@ struct Tracker::State {
                                 const Rigid3d& predicted, double t,
                                 const std::optional<Eigen::Matrix3d>& cam_now_from_last) const {
     if (!last_pose) return std::nullopt;
-    // A turn about the motion model's centre; a blind one steps at the walking speed (Carried).
+    // A turn about the motion model's centre, or where the user stands; a blind one steps at the
+    // walking speed (Carried).
     const auto turn = [&](const Eigen::Matrix3d& now_from_before, bool blind) {
       return Bridged{CamFromFloor(now_from_before * last_pose->rotation,
-                                  blind ? Carried(predicted, t) : CentreInFloor(predicted)),
+                                  blind ? Carried(predicted, t) : Stood(predicted)),
                      false, blind};
     };
     std::vector<Match> ms;
@@ -762,13 +763,19 @@ struct Tracker::State {
                                         (velocity_known || Standing()));
   }
 
+  // The centre of a frame that shows no step: where the user stands, else the motion model's.
+  // (A standing user's motion model has the velocity of two fixes a frame apart, their noise:
+  // held for a turn of a few seconds, it walked a standing user off by up to 0.5 m.)
+  Eigen::Vector3d Stood(const Rigid3d& predicted) const {
+    return Standing() ? CentreInFloor(*last_pose) : CentreInFloor(predicted);
+  }
   // A blind frame's centre: the motion model's step taken at the smoothed walking speed (the
   // last step alone is noisy: two fixes a frame apart), unless the user stands.
   Eigen::Vector3d Carried(const Rigid3d& predicted, double t) const {
     const Eigen::Vector3d from = CentreInFloor(*last_pose);
     const Eigen::Vector3d step = CentreInFloor(predicted) - from;
     if (Standing() || walking_speed < o.stand_speed_mps || step.norm() < 1e-6) {
-      return CentreInFloor(predicted);
+      return Stood(predicted);
     }
     const double dt = std::max(0.0, t - last_t);
     return from + step * (std::min(walking_speed, o.max_speed_mps) * dt / step.norm());

@@ -698,6 +698,32 @@ TEST(VoTracker, AStandingUsersTurnIsBridgedForMaxStandingTurnS) {
   EXPECT_NEAR(long_limit, 25, 2) << "2.5 s of the turn";
 }
 
+// A user located where they stand by fixes that scatter by a few centimetres (as the cameras'
+// do), the last two 3 cm apart, who then turns on the spot for 2 s (3 degrees a frame): the turn
+// is bridged about where they stand. The motion model's velocity from those two fixes (0.3 m/s)
+// is their noise, not a walk: carried through the turn it put the user 0.6 m away.
+TEST(VoTracker, AStandingUsersTurnAfterScatteredFixesStaysWhereTheyStand) {
+  std::mt19937 rng(11);
+  const World w = TiledFloor(rng, Corridor(rng, 3000));
+  Tracker tracker(kPhone, TrackerOptions{});
+  const std::vector<Rigid3d> path = StandThenTurn(20, 3.0);
+  const Eigen::Vector3d stood = CentreInFloor(path[0]);
+  double worst_m = 0.0;
+  int placed = 0;
+  for (size_t i = 0; i < path.size(); ++i) {
+    const double side = i == 19 ? 0.015 : (i % 2 == 0 ? -0.015 : 0.01);
+    const Fix fix = FixAt(path[i], Eigen::Vector3d(side, 0.0, 0.0));
+    const TrackResult r = tracker.Track(See(w, path[i], rng), 0.1 * static_cast<double>(i),
+                                        GravityIn(path[i]), i < 20 ? &fix : nullptr);
+    tracker.Maintain();
+    if (i < 20 || !r.ok) continue;
+    ++placed;
+    worst_m = std::max(worst_m, (r.position_in_floor - stood).head<2>().norm());
+  }
+  EXPECT_GE(placed, 15) << "the turn is bridged (max_standing_turn_s)";
+  EXPECT_LT(worst_m, 0.05) << "where the last fixes put the user, 1.5 cm from where they stand";
+}
+
 // Round the corner with the phone's attitude, which turns `jump_deg` more than the images on the
 // fourth bridged frame (and keeps that offset): the heading error of that frame. Beyond
 // bridge_attitude_agreement_deg the images' rotation is not believed and the attitude's is taken;

@@ -52,7 +52,7 @@ struct EvalArgs {
   bool json = false;
   bool gravity = true;   // give the pipeline the phone's simulated gravity readings
   bool attitude = true;  // give the walks' sessions the simulated attitude readings
-  bool steps = false;    // and dead-reckon their simulated steps
+  bool steps = true;     // and dead-reckon their simulated steps
   bool align = true;     // LocateOptions::align_poi
   int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 };
@@ -681,8 +681,9 @@ void AddEvalCommand(CLI::App& app, CommandContext& context) {
                 "Withhold the phones' gravity readings (iSAT's upright-phone assumption)");
   cmd->add_flag("!--no-attitude", a->attitude,
                 "Withhold the walks' attitude readings (phones without a gyroscope)");
-  cmd->add_flag("--steps", a->steps,
-                "Dead-reckon the walks' simulated steps with the attitude (off by default)");
+  cmd->add_flag("--steps,!--no-steps", a->steps,
+                "Dead-reckon the walks' simulated steps with the attitude (the default; "
+                "--no-steps withholds them)");
   cmd->callback([&context, a] { context.exit_code = RunEval(*a); });
 }
 

@@ -300,8 +300,9 @@ void AddReplayCommand(CLI::App& app, CommandContext& context) {
   cmd->add_flag("--accessible", a->accessible, "Step-free routes only");
   cmd->add_flag("!--no-attitude", a->attitude,
                 "Withhold the sensors file's attitude readings (a phone without a gyroscope)");
-  cmd->add_flag("--steps", a->steps,
-                "Dead-reckon the sensors file's steps with the attitude (off by default)");
+  cmd->add_flag("--steps,!--no-steps", a->steps,
+                "Dead-reckon the sensors file's steps with the attitude (the default; "
+                "--no-steps withholds them)");
   cmd->add_option("--out", a->out, "Write the JSON lines here (default: stdout)");
   cmd->add_option("--fps", a->fps, "The phone video's rate when --sensors gives no times")
       ->capture_default_str();

@@ -56,7 +56,7 @@ struct ReplayArgs {
   double camera_start_s = 0.0;
   bool accessible = false;
   bool attitude = true;  // give the session the sensors file's attitude readings
-  bool steps = false;    // dead-reckon the phone's steps (SessionOptions::use_steps)
+  bool steps = true;     // dead-reckon the phone's steps (SessionOptions::use_steps)
 };
 
 // One navigation session offline; failures are reported on stderr (ReportFailure), the

@@ -226,6 +226,7 @@ void Session::PullTowardsSteps(double t_s, const std::optional<Eigen::Quaternion
   if (tr.ok) move(steps_offset_in_floor_);
   const std::optional<Eigen::Vector2d> by_steps = steps_.Position();
   if (!by_steps) return;
+  if (options_.steps_once_measured && !steps_.step_length_measured()) return;
   const double steps_sigma = steps_.SigmaM();
   if (tr.ok) {
     // Only the gap beyond what the two may be off by together is pulled in, a share a second;

@@ -67,10 +67,14 @@ struct SessionOptions {
   // on the positions shown until the next fix; the odometry's map stays as the images and the
   // fixes put it (its points' labels too). A frame
   // that neither a fix nor the odometry places is placed by the steps (source "steps") while
-  // their uncertainty (DeadReckoning::SigmaM) is at most steps_max_sigma_m. Off by default
-  // (use_steps): over the walks suite it brings more walks to their destination, the drift about
-  // the same (docs/walk-evaluation.md), but a real phone's step counts are not measured yet.
-  bool use_steps = false;
+  // their uncertainty (DeadReckoning::SigmaM) is at most steps_max_sigma_m. With
+  // steps_once_measured, the steps neither pull nor place a frame until the fixes have measured
+  // the user's step length: a pedometer that misses steps, or counts none, must not hold a walking
+  // user back (the fixes measure its count's length, whatever it misses). On by default (a phone
+  // that sends no steps is tracked as without): over the walks suite the steps bring more walks
+  // to their destination, the drift about the same (docs/walk-evaluation.md).
+  bool use_steps = true;
+  bool steps_once_measured = true;
   DeadReckoningOptions steps;
   double steps_pull_per_s = 0.3;
   double steps_within_sigmas = 1.0;

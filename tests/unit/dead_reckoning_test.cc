@@ -200,6 +200,22 @@ TEST(DeadReckoning, TheStepLengthComesFromStraightStretchesOnly) {
   EXPECT_NEAR(dr.step_length_m(), kStepM, 0.03);
 }
 
+// The fixes measure the distance per count, whatever the pedometer misses; one that counts
+// nothing measures nothing (and a session then leaves the user to the images:
+// SessionOptions::steps_once_measured).
+TEST(DeadReckoning, TheFixesMeasureWhatThePedometerCounts) {
+  std::vector<WalkedFrame> frames = Walk(8.0, [](double) { return 0.0; });
+  for (WalkedFrame& f : frames) f.steps = std::floor(f.steps / 2);  // every other step missed
+  DeadReckoning missing;
+  WalkWith(missing, frames, 8.1);
+  ASSERT_TRUE(missing.step_length_measured());
+  EXPECT_NEAR(missing.step_length_m(), 2 * kStepM, 0.06);
+  for (WalkedFrame& f : frames) f.steps = 0;
+  DeadReckoning none;
+  WalkWith(none, frames, 8.1);
+  EXPECT_FALSE(none.step_length_measured());
+}
+
 TEST(DeadReckoningOptions, Checks) {
   EXPECT_FALSE(DeadReckoningOptions{}.Check());
   DeadReckoningOptions o;

@@ -123,6 +123,18 @@ for prev, l in zip(lines, lines[1:]):
 check(sum(c < n_cameras for c in tried) >= 3,
       "while the map tracks, only the cameras with a POI in view are tried (%s)" % tried)
 
+# The sensors' steps and attitude withheld (--no-steps, --no-attitude): the same walk still
+# replayed, a line per frame, and located.
+withheld = out + ".withheld.jsonl"
+r = replay("--sensors", sensors, "--camera-start", start, "--to", "c1", "--no-steps",
+           "--no-attitude", "--out", withheld)
+check(r.returncode == 0, "replay --no-steps --no-attitude exits 0: " + r.stderr[-300:])
+lines_withheld = [json.loads(l) for l in open(withheld)] if r.returncode == 0 else []
+check(len(lines_withheld) == len(truth) and all(l["source"] != "steps" for l in lines_withheld),
+      "without the steps, a line per frame and none placed by steps")
+check(lines_withheld and lines_withheld[-1]["state"] == "arrived",
+      "arrived without the steps and the attitude")
+
 # A camera video of the wrong size (the phone's own frames): said once, its frames skipped,
 # and with no other camera nothing is located: the session says so, it does not guess.
 r = replay("--camera-video", "cam-lobby=" + os.path.join(work, "phone", SEQ, "%05d.jpg"), "--out", out)

@@ -258,6 +258,19 @@ struct Tracker::State {
   std::optional<Keyframe> provisional_first;
   double last_t = 0.0, prev_t = 0.0;
   double walking_speed = 0.0;
+  // The time walking_speed averages so far (at most speed_time_constant_s): until it is that
+  // long, the speed is the plain mean of the steps since the map started. A smoothing started
+  // from 0 takes a user walking off from their first fixes for a slower one (door to reception,
+  // walks suite, seed 1: 1.07 m/s after 2.5 s at 1.2 m/s, 1.16 m/s so), and the bridge that
+  // followed shortened each of its 30 steps by as much.
+  double speed_span_s = 0.0;
+  // One more step measured: `step_m` walked in `dt` s (`restart`: the first to count).
+  void MeasureSpeed(double step_m, double dt, bool restart) {
+    if (restart) speed_span_s = 0.0;
+    speed_span_s = std::min(o.speed_time_constant_s, speed_span_s + dt);
+    const double w = speed_span_s > 0 ? std::min(1.0, dt / speed_span_s) : 1.0;
+    walking_speed += w * (std::min(step_m / dt, o.max_speed_mps) - walking_speed);
+  }
   // The heights of the last fixes' cameras above the floor (at most floor_height_fixes; only
   // fixes the gravity reading confirms): their median is the height the user holds the phone at
   // (PhoneHeight). They outlive the map.
@@ -346,7 +359,7 @@ struct Tracker::State {
     last_attitude.reset();
     restarted_by_fix = false;
     provisional_first.reset();
-    walking_speed = 0.0;
+    walking_speed = speed_span_s = 0.0;
     disagreeing_in_floor.reset();
     distance_since_fix = 0.0;
     bridging_since.reset();
@@ -1058,10 +1071,7 @@ TrackResult Tracker::Track(const Features& f, double t,
         if ((!bridged || bridged->measured) && t > s.last_t) {
           const bool first_measured = s.speed_from_floor && !s.speed_measured;
           s.speed_measured = true;
-          const double w =
-              first_measured ? 1.0 : std::min(1.0, (t - s.last_t) / o.speed_time_constant_s);
-          s.walking_speed +=
-              w * (std::min(step / (t - s.last_t), o.max_speed_mps) - s.walking_speed);
+          s.MeasureSpeed(step, t - s.last_t, first_measured);
         }
       }
       if (out.source == PoseSource::kFix) {
@@ -1100,9 +1110,10 @@ TrackResult Tracker::Track(const Features& f, double t,
   // fixed frame a provisional map waited with, as the first of the pair.
   const auto restart = [&](std::optional<Keyframe> waiting = std::nullopt) {
     // The user's pace outlives the map.
-    const double walking_speed = s.walking_speed;
+    const double walking_speed = s.walking_speed, speed_span_s = s.speed_span_s;
     s.ClearMap();
     s.walking_speed = walking_speed;
+    s.speed_span_s = speed_span_s;
     s.restarted_by_fix = !waiting;
     s.pending = std::move(waiting);
     TrackResult restarted = Track(f, t, gravity, fix, ref_from_cam);

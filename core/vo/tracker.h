@@ -69,8 +69,12 @@ struct TrackerOptions {
   // A fixed frame becomes a keyframe (its fix a pose prior) when the last fixed keyframe is at
   // least this old.
   double fix_keyframe_interval_s = 0.5;
-  // Bundle adjustment over the last local_keyframes keyframes and the points they see.
-  int local_keyframes = 10;
+  // Bundle adjustment over the last local_keyframes keyframes and the points they see. 15
+  // rather than 10: at 0.5 m a keyframe that is 7 m of walk, and the map's scale and heading
+  // between fixes hold over it (with the walking speed's mean, drift median 2.95 / 3.60 / 3.09 %
+  // on the walks suite's three renderings, against 3.6 / 3.8 / 3.5 % over 10 before; 12, 16, 17
+  // and 20 came between on seed 1; docs/walk-evaluation.md).
+  int local_keyframes = 15;
   int ba_iterations = 10;
   double ba_huber_px = 2.0;
   // The floor gives the map its scale between fixes, as it does for a car's monocular odometry:
@@ -125,7 +129,8 @@ struct TrackerOptions {
   double max_prediction_error_m = 0.2;
   double max_velocity_error_mps = 1.0;
   // The motion model's speed is capped at this (a person walking fast). The walking speed that
-  // bridged steps are scaled with is smoothed over about speed_time_constant_s.
+  // bridged steps are scaled with is smoothed over about speed_time_constant_s (the plain
+  // mean of the steps measured until the map has that much of them).
   double max_speed_mps = 2.0;
   double speed_time_constant_s = 1.0;
   // Bridging what the map does not show (a quick turn, a corner into an unmapped corridor):

@@ -932,6 +932,35 @@ TEST(VoTracker, APasserByFillingTheViewIsCarriedAtTheWalkingSpeed) {
   EXPECT_LE(lost_at, 38);
 }
 
+// A user walks off at 1 m/s from their first fix; the fixes end after 1.2 s and a plain wall
+// follows at once: its frames are carried at the walking speed, which the map measured from the
+// fixes' steps. Smoothed from 0 it would have been 0.72 m/s (0.1 of the gap a frame, over 12
+// steps), and the wall's 1 s carried 0.27 m short.
+TEST(VoTracker, TheWalkingSpeedFromTheFirstFixesIsTheUsersPace) {
+  std::mt19937 rng(12);
+  const World w = Corridor(rng, 3000);
+  Tracker tracker(kPhone, TrackerOptions{});
+  int carried = 0;
+  double behind_m = 0.0;
+  for (int i = 0; i <= 22; ++i) {
+    const Rigid3d pose = CorridorPose(i);
+    const Fix fix = FixAt(pose);
+    const double t = 0.1 * i;
+    const bool wall = i > 12;
+    const TrackResult r =
+        tracker.Track(wall ? Blurred(See(w, pose, rng), 3) : See(w, pose, rng), t, GravityIn(pose),
+                      wall ? nullptr : &fix, AttitudeOf(pose, t, rng));
+    tracker.Maintain();
+    if (!wall) continue;
+    ASSERT_TRUE(r.ok) << "frame " << i << ": " << r.failure;
+    ASSERT_TRUE(r.bridged) << "frame " << i;
+    ++carried;
+    behind_m = CentreInFloor(pose).x() - r.position_in_floor.x();
+  }
+  EXPECT_EQ(carried, 10);
+  EXPECT_LT(std::abs(behind_m), 0.08) << "after 1 s carried";
+}
+
 // The wall's first frame comes without the attitude, so it is lost, and the motion model loses
 // the user's velocity with it: the frames after are not carried through the wall (a centre
 // that stands still while the user walks on), only turned about the last pose for max_turn_s.

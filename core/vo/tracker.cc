@@ -247,8 +247,8 @@ struct Tracker::State {
   // user stands: fixes jitter by centimetres from frame to frame, a walking speed from them
   // would not be zero.
   std::deque<std::pair<double, Eigen::Vector3d>> recent;
-  // Motion model: the last two tracked poses; the walking speed (m/s) smoothed over about
-  // speed_time_constant_s of frames placed by the map or a fix.
+  // Motion model: the last two tracked poses (and `pace`, below: the walking speed of the frames
+  // placed by the map or a fix).
   std::optional<Rigid3d> last_pose, prev_pose;
   std::optional<Eigen::Quaterniond> last_attitude;  // the phone's attitude with last_pose
   // A map a fix restarted (TrackerOptions::walking_restart_from_one_fix): set by the restart and
@@ -257,19 +257,22 @@ struct Tracker::State {
   bool restarted_by_fix = false;
   std::optional<Keyframe> provisional_first;
   double last_t = 0.0, prev_t = 0.0;
-  double walking_speed = 0.0;
-  // The time walking_speed averages so far (at most speed_time_constant_s): until it is that
-  // long, the speed is the plain mean of the steps since the map started. A smoothing started
-  // from 0 takes a user walking off from their first fixes for a slower one (door to reception,
-  // walks suite, seed 1: 1.07 m/s after 2.5 s at 1.2 m/s, 1.16 m/s so), and the bridge that
-  // followed shortened each of its 30 steps by as much.
-  double speed_span_s = 0.0;
-  // One more step measured: `step_m` walked in `dt` s (`restart`: the first to count).
+  // The user's walking speed: the plain mean of the steps measured until it spans
+  // speed_time_constant_s of them, smoothed over that time after. A smoothing started from 0
+  // takes a user walking off from their first fixes for a slower one (door to reception, walks
+  // suite, seed 1: 1.07 m/s after 2.5 s at 1.2 m/s, 1.16 m/s so), and the bridge that followed
+  // shortened each of its 30 steps by as much. A map a fix restarts keeps it.
+  struct Pace {
+    double mps = 0.0;
+    double span_s = 0.0;  // the time `mps` averages, at most speed_time_constant_s
+  };
+  Pace pace;
+  // One more step measured: `step_m` walked in `dt` > 0 s (`restart`: the first to count).
   void MeasureSpeed(double step_m, double dt, bool restart) {
-    if (restart) speed_span_s = 0.0;
-    speed_span_s = std::min(o.speed_time_constant_s, speed_span_s + dt);
-    const double w = speed_span_s > 0 ? std::min(1.0, dt / speed_span_s) : 1.0;
-    walking_speed += w * (std::min(step_m / dt, o.max_speed_mps) - walking_speed);
+    if (restart) pace.span_s = 0.0;
+    pace.span_s = std::min(o.speed_time_constant_s, pace.span_s + dt);
+    const double w = std::min(1.0, dt / pace.span_s);
+    pace.mps += w * (std::min(step_m / dt, o.max_speed_mps) - pace.mps);
   }
   // The heights of the last fixes' cameras above the floor (at most floor_height_fixes; only
   // fixes the gravity reading confirms): their median is the height the user holds the phone at
@@ -359,7 +362,7 @@ struct Tracker::State {
     last_attitude.reset();
     restarted_by_fix = false;
     provisional_first.reset();
-    walking_speed = speed_span_s = 0.0;
+    pace = Pace();
     disagreeing_in_floor.reset();
     distance_since_fix = 0.0;
     bridging_since.reset();
@@ -787,11 +790,11 @@ struct Tracker::State {
   Eigen::Vector3d Carried(const Rigid3d& predicted, double t) const {
     const Eigen::Vector3d from = CentreInFloor(*last_pose);
     const Eigen::Vector3d step = CentreInFloor(predicted) - from;
-    if (Standing() || walking_speed < o.stand_speed_mps || step.norm() < 1e-6) {
+    if (Standing() || pace.mps < o.stand_speed_mps || step.norm() < 1e-6) {
       return Stood(predicted);
     }
     const double dt = std::max(0.0, t - last_t);
-    return from + step * (std::min(walking_speed, o.max_speed_mps) * dt / step.norm());
+    return from + step * (std::min(pace.mps, o.max_speed_mps) * dt / step.norm());
   }
 
   // The motion `rp` between the previous frame and this one (its rotation the attitude's or
@@ -835,7 +838,7 @@ struct Tracker::State {
       }
     }
     if (!measured && !bridge_began_standing) {
-      step_m = std::min(walking_speed, o.max_speed_mps) * dt;
+      step_m = std::min(pace.mps, o.max_speed_mps) * dt;
     }
     if (step_m < 0.02) return {std::nullopt, true};
     const Rigid3d pose{rp.rotation * last_pose->rotation,
@@ -1110,10 +1113,9 @@ TrackResult Tracker::Track(const Features& f, double t,
   // fixed frame a provisional map waited with, as the first of the pair.
   const auto restart = [&](std::optional<Keyframe> waiting = std::nullopt) {
     // The user's pace outlives the map.
-    const double walking_speed = s.walking_speed, speed_span_s = s.speed_span_s;
+    const State::Pace pace = s.pace;
     s.ClearMap();
-    s.walking_speed = walking_speed;
-    s.speed_span_s = speed_span_s;
+    s.pace = pace;
     s.restarted_by_fix = !waiting;
     s.pending = std::move(waiting);
     TrackResult restarted = Track(f, t, gravity, fix, ref_from_cam);
@@ -1147,7 +1149,7 @@ TrackResult Tracker::Track(const Features& f, double t,
     if (!fix && s.latest_fixed && binary && s.last_pose && s.prev_features.size() > 0 &&
         t - s.latest_fixed->t_s <= o.init_window_s &&
         (standing || (o.walking_restart_from_one_fix && s.restarted_by_fix &&
-                      s.walking_speed > o.stand_speed_mps))) {
+                      s.pace.mps > o.stand_speed_mps))) {
       // The fixes stopped before they were far enough apart and the user stands (located where
       // they stood, turning away): the last fixed frame starts the map without points, the next
       // frames are bridged from it and grow the map as the user walks. A walking user's fixes
@@ -1342,7 +1344,7 @@ TrackResult Tracker::Track(const Features& f, double t,
       // (Lost again with only a resumed frame and blind ones placed since, the map keeps the
       // place and time it was resumed from: the window does not restart.)
       if (!s.lost_at && s.last_pose) {
-        s.lost_at = State::LostAt{CentreInFloor(*s.last_pose), s.last_t, s.walking_speed};
+        s.lost_at = State::LostAt{CentreInFloor(*s.last_pose), s.last_t, s.pace.mps};
       }
       s.ClearMap();
     }

@@ -190,6 +190,9 @@ std::optional<std::string> TrackerOptions::Check() const {
   if (!(camera_height_sigma_m >= 0 && std::isfinite(camera_height_sigma_m))) {
     return "camera_height_sigma_m must be >= 0";
   }
+  if (!(init_attitude_agreement_deg >= 0 && init_attitude_agreement_deg <= 45)) {
+    return "init_attitude_agreement_deg must be in [0, 45]";
+  }
   if (!(bridge_attitude_agreement_deg >= 0 && bridge_attitude_agreement_deg <= 45)) {
     return "bridge_attitude_agreement_deg must be in [0, 45]";
   }
@@ -484,7 +487,18 @@ struct Tracker::State {
     ro.ransac_threshold_px = o.bridge_ransac_px * scale;
     ro.max_iterations = 1000;
     ro.min_inliers = o.min_init_points;
-    const RelativePose rp = EstimateRelativePose(pa, pinhole, pb, pinhole, ro);
+    RelativePose rp = EstimateRelativePose(pa, pinhole, pb, pinhole, ro);
+    // Walking forward, the essential matrix can trade rotation for translation: 6 of the 25 maps
+    // started on the mall's walks (walks suite, seed 3) were turned 1.1-3.3 degrees by it, and
+    // tracked so. One that disagrees with the attitude's turn between the two frames takes that
+    // turn, and the direction of the step given it.
+    if (o.init_attitude_agreement_deg > 0 && rp.ok && a.ref_from_cam && b.ref_from_cam) {
+      const Eigen::Matrix3d b_from_a =
+          (b.ref_from_cam->conjugate() * *a.ref_from_cam).normalized().toRotationMatrix();
+      if (RotationAngleDeg(rp.rotation, b_from_a) > o.init_attitude_agreement_deg) {
+        rp = EstimateTranslationGivenRotation(pa, pinhole, pb, pinhole, b_from_a, ro);
+      }
+    }
     if (!rp.ok) return {};
     const Eigen::Matrix3d rotation = rp.rotation * a.cam_from_floor.rotation;
     const Eigen::Vector3d direction_in_floor = -(rotation.transpose() * rp.translation);

@@ -58,6 +58,17 @@ on_people = scored.get("semantic_points_on_people")
 check((on_people is None) != masked and (on_people is None or 0 <= on_people <= scored["semantic_points"]),
       "semantic points on people: %s (the rendering %s people masks)" %
       (on_people, "has" if masked else "has no"))
+on_people_right = scored.get("semantic_accuracy_on_people")
+check((on_people_right is None) == (not on_people) and
+      (on_people_right is None or 0 <= on_people_right <= 1),
+      "semantic accuracy on people: %s of %s points" % (on_people_right, on_people))
+# The confusion counts every scored point once: true area -> label -> points.
+confusion = scored.get("semantic_confusion", {})
+counted = sum(n for row in confusion.values() for n in row.values())
+right = sum(row.get(area, 0) for area, row in confusion.items())
+check(counted == scored.get("semantic_points") and
+      abs(right - (scored.get("semantic_accuracy") or 0) * counted) < 0.5,
+      "semantic confusion: %d points, %d on the diagonal" % (counted, right))
 check(scored.get("arrived") == 1 and scored.get("false_arrivals") == 0,
       "eval: arrived, never falsely")
 # The fixes scored by their own positions: on this walk every fix is well within 2 m.

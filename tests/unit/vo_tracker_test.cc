@@ -751,18 +751,58 @@ double HeadingErrorAfterAnAttitudeJump(double jump_deg, double agreement_deg) {
   return -1.0;
 }
 
-TEST(VoTracker, ABridgedStepTakesTheAttitudesTurnWhenTheImagesDisagreeWithIt) {
-  // 6 degrees apart: the attitude's turn is taken (the heading follows it).
-  const double taken = HeadingErrorAfterAnAttitudeJump(6.0, 3.0);
-  ASSERT_GE(taken, 0.0) << "the frames round the corner are bridged";
-  EXPECT_NEAR(taken, 6.0, 1.0);
-  // With the rule off, or within the agreement, the images' rotation stays.
-  const double off = HeadingErrorAfterAnAttitudeJump(6.0, 0.0);
+// `heading_error(jump_deg, agreement_deg)` (negative: not placed) with the attitude `jump_deg`
+// away from the images: beyond `agreement_deg` the attitude's turn is taken (the heading follows
+// it, to within `tolerance_deg`); with the rule off (0), or within the agreement, the images'
+// rotation stays.
+void ExpectTheAttitudesTurnOnlyBeyondTheAgreement(double (*heading_error)(double, double),
+                                                  double jump_deg, double agreement_deg,
+                                                  double small_jump_deg, double tolerance_deg) {
+  const double taken = heading_error(jump_deg, agreement_deg);
+  ASSERT_GE(taken, 0.0) << "placed";
+  EXPECT_NEAR(taken, jump_deg, tolerance_deg);
+  const double off = heading_error(jump_deg, 0.0);
   ASSERT_GE(off, 0.0);
-  EXPECT_LT(off, 1.0);
-  const double within = HeadingErrorAfterAnAttitudeJump(2.0, 3.0);
+  EXPECT_LT(off, tolerance_deg);
+  const double within = heading_error(small_jump_deg, agreement_deg);
   ASSERT_GE(within, 0.0);
-  EXPECT_LT(within, 1.0);
+  EXPECT_LT(within, tolerance_deg);
+}
+
+TEST(VoTracker, ABridgedStepTakesTheAttitudesTurnWhenTheImagesDisagreeWithIt) {
+  // The frames round the corner are bridged; 6 degrees apart beyond an agreement of 3.
+  ExpectTheAttitudesTurnOnlyBeyondTheAgreement(HeadingErrorAfterAnAttitudeJump, 6.0, 3.0, 2.0, 1.0);
+}
+
+// The map started from fixes down the corridor, the phone's attitude turned by `jump_deg` from
+// the second frame on (as if the images' turn between the two fixed frames were off by that
+// much against it): how far the started map's heading is from the true one.
+double StartHeadingErrorWithTheAttitudeTurnedBy(double jump_deg, double agreement_deg) {
+  std::mt19937 rng(5);
+  const World w = Corridor(rng, 2500);
+  TrackerOptions o;
+  o.init_attitude_agreement_deg = agreement_deg;
+  Tracker tracker(kPhone, o);
+  for (int i = 0; i <= 10; ++i) {
+    const Rigid3d pose = CorridorPose(i);
+    const Fix fix = FixAt(pose);
+    const double t = 0.1 * i;
+    const Rigid3d seen_by_attitude =
+        i == 0 ? pose
+               : CamFromFloor(CamFromFloorRotation(HeadingDeg(pose) + jump_deg, 0.0, 0.0),
+                              CentreInFloor(pose));
+    const TrackResult r = tracker.Track(See(w, pose, rng), t, GravityIn(pose), &fix,
+                                        AttitudeOf(seen_by_attitude, t, rng));
+    tracker.Maintain();
+    if (tracker.initialized()) return std::abs(HeadingDeg(r.cam_from_floor) - HeadingDeg(pose));
+  }
+  return -1.0;
+}
+
+TEST(VoTracker, AMapStartsWithTheAttitudesTurnWhenTheImagesDisagreeWithIt) {
+  // 3 degrees apart beyond an agreement of 1 (the default).
+  ExpectTheAttitudesTurnOnlyBeyondTheAgreement(StartHeadingErrorWithTheAttitudeTurnedBy, 3.0, 1.0,
+                                               0.5, 0.5);
 }
 
 // Only `keep` of a frame's features (a blurred frame: few corners).
@@ -1287,6 +1327,9 @@ TEST(VoTracker, OptionsAreChecked) {
   o = TrackerOptions{};
   o.bridge_attitude_agreement_deg = -1.0;
   EXPECT_EQ(*o.Check(), "bridge_attitude_agreement_deg must be in [0, 45]");
+  o = TrackerOptions{};
+  o.init_attitude_agreement_deg = std::nan("");
+  EXPECT_EQ(*o.Check(), "init_attitude_agreement_deg must be in [0, 45]");
   o = TrackerOptions{};
   o.floor_sigma_m = -0.1;
   EXPECT_EQ(*o.Check(), "floor_sigma_m must be >= 0");

@@ -491,12 +491,15 @@ struct Tracker::State {
     // Walking forward, the essential matrix can trade rotation for translation: 6 of the 25 maps
     // started on the mall's walks (walks suite, seed 3) were turned 1.1-3.3 degrees by it, and
     // tracked so. One that disagrees with the attitude's turn between the two frames takes that
-    // turn, and the direction of the step given it.
+    // turn, and the direction of the step given it; unless no direction given that turn explains
+    // min_init_points matches, when the images' own motion stays.
     if (o.init_attitude_agreement_deg > 0 && rp.ok && a.ref_from_cam && b.ref_from_cam) {
       const Eigen::Matrix3d b_from_a =
           (b.ref_from_cam->conjugate() * *a.ref_from_cam).normalized().toRotationMatrix();
       if (RotationAngleDeg(rp.rotation, b_from_a) > o.init_attitude_agreement_deg) {
-        rp = EstimateTranslationGivenRotation(pa, pinhole, pb, pinhole, b_from_a, ro);
+        RelativePose given =
+            EstimateTranslationGivenRotation(pa, pinhole, pb, pinhole, b_from_a, ro);
+        if (given.ok) rp = std::move(given);
       }
     }
     if (!rp.ok) return {};

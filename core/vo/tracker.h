@@ -50,7 +50,8 @@ struct TrackerOptions {
   int min_init_points = 40;
   // With the attitude on both frames, an essential matrix that turns more than this away from
   // the attitude's turn between them takes the attitude's turn, and the direction of the step
-  // given it (walking forward it can trade rotation for translation). 0: the images' always.
+  // given it (walking forward it can trade rotation for translation), if that still explains
+  // min_init_points matches. 0: the images' always.
   double init_attitude_agreement_deg = 1.0;
   // A fix that restarts the map (the track disagreed with it, or could not place the frame) while
   // the user walks, with no fix on the next frame: the map starts from that fixed frame alone, as

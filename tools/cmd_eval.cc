@@ -89,7 +89,7 @@ json SummarizeWalks(const std::vector<const WalkAttempt*>& walks) {
   int false_arrivals = 0, frames = 0, placed = 0, fix_attempts = 0, false_fixes = 0;
   std::vector<double> fix_errors;
   std::optional<int> sem_on_people;  // unset when no walk's rendering has people masks
-  std::optional<int> sem_right_on_people;
+  int sem_right_on_people = 0;       // of sem_on_people
   for (const WalkAttempt* w : walks) {
     errors.insert(errors.end(), w->walk.errors_m.begin(), w->walk.errors_m.end());
     drift.insert(drift.end(), w->walk.drift_pct.begin(), w->walk.drift_pct.end());
@@ -107,9 +107,9 @@ json SummarizeWalks(const std::vector<const WalkAttempt*>& walks) {
     }
     sem_points += w->semantic.points;
     sem_right += w->semantic.right;
-    if (w->semantic.on_people) sem_on_people = sem_on_people.value_or(0) + *w->semantic.on_people;
-    if (w->semantic.right_on_people) {
-      sem_right_on_people = sem_right_on_people.value_or(0) + *w->semantic.right_on_people;
+    if (w->semantic.on_people) {
+      sem_on_people = sem_on_people.value_or(0) + *w->semantic.on_people;
+      sem_right_on_people += w->semantic.right_on_people;
     }
   }
   const auto share = [](int a, int b) {
@@ -137,7 +137,7 @@ json SummarizeWalks(const std::vector<const WalkAttempt*>& walks) {
           {"semantic_accuracy", share(sem_right, sem_points)},
           {"semantic_points_on_people", sem_on_people ? json(*sem_on_people) : json(nullptr)},
           {"semantic_accuracy_on_people",
-           sem_on_people ? share(*sem_right_on_people, *sem_on_people) : json(nullptr)}};
+           sem_on_people ? share(sem_right_on_people, *sem_on_people) : json(nullptr)}};
 }
 
 json Summarize(const std::vector<const Attempt*>& attempts) {

@@ -234,12 +234,9 @@ SemanticScore ScoreSemantic(const Building& b, const Intrinsics& k, const std::v
     }
     const bool on_person = NearPerson(mask, px, 2);
     s.on_people = s.on_people.value_or(0) + on_person;
-    s.right_on_people = s.right_on_people.value_or(0) + (on_person && want == got);
+    s.right_on_people += on_person && want == got;
   }
-  if (!masks_readable) {
-    s.on_people.reset();
-    s.right_on_people.reset();
-  }
+  if (!masks_readable) s.on_people.reset();
   if (s.points) s.accuracy = static_cast<double>(s.right) / s.points;
   if (!distances.empty()) s.position_error_median_m = Percentile(distances, 0.5);
   return s;

@@ -65,7 +65,7 @@ struct SemanticScore {
   // Of `points`, those made from a pixel on a person (or within 2 px of one) in the rendering's
   // people mask: a passer-by, not the building. Unset when the rendering has no masks.
   std::optional<int> on_people;
-  std::optional<int> right_on_people;  // of `on_people`, those labelled with the true area
+  int right_on_people = 0;  // of `on_people`, those labelled with the true area
   // True area -> labelled area -> points ("-" for no area).
   std::map<std::string, std::map<std::string, int>> confusion;
 };

@@ -130,6 +130,11 @@ struct RelativeRotationCost {
 
 }  // namespace
 
+Eigen::Quaterniond AttitudeTurn(const Eigen::Quaterniond& ref_from_cam_a,
+                                const Eigen::Quaterniond& ref_from_cam_b) {
+  return (ref_from_cam_b.conjugate() * ref_from_cam_a).normalized();
+}
+
 std::vector<double> AdjustBundle(std::vector<BundleKeyframe>& keyframes,
                                  std::vector<Eigen::Vector3d>& points,
                                  const std::vector<BundleObservation>& observations,
@@ -190,7 +195,7 @@ std::vector<double> AdjustBundle(std::vector<BundleKeyframe>& keyframes,
       const BundleKeyframe& kf = keyframes[i];
       if (last && last->ref_from_cam && kf.ref_from_cam && !(last->fixed && kf.fixed)) {
         const Eigen::Quaterniond cam_b_from_cam_a =
-            (kf.ref_from_cam->conjugate() * *last->ref_from_cam).normalized();
+            AttitudeTurn(*last->ref_from_cam, *kf.ref_from_cam);
         const double sigma_deg = options.attitude_sigma_deg +
                                  options.attitude_drift_deg_per_s * std::abs(kf.t_s - last->t_s);
         problem.AddResidualBlock(

@@ -64,6 +64,11 @@ struct BundleOptions {
   int max_iterations = 10;
 };
 
+// The turn from camera a to camera b that the phone's attitude (ref_from_cam) says at each:
+// cam_b_from_cam_a, whatever heading the attitude's reference has.
+Eigen::Quaterniond AttitudeTurn(const Eigen::Quaterniond& ref_from_cam_a,
+                                const Eigen::Quaterniond& ref_from_cam_b);
+
 // Refines the keyframes (those not fixed) and all points in place, `floor` holding the points on
 // the floor at their height below their keyframes. When no keyframe is fixed or has a prior, the
 // first is held to fix the gauge. Returns each observation's reprojection error in pixels after the

@@ -495,7 +495,7 @@ struct Tracker::State {
     // min_init_points matches, when the images' own motion stays.
     if (o.init_attitude_agreement_deg > 0 && rp.ok && a.ref_from_cam && b.ref_from_cam) {
       const Eigen::Matrix3d b_from_a =
-          (b.ref_from_cam->conjugate() * *a.ref_from_cam).normalized().toRotationMatrix();
+          AttitudeTurn(*a.ref_from_cam, *b.ref_from_cam).toRotationMatrix();
       if (RotationAngleDeg(rp.rotation, b_from_a) > o.init_attitude_agreement_deg) {
         RelativePose given =
             EstimateTranslationGivenRotation(pa, pinhole, pb, pinhole, b_from_a, ro);
@@ -1073,8 +1073,7 @@ TrackResult Tracker::Track(const Features& f, double t,
   // The attitude's change since the last placed frame: cam_now_from_cam_last.
   std::optional<Eigen::Matrix3d> cam_now_from_last;
   if (ref_from_cam && s.last_attitude) {  // (set and cleared with last_pose)
-    cam_now_from_last =
-        (ref_from_cam->conjugate() * *s.last_attitude).normalized().toRotationMatrix();
+    cam_now_from_last = AttitudeTurn(*s.last_attitude, *ref_from_cam).toRotationMatrix();
   }
   const auto finish = [&](TrackResult& out) {
     // The turn fallback needs the previous frame with its pose.

@@ -76,9 +76,9 @@ struct TrackerOptions {
   double fix_keyframe_interval_s = 0.5;
   // Bundle adjustment over the last local_keyframes keyframes and the points they see. 15
   // rather than 10: at 0.5 m a keyframe that is 7 m of walk, and the map's scale and heading
-  // between fixes hold over it (with the walking speed's mean, drift median 2.95 / 3.60 / 3.09 %
-  // on the walks suite's three renderings, against 3.6 / 3.8 / 3.5 % over 10 before; 12, 16, 17
-  // and 20 came between on seed 1; docs/walk-evaluation.md).
+  // between fixes hold over it (at 632b6d9, with the walking speed's mean: drift median 2.95 /
+  // 3.60 / 3.09 % on the walks suite's three renderings, against 3.6 / 3.8 / 3.5 % over 10; 12,
+  // 16, 17 and 20 came between on seed 1; docs/walk-evaluation.md).
   int local_keyframes = 15;
   int ba_iterations = 10;
   double ba_huber_px = 2.0;

@@ -127,6 +127,7 @@ class Simulation {
   std::vector<int> StepCounts(const Sequence& s) const;
   void WriteSensors() const;
   std::vector<json> VisiblePois(const sim::Rendering& r, const sim::Scene& scene) const;
+  std::vector<json> VisiblePeople(const sim::Rendering& r, double t) const;
   Eigen::Quaterniond Attitude(size_t frame, std::mt19937_64& rng) const;
 
   const config::ScenarioSpec& spec_;
@@ -320,6 +321,30 @@ sim::Scene Simulation::SceneAt(double t, size_t day) const {
     }
   }
   return scene;
+}
+
+// Where each person seen in the label image stands at time t, so that a point made on them can
+// be scored against them rather than the wall behind.
+std::vector<json> Simulation::VisiblePeople(const sim::Rendering& r, double t) const {
+  std::vector<bool> seen(people_.size() + 1, false);
+  for (int y = 0; y < r.labels.rows; ++y) {
+    const auto* row = r.labels.ptr<uint16_t>(y);
+    for (int x = 0; x < r.labels.cols; ++x) {
+      if (row[x] > 0 && row[x] < seen.size()) seen[row[x]] = true;
+    }
+  }
+  std::vector<json> out;
+  for (const sim::Person& p : people_) {
+    if (!seen[static_cast<size_t>(p.label)]) continue;
+    Eigen::Vector2d direction;
+    const Eigen::Vector2d at = sim::PersonPosition(p, t, &direction);
+    out.push_back({{"label", p.label},
+                   {"position", {at.x(), at.y()}},
+                   {"direction", {direction.x(), direction.y()}},
+                   {"height_m", p.height_m},
+                   {"width_m", p.width_m}});
+  }
+  return out;
 }
 
 std::vector<json> Simulation::VisiblePois(const sim::Rendering& r, const sim::Scene& scene) const {
@@ -530,6 +555,7 @@ void Simulation::RenderPhone(json& manifest) {
       const std::string mask = "truth/masks/" + s.spec->id + "/" + FrameName(f.index, "png");
       cv::imwrite((fs::path(out_) / mask).string(), r.labels);
       line["people_mask"] = mask;
+      line["people"] = VisiblePeople(r, f.t);
     }
     truth[i] = std::move(line);
     const size_t n = ++done;

@@ -20,7 +20,7 @@ struct CommandContext {
 
 // Bumped whenever camnav sim's images or truth change, so that camnav eval renders cached
 // scenarios again (it is written to each rendering's manifest).
-constexpr int kRendererVersion = 4;
+constexpr int kRendererVersion = 5;
 // Bumped whenever only the simulated sensor readings change (2: the pedometer's steps): camnav
 // eval then writes a cached rendering's sensors.jsonl again, not its images. A manifest without
 // it is of version 1.

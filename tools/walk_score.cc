@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/geometry/polygon.h"
+#include "core/sim/motion.h"
 #include "tools/commands.h"
 
 namespace camnav::tools {
@@ -183,6 +184,39 @@ bool NearPerson(const cv::Mat& mask, const Eigen::Vector2d& px, int radius) {
   return !inside.empty() && cv::countNonZero(mask(inside)) > 0;
 }
 
+// The person label at px's pixel (0: none, or outside the mask).
+int PersonAt(const cv::Mat& mask, const Eigen::Vector2d& px) {
+  const int x = static_cast<int>(std::lround(px.x()));
+  const int y = static_cast<int>(std::lround(px.y()));
+  if (x < 0 || y < 0 || x >= mask.cols || y >= mask.rows) return 0;
+  return mask.at<uint16_t>(y, x);
+}
+
+// Distance along the unit ray to person `label` of the truth line's `people` (where the
+// simulator had them stand), if the ray meets one of their cut-outs.
+std::optional<double> PersonHit(const json& truth_line, int label, const Eigen::Vector3d& origin,
+                                const Eigen::Vector3d& d) {
+  if (!truth_line.contains("people")) return std::nullopt;
+  for (const json& person : truth_line["people"]) {
+    if (person["label"].get<int>() != label) continue;
+    std::optional<double> best;
+    for (const sim::Surface& s :
+         sim::PersonCutouts(Xy(person["position"]), Xy(person["direction"]),
+                            person["height_m"].get<double>(), person["width_m"].get<double>())) {
+      const Eigen::Vector3d n = s.u_edge.cross(s.v_edge);
+      const double den = d.dot(n);
+      if (std::abs(den) < 1e-12) continue;
+      const double t = (s.origin - origin).dot(n) / den;
+      const Eigen::Vector3d r = origin + t * d - s.origin;
+      const double u = r.dot(s.u_edge) / s.u_edge.squaredNorm();
+      const double v = r.dot(s.v_edge) / s.v_edge.squaredNorm();
+      if (t > 0.02 && u >= 0 && u <= 1 && v >= 0 && v <= 1 && (!best || t < *best)) best = t;
+    }
+    return best;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 SemanticScore ScoreSemantic(const Building& b, const Intrinsics& k, const std::vector<json>& truth,
@@ -213,7 +247,27 @@ SemanticScore ScoreSemantic(const Building& b, const Intrinsics& k, const std::v
     const Eigen::Vector2d px = Xy(p["pixel"]);
     const Eigen::Vector3d ray_in_cam((px.x() - k.cx) / k.fx, (px.y() - k.cy) / k.fy, 1.0);
     const Eigen::Vector3d d = (cam_from_floor.rotation.transpose() * ray_in_cam).normalized();
-    const auto hit = FirstHit(b, *floor, centre, d);
+    // The people mask: which person, if any, the pixel shows.
+    std::optional<bool> on_person;
+    int person = 0;
+    if (!render_dir.empty() && line->contains("people_mask")) {
+      const std::string path = (render_dir / (*line)["people_mask"].get<std::string>()).string();
+      if (path != mask_path) {
+        mask_path = path;
+        mask = cv::imread(path, cv::IMREAD_UNCHANGED);
+      }
+      if (mask.type() == CV_16UC1) {
+        on_person = NearPerson(mask, px, 2);
+        person = PersonAt(mask, px);
+      } else {
+        masks_readable = false;
+      }
+    }
+    auto hit = FirstHit(b, *floor, centre, d);
+    if (person > 0) {
+      const auto on = PersonHit(*line, person, centre, d);
+      if (on && (!hit || *on < *hit)) hit = on;
+    }
     if (!hit) continue;
     const Eigen::Vector3d at = centre + (*hit - 0.01) * d;
     const std::string want = AreaName(b, b.AreaAt(*floor, at.head<2>()));
@@ -222,19 +276,9 @@ SemanticScore ScoreSemantic(const Building& b, const Intrinsics& k, const std::v
     s.right += want == got;
     ++s.confusion[want][got];
     distances.push_back((at - Xyz(p["position"])).norm());
-    if (render_dir.empty() || !line->contains("people_mask")) continue;
-    const std::string path = (render_dir / (*line)["people_mask"].get<std::string>()).string();
-    if (path != mask_path) {
-      mask_path = path;
-      mask = cv::imread(path, cv::IMREAD_UNCHANGED);
-    }
-    if (mask.type() != CV_16UC1) {
-      masks_readable = false;
-      continue;
-    }
-    const bool on_person = NearPerson(mask, px, 2);
-    s.on_people = s.on_people.value_or(0) + on_person;
-    s.right_on_people += on_person && want == got;
+    if (!on_person) continue;
+    s.on_people = s.on_people.value_or(0) + *on_person;
+    s.right_on_people += *on_person && want == got;
   }
   if (!masks_readable) s.on_people.reset();
   if (s.points) s.accuracy = static_cast<double>(s.right) / s.points;

@@ -72,9 +72,11 @@ struct SemanticScore {
 
 // Each map point's true position is where the ray through the pixel it was made from, cast from
 // the phone's true pose at that moment, first meets the building (floor, ceiling, walls, POI
-// boards); its true label is the area there, 1 cm on the camera's side. With `render_dir`, the
-// truth lines' people masks (paths relative to it) are read to count the points on people
-// (left unset when a mask cannot be read as 16-bit labels).
+// boards) or, where the people mask shows a person at that pixel and the truth line says where
+// they stood (`people`), that person's cut-outs; its true label is the area there, 1 cm on the
+// camera's side. With `render_dir`, the truth lines' people masks (paths relative to it) are
+// read for that and to count the points on people (left unset when a mask cannot be read as
+// 16-bit labels).
 SemanticScore ScoreSemantic(const Building& building, const Intrinsics& phone,
                             const std::vector<nlohmann::json>& truth,
                             const nlohmann::json& semantic_map,

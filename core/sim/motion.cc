@@ -208,24 +208,31 @@ Eigen::Vector2d PersonPosition(const Person& person, double t, Eigen::Vector2d* 
   return p;
 }
 
+std::vector<Surface> PersonCutouts(const Eigen::Vector2d& at, const Eigen::Vector2d& direction,
+                                   double height_m, double width_m) {
+  std::vector<Surface> out;
+  for (int k = 0; k < 2; ++k) {
+    const Eigen::Vector2d across =
+        k == 0 ? Eigen::Vector2d(-direction.y(), direction.x()) : direction;
+    Surface s;
+    const Eigen::Vector3d half(0.5 * width_m * across.x(), 0.5 * width_m * across.y(), 0.0);
+    s.origin = Eigen::Vector3d(at.x(), at.y(), height_m) - half;
+    s.u_edge = 2.0 * half;
+    s.v_edge = Eigen::Vector3d(0.0, 0.0, -height_m);
+    out.push_back(s);
+  }
+  return out;
+}
+
 std::vector<Surface> PersonSurfaces(const Person& person, double t,
                                     const std::shared_ptr<const Texture>& texture) {
   Eigen::Vector2d dir;
   const Eigen::Vector2d at = PersonPosition(person, t, &dir);
-  std::vector<Surface> out;
-  for (int k = 0; k < 2; ++k) {
-    // One cut-out across the walking direction, one along it.
-    const Eigen::Vector2d across = k == 0 ? Eigen::Vector2d(-dir.y(), dir.x()) : dir;
-    Surface s;
-    const Eigen::Vector3d half(0.5 * person.width_m * across.x(), 0.5 * person.width_m * across.y(),
-                               0.0);
-    s.origin = Eigen::Vector3d(at.x(), at.y(), person.height_m) - half;
-    s.u_edge = 2.0 * half;
-    s.v_edge = Eigen::Vector3d(0.0, 0.0, -person.height_m);
+  std::vector<Surface> out = PersonCutouts(at, dir, person.height_m, person.width_m);
+  for (Surface& s : out) {
     s.texture = texture;
     s.label = person.label;
     s.name = "person:" + std::to_string(person.label);
-    out.push_back(s);
   }
   return out;
 }

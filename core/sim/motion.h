@@ -80,6 +80,12 @@ Eigen::Vector2d PersonPosition(const Person& person, double t, Eigen::Vector2d* 
 std::vector<Surface> PersonSurfaces(const Person& person, double t,
                                     const std::shared_ptr<const Texture>& texture);
 
+// The two cut-outs of a person of `height_m` and `width_m` standing at `at` (metres on the
+// floor) and walking along the unit `direction`: one across the walking direction, one along
+// it. Geometry only (no texture, label 0).
+std::vector<Surface> PersonCutouts(const Eigen::Vector2d& at, const Eigen::Vector2d& direction,
+                                   double height_m, double width_m);
+
 // An 8-bit alpha mask of a standing person (head, torso, arms, legs), width x height pixels.
 cv::Mat PersonSilhouette(int width_px, int height_px);
 

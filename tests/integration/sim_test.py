@@ -55,6 +55,23 @@ try:
     check(os.path.isfile(os.path.join(a, line["people_mask"])), "people mask exists")
     walk = [json.loads(l) for l in open(os.path.join(a, "truth", "short-walk.jsonl"))]
     check(walk[0]["area"] == "corridor" and abs(walk[-1]["distance_m"] - 2.0) < 1e-9, "walk truth")
+    # Where the people seen in a frame stand: each once, by the label of the mask, on the floor
+    # plan, in front of the phone (their middle, in the camera's axes).
+    seen_people = [p for l in walk + [line] for p in l["people"]]
+    check(all("people" in l for l in walk + [line]), "every truth line lists the people seen")
+    for l in walk + [line]:
+        labels = [p["label"] for p in l["people"]]
+        check(len(labels) == len(set(labels)) and all(1 <= k <= 2 for k in labels),
+              "frame %d: people by their mask labels %s" % (l["frame"], labels))
+        for p in l["people"]:
+            r = l["cam_from_floor"]["rotation"]
+            tr = l["cam_from_floor"]["translation"]
+            x = [p["position"][0], p["position"][1], p["height_m"] / 2]
+            z = sum(r[6 + k] * x[k] for k in range(3)) + tr[2]
+            check(z > 0 and 1.5 <= p["height_m"] <= 1.95 and
+                  abs(math.hypot(*p["direction"]) - 1) < 1e-9,
+                  "frame %d: person %d stands in front of the phone (%.2f m)" % (l["frame"], p["label"], z))
+    print("people seen in the truth lines: %d" % len(seen_people))
     # The phone's sensors: gravity in the camera's axes, and an attitude whose change from frame
     # to frame is the camera's true rotation (within its noise, 0.1 degrees per axis, and lag).
     sensors = [json.loads(l) for l in open(os.path.join(a, seqs["short-walk"]["sensors"]))]

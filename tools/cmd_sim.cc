@@ -126,8 +126,11 @@ class Simulation {
   void WriteBuilding();
   std::vector<int> StepCounts(const Sequence& s) const;
   void WriteSensors() const;
-  std::vector<json> VisiblePois(const sim::Rendering& r, const sim::Scene& scene) const;
-  std::vector<json> VisiblePeople(const sim::Rendering& r, double t) const;
+  struct Visible {
+    std::vector<json> pois;    // {id, pixels}
+    std::vector<json> people;  // {label, position, direction, height_m, width_m}
+  };
+  Visible VisibleIn(const sim::Rendering& r, const sim::Scene& scene, double t) const;
   Eigen::Quaterniond Attitude(size_t frame, std::mt19937_64& rng) const;
 
   const config::ScenarioSpec& spec_;
@@ -323,42 +326,37 @@ sim::Scene Simulation::SceneAt(double t, size_t day) const {
   return scene;
 }
 
-// Where each person seen in the label image stands at time t, so that a point made on them can
-// be scored against them rather than the wall behind.
-std::vector<json> Simulation::VisiblePeople(const sim::Rendering& r, double t) const {
-  std::vector<bool> seen(people_.size() + 1, false);
-  for (int y = 0; y < r.labels.rows; ++y) {
-    const auto* row = r.labels.ptr<uint16_t>(y);
-    for (int x = 0; x < r.labels.cols; ++x) {
-      if (row[x] > 0 && row[x] < seen.size()) seen[row[x]] = true;
-    }
-  }
-  std::vector<json> out;
-  for (const sim::Person& p : people_) {
-    if (!seen[static_cast<size_t>(p.label)]) continue;
-    Eigen::Vector2d direction;
-    const Eigen::Vector2d at = sim::PersonPosition(p, t, &direction);
-    out.push_back({{"label", p.label},
-                   {"position", {at.x(), at.y()}},
-                   {"direction", {direction.x(), direction.y()}},
-                   {"height_m", p.height_m},
-                   {"width_m", p.width_m}});
-  }
-  return out;
-}
-
-std::vector<json> Simulation::VisiblePois(const sim::Rendering& r, const sim::Scene& scene) const {
+// The POIs a frame shows (pixels at the pixel centres, after occlusion), and where each person it
+// shows stands at time t, so that a point made on them can be scored against them rather than
+// the wall behind. One pass over the frame's surfaces.
+Simulation::Visible Simulation::VisibleIn(const sim::Rendering& r, const sim::Scene& scene,
+                                          double t) const {
   std::map<std::string, int> counts;
+  std::vector<bool> seen(people_.size() + 1, false);  // by person label
   for (int y = 0; y < r.surface_ids.rows; ++y) {
     const auto* row = r.surface_ids.ptr<uint16_t>(y);
     for (int x = 0; x < r.surface_ids.cols; ++x) {
       if (row[x] == 0) continue;
-      const std::string& name = scene.surfaces[row[x] - 1u].name;
-      if (name.rfind("poi:", 0) == 0) ++counts[name.substr(4)];
+      const sim::Surface& surface = scene.surfaces[row[x] - 1u];
+      if (surface.label > 0 && static_cast<size_t>(surface.label) < seen.size()) {
+        seen[static_cast<size_t>(surface.label)] = true;
+      } else if (surface.name.rfind("poi:", 0) == 0) {
+        ++counts[surface.name.substr(4)];
+      }
     }
   }
-  std::vector<json> out;
-  for (const auto& [id, pixels] : counts) out.push_back({{"id", id}, {"pixels", pixels}});
+  Visible out;
+  for (const auto& [id, pixels] : counts) out.pois.push_back({{"id", id}, {"pixels", pixels}});
+  for (const sim::Person& p : people_) {
+    if (!seen[static_cast<size_t>(p.label)]) continue;
+    Eigen::Vector2d direction;
+    const Eigen::Vector2d at = sim::PersonPosition(p, t, &direction);
+    out.people.push_back({{"label", p.label},
+                          {"position", {at.x(), at.y()}},
+                          {"direction", {direction.x(), direction.y()}},
+                          {"height_m", p.height_m},
+                          {"width_m", p.width_m}});
+  }
   return out;
 }
 
@@ -535,6 +533,7 @@ void Simulation::RenderPhone(json& manifest) {
       camera_frames[cam.id] = static_cast<size_t>(std::floor(f.t * fps + 1e-9));
     }
     const auto area = b_->AreaAt(floor_, f.pose.position_in_floor.head<2>());
+    Visible visible = VisibleIn(r, scene, f.t);
     json line = {{"frame", f.index},
                  {"t", f.pose.t},
                  {"timeline_t", f.t},
@@ -550,12 +549,12 @@ void Simulation::RenderPhone(json& manifest) {
                  {"area", area ? json(b_->areas()[*area].id) : json(nullptr)},
                  {"distance_m", f.pose.distance_m},
                  {"camera_frames", std::move(camera_frames)},
-                 {"visible_pois", VisiblePois(r, scene)}};
+                 {"visible_pois", std::move(visible.pois)}};
     if (!people_.empty()) {
       const std::string mask = "truth/masks/" + s.spec->id + "/" + FrameName(f.index, "png");
       cv::imwrite((fs::path(out_) / mask).string(), r.labels);
       line["people_mask"] = mask;
-      line["people"] = VisiblePeople(r, f.t);
+      line["people"] = std::move(visible.people);
     }
     truth[i] = std::move(line);
     const size_t n = ++done;

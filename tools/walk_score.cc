@@ -34,6 +34,22 @@ Rigid3d PoseOf(const json& truth_line) {
   return pose;
 }
 
+// Distance along the ray to where it meets the rectangle from `corner` spanned by `u_edge` and
+// `v_edge` (either side; none when parallel or beside it).
+std::optional<double> RectangleHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& d,
+                                   const Eigen::Vector3d& corner, const Eigen::Vector3d& u_edge,
+                                   const Eigen::Vector3d& v_edge) {
+  const Eigen::Vector3d n = u_edge.cross(v_edge);
+  const double den = d.dot(n);
+  if (std::abs(den) < 1e-12) return std::nullopt;
+  const double t = (corner - origin).dot(n) / den;
+  const Eigen::Vector3d r = origin + t * d - corner;
+  const double u = r.dot(u_edge) / u_edge.squaredNorm();
+  const double v = r.dot(v_edge) / v_edge.squaredNorm();
+  if (u < 0 || u > 1 || v < 0 || v > 1) return std::nullopt;
+  return t;
+}
+
 // Distance along the unit ray to the first surface of `floor` (floor, ceiling, walls, POI
 // boards) more than 2 cm away.
 std::optional<double> FirstHit(const Building& b, size_t floor, const Eigen::Vector3d& origin,
@@ -60,15 +76,13 @@ std::optional<double> FirstHit(const Building& b, size_t floor, const Eigen::Vec
   }
   for (const Poi& p : b.pois()) {
     if (p.floor != floor || !p.plane) continue;
-    const Eigen::Vector3d& n = p.plane->normal_in_floor;
-    const double den = d.dot(n);
-    if (std::abs(den) < 1e-12) continue;
-    const double t = (p.position_in_floor - origin).dot(n) / den;
-    const Eigen::Vector3d r = origin + t * d - p.position_in_floor;
-    const Eigen::Vector3d right = p.plane->up_in_floor.cross(n);
-    if (std::abs(r.dot(right)) <= p.plane->width_m / 2 &&
-        std::abs(r.dot(p.plane->up_in_floor)) <= p.plane->height_m / 2) {
-      keep(t);
+    const Eigen::Vector3d& up = p.plane->up_in_floor;
+    const Eigen::Vector3d right = up.cross(p.plane->normal_in_floor);
+    const Eigen::Vector3d corner =
+        p.position_in_floor - 0.5 * p.plane->width_m * right - 0.5 * p.plane->height_m * up;
+    if (const auto t =
+            RectangleHit(origin, d, corner, p.plane->width_m * right, p.plane->height_m * up)) {
+      keep(*t);
     }
   }
   return best;
@@ -203,14 +217,8 @@ std::optional<double> PersonHit(const json& truth_line, int label, const Eigen::
     for (const sim::Surface& s :
          sim::PersonCutouts(Xy(person["position"]), Xy(person["direction"]),
                             person["height_m"].get<double>(), person["width_m"].get<double>())) {
-      const Eigen::Vector3d n = s.u_edge.cross(s.v_edge);
-      const double den = d.dot(n);
-      if (std::abs(den) < 1e-12) continue;
-      const double t = (s.origin - origin).dot(n) / den;
-      const Eigen::Vector3d r = origin + t * d - s.origin;
-      const double u = r.dot(s.u_edge) / s.u_edge.squaredNorm();
-      const double v = r.dot(s.v_edge) / s.v_edge.squaredNorm();
-      if (t > 0.02 && u >= 0 && u <= 1 && v >= 0 && v <= 1 && (!best || t < *best)) best = t;
+      const auto t = RectangleHit(origin, d, s.origin, s.u_edge, s.v_edge);
+      if (t && *t > 0.02 && (!best || *t < *best)) best = t;
     }
     return best;
   }

@@ -57,13 +57,13 @@ try:
     check(walk[0]["area"] == "corridor" and abs(walk[-1]["distance_m"] - 2.0) < 1e-9, "walk truth")
     # Where the people seen in a frame stand: each once, by the label of the mask, on the floor
     # plan, in front of the phone (their middle, in the camera's axes).
-    seen_people = [p for l in walk + [line] for p in l["people"]]
     check(all("people" in l for l in walk + [line]), "every truth line lists the people seen")
+    seen_people = [p for l in walk + [line] for p in l.get("people", [])]
     for l in walk + [line]:
-        labels = [p["label"] for p in l["people"]]
+        labels = [p["label"] for p in l.get("people", [])]
         check(len(labels) == len(set(labels)) and all(1 <= k <= 2 for k in labels),
               "frame %d: people by their mask labels %s" % (l["frame"], labels))
-        for p in l["people"]:
+        for p in l.get("people", []):
             r = l["cam_from_floor"]["rotation"]
             tr = l["cam_from_floor"]["translation"]
             x = [p["position"][0], p["position"][1], p["height_m"] / 2]

@@ -264,7 +264,7 @@ MaintenanceStats Session::Maintain() {
     for (const MapPointView& p : tracker_.MaturePoints(options_.semantic_min_observations)) {
       semantic_.Upsert(
           p.id, {known_->floor, p.position_in_floor, p.seen_from_in_floor, std::nullopt, p.seen_t_s,
-                 p.seen_pixel, p.depth_sigma_m, p.seen_from_sigma_m});
+                 p.seen_pixel, p.depth_sigma_m, p.seen_from_sigma_m, p.seen_from_shift_m});
     }
   }
   return stats;

@@ -10,6 +10,7 @@ std::optional<std::string> SemanticMapOptions::Check() const {
   if (!(max_range_m > 0.0)) return "max_range_m must be > 0";
   if (!(max_depth_sigma_m > 0.0)) return "max_depth_sigma_m must be > 0";
   if (!(max_seen_from_sigma_m > 0.0)) return "max_seen_from_sigma_m must be > 0";
+  if (!(max_seen_from_shift_m > 0.0)) return "max_seen_from_shift_m must be > 0";
   return std::nullopt;
 }
 
@@ -63,7 +64,8 @@ bool SemanticMap::Upsert(int64_t id, SemanticPoint point) {
   auto it = points_.find(id);
   if ((point.position_in_floor - point.seen_from_in_floor).norm() > options_.max_range_m ||
       !(point.depth_sigma_m <= options_.max_depth_sigma_m) ||
-      !(point.seen_from_sigma_m <= options_.max_seen_from_sigma_m)) {
+      !(point.seen_from_sigma_m <= options_.max_seen_from_sigma_m) ||
+      !(point.seen_from_shift_m <= options_.max_seen_from_shift_m)) {
     if (it != points_.end()) points_.erase(it);
     return false;
   }

@@ -38,6 +38,12 @@ struct SemanticMapOptions {
   // lobby to meeting room's (a drifting track), whose labels stay as they were to 0.04 % (README,
   // "A map lost with no points, started again").
   double max_seen_from_sigma_m = 0.75;
+  // And so are points whose camera the fixes' corrections have moved farther than this from where
+  // the track placed it (SemanticPoint::seen_from_shift_m): the map there has been turned about a
+  // far camera, not corrected. Over the walks suite 1,091 of 20,027 points are beyond 3 m, and
+  // 84 % of their labels are right, against 97-99 % for each band of shifts below it (the walk
+  // evaluation has the figures with and without the bound).
+  double max_seen_from_shift_m = 3.0;
 
   std::optional<std::string> Check() const;
 };
@@ -56,6 +62,9 @@ struct SemanticPoint {
   // The horizontal position uncertainty (1 sigma) of the camera that made it
   // (MapPointView::seen_from_sigma_m); 0: not known, not checked.
   double seen_from_sigma_m = 0.0;
+  // How far the map has moved that camera from where the track placed it
+  // (MapPointView::seen_from_shift_m); 0: not known, not checked.
+  double seen_from_shift_m = 0.0;
 };
 
 // The area of `point_in_floor` on `floor`, seen from `seen_from_in_floor`.

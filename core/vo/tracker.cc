@@ -31,6 +31,9 @@ struct MapPoint {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   // The keyframe it was made in: its camera centre, capture time and the point's pixel there.
   Eigen::Vector3d seen_from = Eigen::Vector3d::Zero();
+  // Where the track placed that camera when it made the keyframe (neither moved by the bundle
+  // adjustment nor with the map since).
+  Eigen::Vector3d tracked_from = Eigen::Vector3d::Zero();
   double seen_t_s = 0.0;
   Eigen::Vector2d seen_pixel = Eigen::Vector2d::Zero();
   double seen_from_sigma_m = 0.0;  // that keyframe's position_sigma_m
@@ -52,6 +55,8 @@ struct Keyframe {
   bool grown = false;             // new points made with the keyframes before it
   int tracked = 0;                // map points it saw when it was made
   double position_sigma_m = 0.0;  // the track's horizontal uncertainty there (1 sigma)
+  // Its camera centre where the track placed it (kept as made: MapPoint::tracked_from).
+  Eigen::Vector3d tracked_centre = Eigen::Vector3d::Zero();
 };
 
 double AngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
@@ -390,6 +395,7 @@ struct Tracker::State {
         std::sqrt(std::max(0.0, position_covariance(0, 0) + position_covariance(1, 1)));
     kf.ref_from_cam = ref_from_cam;
     kf.cam_from_floor = pose;
+    kf.tracked_centre = CentreInFloor(pose);
     kf.features = f;
     kf.rays = rays;
     kf.point_of.assign(f.size(), -1);
@@ -535,6 +541,7 @@ struct Tracker::State {
       MapPoint p;
       p.position = *x;
       p.seen_from = CentreInFloor(b.cam_from_floor);
+      p.tracked_from = b.tracked_centre;
       p.seen_t_s = b.t_s;
       p.seen_from_sigma_m = b.position_sigma_m;
       const cv::Point2f& pixel = b.features.keypoints[ib].pt;
@@ -1055,7 +1062,8 @@ std::vector<MapPointView> Tracker::MaturePoints(int min_observations) const {
                                      ? depth_m / (s.k.fx * widest->second)
                                      : std::numeric_limits<double>::infinity();
     out.push_back({id, p.position, p.seen_from, p.seen_t_s, p.seen_pixel, p.observations,
-                   depth_sigma_m, p.seen_from_sigma_m});
+                   depth_sigma_m, p.seen_from_sigma_m,
+                   (p.seen_from - p.tracked_from).head<2>().norm()});
   }
   return out;
 }
@@ -1245,7 +1253,10 @@ TrackResult Tracker::Track(const Features& f, double t,
     Keyframe first = std::move(*s.pending);
     s.pending.reset();
     s.latest_fixed.reset();
-    if (start.cam_from_floor) kf.cam_from_floor = *start.cam_from_floor;
+    if (start.cam_from_floor) {
+      kf.cam_from_floor = *start.cam_from_floor;
+      kf.tracked_centre = CentreInFloor(kf.cam_from_floor);
+    }
     const int made = s.Grow(first, kf);
     if (made < o.min_init_points) {
       s.points.clear();

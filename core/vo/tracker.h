@@ -276,6 +276,11 @@ struct MapPointView {
   // How well the keyframe it was made in was placed: the track's horizontal position
   // uncertainty there (1 sigma, as TrackResult::position_covariance gives it).
   double seen_from_sigma_m = 0.0;
+  // How far the fixes' corrections since (the map moves with each, turned about the camera the
+  // fix placed) have moved that keyframe's camera horizontally from where the track placed it.
+  // A fix that turns the map by a few degrees moves a keyframe 20 m behind by a metre or more,
+  // and its points with it.
+  double seen_from_shift_m = 0.0;
 };
 
 struct MaintenanceStats {

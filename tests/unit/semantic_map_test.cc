@@ -84,8 +84,8 @@ TEST_F(SemanticMapTest, KeepsPointsByIdCountsThemAndIsBounded) {
 }
 
 // A point's uncertainty `sigma` (a member of SemanticPoint) just under `bound` is kept, as one
-// not known (0); just over it, infinite (seen along one ray only) or NaN, it is left out. Adds
-// points 1 to 5 to `map`, keeping 1 and 2.
+// not known (0); just over it, infinite (seen along one ray only) or NaN, it is left out, and a
+// kept point that a later update takes beyond it goes. Adds points 1 to 5 to `map`, keeping 2.
 void ExpectBound(SemanticMap& map, double SemanticPoint::*sigma, double bound) {
   SemanticPoint p{0, {22, 6, 0}, {20, 6.5, 1.5}, std::nullopt, 0.5, {10, 20}};
   p.*sigma = bound * 0.9;
@@ -99,17 +99,15 @@ void ExpectBound(SemanticMap& map, double SemanticPoint::*sigma, double bound) {
   p.*sigma = std::numeric_limits<double>::quiet_NaN();
   EXPECT_FALSE(map.Upsert(5, p));
   EXPECT_EQ(map.points().size(), 2u);
+  p.*sigma = bound * 2.0;
+  EXPECT_FALSE(map.Upsert(1, p));
+  EXPECT_EQ(map.points().size(), 1u);
+  EXPECT_EQ(map.refused(), 0u);
 }
 
 TEST_F(SemanticMapTest, LeavesOutPointsWhoseDepthIsNotKnownWell) {
   SemanticMap map(*b_);
   ExpectBound(map, &SemanticPoint::depth_sigma_m, SemanticMapOptions{}.max_depth_sigma_m);
-  // A kept point whose depth a refinement makes less certain goes.
-  SemanticPoint p{0, {22, 6, 0}, {20, 6.5, 1.5}, std::nullopt, 0.5, {10, 20}};
-  p.depth_sigma_m = 1.0;
-  EXPECT_FALSE(map.Upsert(1, p));
-  EXPECT_EQ(map.points().size(), 1u);
-  EXPECT_EQ(map.refused(), 0u);
 }
 
 TEST_F(SemanticMapTest, LeavesOutPointsMadeWhereTheTrackWasUncertain) {
@@ -121,6 +119,16 @@ TEST_F(SemanticMapTest, LeavesOutPointsMadeWhereTheTrackWasUncertain) {
   SemanticPoint p{0, {22, 6, 0}, {20, 6.5, 1.5}, std::nullopt, 0.5, {10, 20}};
   p.seen_from_sigma_m = 1.5;
   EXPECT_TRUE(kept.Upsert(1, p));
+}
+
+TEST_F(SemanticMapTest, LeavesOutPointsWhoseCameraTheMapMovedFar) {
+  SemanticMap map(*b_);
+  ExpectBound(map, &SemanticPoint::seen_from_shift_m, SemanticMapOptions{}.max_seen_from_shift_m);
+  SemanticMapOptions bad;
+  bad.max_seen_from_shift_m = 0.0;
+  EXPECT_EQ(bad.Check(), "max_seen_from_shift_m must be > 0");
+  bad.max_seen_from_shift_m = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(bad.Check(), "max_seen_from_shift_m must be > 0");
 }
 
 }  // namespace

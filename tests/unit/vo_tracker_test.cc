@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <limits>
 #include <random>
+#include <unordered_map>
 
 #include <gtest/gtest.h>
 
@@ -149,6 +150,53 @@ TEST(VoTracker, TracksBetweenFixesWithLittleDrift) {
   // Drift: at most 3 % of the distance walked since the last fix.
   EXPECT_LT(end_error, 0.03 * walked) << "walked " << walked;
   EXPECT_LT(worst_after_fixes, 0.3);
+}
+
+// A map point's seen_from_shift_m is how far the fixes' corrections have moved the camera that
+// made it from where the track placed it: none while no fix corrects the map, and as much as a
+// fix 0.4 m to the side moves the map once it does.
+TEST(VoTracker, AMapPointsShiftIsHowFarTheFixesMovedItsCamera) {
+  std::mt19937 rng(2);
+  const World w = Corridor(rng, 2500);
+  Tracker tracker(kPhone, TrackerOptions{});
+  std::unordered_map<int64_t, double> shift_before;
+  Eigen::Vector3d before_fix = Eigen::Vector3d::Zero();
+  for (int i = 0; i <= 60; ++i) {
+    const Rigid3d pose = Pose({0.12 * i, 1.5, 1.4}, 0.0);
+    // Fixes for the first metre; at frame 60, one 0.4 m to the side of where the user is.
+    const Fix fix = FixAt(pose, Eigen::Vector3d(0.0, i == 60 ? 0.4 : 0.0, 0.0));
+    const bool with_fix = i <= 8 || i == 60;
+    if (i == 60) {
+      for (const MapPointView& p : tracker.MaturePoints(2))
+        shift_before[p.id] = p.seen_from_shift_m;
+    }
+    const TrackResult r =
+        tracker.Track(See(w, pose, rng), 0.1 * i, GravityIn(pose), with_fix ? &fix : nullptr);
+    ASSERT_TRUE(r.ok) << "frame " << i << " " << r.failure;
+    if (i == 59) before_fix = r.position_in_floor;
+    if (i == 60) {
+      ASSERT_EQ(r.source, PoseSource::kFix);
+      // The correction: the fused position against where the walk's step would have put it.
+      const double correction_m =
+          (r.position_in_floor - before_fix - Eigen::Vector3d(0.12, 0.0, 0.0)).head<2>().norm();
+      ASSERT_GT(correction_m, 0.1);
+      int compared = 0;
+      for (const MapPointView& p : tracker.MaturePoints(2)) {
+        const auto it = shift_before.find(p.id);
+        if (it == shift_before.end()) continue;
+        // Made after the first metre's fixes and before this one: not moved until now.
+        if (p.seen_t_s > 1.0) {
+          EXPECT_LT(it->second, 1e-9) << "point " << p.id;
+        }
+        // The map turns about this frame's camera by the fix's share of the rotation, which is
+        // the track's: the points' cameras move by the correction, within a few centimetres.
+        EXPECT_NEAR(p.seen_from_shift_m - it->second, correction_m, 0.05) << "point " << p.id;
+        ++compared;
+      }
+      EXPECT_GT(compared, 50);
+    }
+    tracker.Maintain();
+  }
 }
 
 // A map point's depth is known as well as its parallax lets it be: along a straight walk, the

@@ -1262,6 +1262,7 @@ TrackResult Tracker::Track(const Features& f, double t,
       s.points.clear();
       kf.point_of.assign(kf.point_of.size(), -1);
       kf.cam_from_floor = fix->cam_from_floor;
+      kf.tracked_centre = CentreInFloor(kf.cam_from_floor);
       s.latest_fixed = kf;
       s.pending = std::move(kf);
       return finish(r);

@@ -348,7 +348,8 @@ Simulation::Visible Simulation::VisibleIn(const sim::Rendering& r, const sim::Sc
   Visible out;
   for (const auto& [id, pixels] : counts) out.pois.push_back({{"id", id}, {"pixels", pixels}});
   for (const sim::Person& p : people_) {
-    if (!seen[static_cast<size_t>(p.label)]) continue;
+    const auto label = static_cast<size_t>(p.label);
+    if (label >= seen.size() || !seen[label]) continue;
     Eigen::Vector2d direction;
     const Eigen::Vector2d at = sim::PersonPosition(p, t, &direction);
     out.people.push_back({{"label", p.label},

@@ -41,7 +41,7 @@ struct SemanticMapOptions {
   // And so are points whose camera the fixes' corrections have moved farther than this from where
   // the track placed it (SemanticPoint::seen_from_shift_m): the map there has been turned about a
   // far camera, not corrected. Over the walks suite 1,091 of 20,027 points are beyond 3 m, and
-  // 84 % of their labels are right, against 97-99 % for each band of shifts below it (the walk
+  // 84 % of their labels are right, against 96-99 % for each band of shifts below it (the walk
   // evaluation has the figures with and without the bound).
   double max_seen_from_shift_m = 3.0;
 

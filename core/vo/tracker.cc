@@ -57,6 +57,12 @@ struct Keyframe {
   double position_sigma_m = 0.0;  // the track's horizontal uncertainty there (1 sigma)
   // Its camera centre where the track placed it (kept as made: MapPoint::tracked_from).
   Eigen::Vector3d tracked_centre = Eigen::Vector3d::Zero();
+
+  // Where the track places it, before anything moves it.
+  void PlaceAt(const Rigid3d& pose) {
+    cam_from_floor = pose;
+    tracked_centre = CentreInFloor(pose);
+  }
 };
 
 double AngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
@@ -394,8 +400,7 @@ struct Tracker::State {
     kf.position_sigma_m =
         std::sqrt(std::max(0.0, position_covariance(0, 0) + position_covariance(1, 1)));
     kf.ref_from_cam = ref_from_cam;
-    kf.cam_from_floor = pose;
-    kf.tracked_centre = CentreInFloor(pose);
+    kf.PlaceAt(pose);
     kf.features = f;
     kf.rays = rays;
     kf.point_of.assign(f.size(), -1);
@@ -1253,16 +1258,12 @@ TrackResult Tracker::Track(const Features& f, double t,
     Keyframe first = std::move(*s.pending);
     s.pending.reset();
     s.latest_fixed.reset();
-    if (start.cam_from_floor) {
-      kf.cam_from_floor = *start.cam_from_floor;
-      kf.tracked_centre = CentreInFloor(kf.cam_from_floor);
-    }
+    if (start.cam_from_floor) kf.PlaceAt(*start.cam_from_floor);
     const int made = s.Grow(first, kf);
     if (made < o.min_init_points) {
       s.points.clear();
       kf.point_of.assign(kf.point_of.size(), -1);
-      kf.cam_from_floor = fix->cam_from_floor;
-      kf.tracked_centre = CentreInFloor(kf.cam_from_floor);
+      kf.PlaceAt(fix->cam_from_floor);
       s.latest_fixed = kf;
       s.pending = std::move(kf);
       return finish(r);

@@ -228,6 +228,23 @@ std::optional<std::string> TrackerOptions::Check() const {
   if (reloc_min_inliers < 6) return "reloc_min_inliers must be >= 6";
   if (max_keyframes < local_keyframes) return "max_keyframes must be >= local_keyframes";
   if (auto e = refine.Check()) return "refine: " + *e;
+  if (auto e = heading_reference.Check()) return "heading_reference: " + *e;
+  if (!(heading_max_sigma_deg >= 0 && std::isfinite(heading_max_sigma_deg))) {
+    return "heading_max_sigma_deg must be >= 0";
+  }
+  if (!(heading_reading_sigma_deg > 0 && std::isfinite(heading_reading_sigma_deg))) {
+    return "heading_reading_sigma_deg must be > 0";
+  }
+  if (!(heading_min_correction_deg >= 0 && std::isfinite(heading_min_correction_deg))) {
+    return "heading_min_correction_deg must be >= 0";
+  }
+  if (!(heading_max_rate_deg_s > 0)) return "heading_max_rate_deg_s must be > 0";
+  if (!(heading_drift_deg_per_sqrt_m >= 0 && std::isfinite(heading_drift_deg_per_sqrt_m))) {
+    return "heading_drift_deg_per_sqrt_m must be >= 0";
+  }
+  if (!(heading_turn_share >= 0 && heading_turn_share <= 1)) {
+    return "heading_turn_share must be in [0, 1]";
+  }
   return std::nullopt;
 }
 
@@ -316,6 +333,62 @@ struct Tracker::State {
   std::optional<LostAt> lost_at;
   std::optional<Eigen::Matrix3d> ref_from_floor;
   double ref_from_floor_t = 0.0;
+  // The attitude's heading tied to the floor by the fixes (TrackerOptions::heading_reference),
+  // and the variances (rad^2) of the track's heading: the map's since the last fix, and the
+  // bridge's, which starts from the map's. All outlive the map.
+  HeadingReference heading_ref;
+  double map_heading_variance = 0.0;
+  double bridge_heading_variance = 0.0;
+
+  // A fix's heading against the attitude's, for the reference; the track's heading is the fix's.
+  void AddHeadingFix(const Fix& fix, double t, const Eigen::Quaterniond& ref_from_cam,
+                     const std::optional<Eigen::Matrix3d>& cam_now_from_last) {
+    if (!(o.heading_max_sigma_deg > 0)) return;
+    const double sigma = o.heading_reference.fix_sigma_deg * kDeg;
+    map_heading_variance = bridge_heading_variance = sigma * sigma;
+    if (!SlowAttitude(t, cam_now_from_last)) return;
+    heading_ref.Add(
+        t, fix.cam_from_floor.rotation.transpose() * ref_from_cam.toRotationMatrix().transpose());
+  }
+  // A frame the map or a bridge placed `step_m` from the last.
+  void GrowHeadingVariance(double step_m, bool bridged) {
+    const double drift = o.heading_drift_deg_per_sqrt_m * kDeg;
+    map_heading_variance += drift * drift * step_m;
+    if (!bridged) bridge_heading_variance = map_heading_variance;
+  }
+  // Holds a bridged pose's heading to the attitude's (TrackerOptions::heading_max_sigma_deg),
+  // turning it about its centre. The map is left as it is: its heading is not the bridge's.
+  void HoldBridgedHeading(Rigid3d& cam_from_floor, double t, const Eigen::Quaterniond& ref_from_cam,
+                          const std::optional<Eigen::Matrix3d>& cam_now_from_last) {
+    if (!(o.heading_max_sigma_deg > 0) || !last_pose) return;
+    const double turn =
+        o.heading_turn_share * AngleDeg(cam_from_floor.rotation, last_pose->rotation) * kDeg;
+    bridge_heading_variance += turn * turn;
+    if (!SlowAttitude(t, cam_now_from_last)) return;
+    const std::optional<HeadingPrediction> p = heading_ref.Predict(t);
+    if (!p || p->sigma_rad > o.heading_max_sigma_deg * kDeg) return;
+    const Eigen::Matrix3d floor_from_cam =
+        Eigen::AngleAxisd(p->floor_from_ref_yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+        ref_from_cam.toRotationMatrix();
+    const double reading = o.heading_reading_sigma_deg * kDeg;
+    const double measured = p->sigma_rad * p->sigma_rad + reading * reading;
+    const double off = YawRad(floor_from_cam * cam_from_floor.rotation);
+    if (std::abs(off) < o.heading_min_correction_deg * kDeg) return;
+    const double gain = bridge_heading_variance / (bridge_heading_variance + measured);
+    bridge_heading_variance *= 1.0 - gain;
+    const double yaw = gain * off;
+    cam_from_floor =
+        CamFromFloor(cam_from_floor.rotation *
+                         Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix(),
+                     CentreInFloor(cam_from_floor));
+  }
+  // The attitude turned slowly enough since the last placed frame for its reading's lag not to
+  // matter.
+  bool SlowAttitude(double t, const std::optional<Eigen::Matrix3d>& cam_now_from_last) const {
+    if (!cam_now_from_last || !(t > last_t)) return false;
+    const double rate = Eigen::AngleAxisd(*cam_now_from_last).angle() / kDeg / (t - last_t);
+    return rate <= o.heading_max_rate_deg_s;
+  }
 
   bool CanResume(double t, bool with_attitude) const {
     return with_attitude && o.max_resume_s > 0 && keyframes.empty() && lost_at &&
@@ -1027,6 +1100,7 @@ Tracker::Tracker(const Intrinsics& intrinsics, TrackerOptions options)
   s_->k = intrinsics;
   s_->o = std::move(options);
   s_->fix_bias = FixBias(s_->o.fix_bias);
+  s_->heading_ref = HeadingReference(s_->o.heading_reference);
   s_->scale = std::max(0.25, intrinsics.width / 640.0);
 }
 Tracker::~Tracker() = default;
@@ -1095,8 +1169,9 @@ TrackResult Tracker::Track(const Features& f, double t,
     if (out.ok) {
       out.floor = s.floor;
       out.position_in_floor = CentreInFloor(out.cam_from_floor);
+      double step = 0.0;
       if (s.last_pose) {
-        const double step = (out.position_in_floor - CentreInFloor(*s.last_pose)).norm();
+        step = (out.position_in_floor - CentreInFloor(*s.last_pose)).norm();
         s.distance_since_fix += step;
         // The walking speed: from frames placed by the map or a fix, and from bridged steps the
         // floor measured (a step whose length came from the walking speed must not set it).
@@ -1114,6 +1189,9 @@ TrackResult Tracker::Track(const Features& f, double t,
                             o.floor_fix_max_tilt_deg) {
           s.AddFixHeight(out.position_in_floor.z());
         }
+        if (ref_from_cam && fix) s.AddHeadingFix(*fix, t, *ref_from_cam, cam_now_from_last);
+      } else {
+        s.GrowHeadingVariance(step, bridged.has_value());
       }
       s.recent.emplace_back(t, out.position_in_floor);
       while (s.recent.size() > 2 && t - s.recent.front().first > o.stand_window_s) {
@@ -1328,6 +1406,9 @@ TrackResult Tracker::Track(const Features& f, double t,
                     : bridged->travelled ? travelling > o.max_bridge_s
                                          : turning > turn_limit_s)) {
       bridged.reset();
+    }
+    if (bridged && ref_from_cam) {
+      s.HoldBridgedHeading(bridged->cam_from_floor, t, *ref_from_cam, cam_now_from_last);
     }
     if (bridged && bridged->blind) {
       // Time with nothing in view counts against max_blind_s only: the bridge's clocks stop.

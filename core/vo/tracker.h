@@ -25,6 +25,7 @@
 #include "core/locate/fix.h"
 #include "core/vo/fix_bias.h"
 #include "core/vo/floor_step.h"
+#include "core/vo/heading_reference.h"
 
 namespace camnav {
 
@@ -212,6 +213,28 @@ struct TrackerOptions {
   // the walks were not better (docs/walk-evaluation.md).
   double attitude_sigma_deg = 0.0;
   double attitude_drift_deg_per_s = 0.5;
+  // With the phone's attitude, the fixes tie its heading to the floor (HeadingReference: each
+  // fix's heading against the attitude's at the same frame, fitted as a line in time), and a
+  // bridged frame's heading can be held to it. A bridge chains the images' rotation from frame to
+  // frame, and over a fast blurred turn that gathers degrees (2.3 over a standing user's half
+  // turn on the walks suite, kept by the map started after it); the attitude's heading drifts
+  // only with time. The track's heading is worth heading_drift_deg_per_sqrt_m (1 sigma) since
+  // the last fix, and a bridge adds heading_turn_share of its turns; the attitude's is worth its
+  // prediction's uncertainty and heading_reading_sigma_deg. A bridged frame whose attitude turns
+  // slower than heading_max_rate_deg_s (the reading lags the frame by up to tens of
+  // milliseconds) and is more than heading_min_correction_deg off the attitude's heading is
+  // turned about its centre by the Kalman share of the difference; a prediction more uncertain
+  // than heading_max_sigma_deg is not used. The map is left as it is (its heading is not the
+  // bridge's). 0 (heading_max_sigma_deg): unused, the default: it halved the drift of the walks
+  // that turn where they stand, but other walks' maps, started again after it, were lost
+  // (docs/walk-evaluation.md).
+  HeadingReferenceOptions heading_reference;
+  double heading_max_sigma_deg = 0.0;
+  double heading_min_correction_deg = 1.0;
+  double heading_reading_sigma_deg = 0.3;
+  double heading_max_rate_deg_s = 30.0;
+  double heading_drift_deg_per_sqrt_m = 0.3;
+  double heading_turn_share = 0.02;
   // A user holds the phone at about one height while they walk: in the local bundle adjustment,
   // each keyframe's camera can be held at the phone's height (above) to within
   // camera_height_sigma_m (a Huber loss at 2 sigma). 0: unused, the default

@@ -717,6 +717,45 @@ Eigen::Quaterniond AttitudeOf(const Rigid3d& cam_from_floor, double t, std::mt19
          Eigen::Quaterniond(cam_from_floor.rotation.transpose());
 }
 
+// The user of AUserLocatedWhereTheyStandIsFollowedThroughTheTurnAndAway, with the phone's
+// attitude, which from the turn on says the camera faces `attitude_off_deg` further left than
+// it does. Returns the heading's error (degrees) of the first walking frame, which is bridged.
+double BridgedHeadingErrorDeg(double heading_max_sigma_deg, double attitude_off_deg,
+                              double min_correction_deg = 1.0) {
+  std::mt19937 rng(11);
+  const World w = TiledFloor(rng, Corridor(rng, 3000));
+  TrackerOptions o;
+  o.heading_max_sigma_deg = heading_max_sigma_deg;
+  o.heading_min_correction_deg = min_correction_deg;
+  Tracker tracker(kPhone, o);
+  std::vector<Rigid3d> path = StandThenTurn(10, 9.0);
+  path.push_back(Pose({1.12, 1.5, 1.4}, 0.0));
+  TrackResult r;
+  for (size_t i = 0; i < path.size(); ++i) {
+    const Fix fix = FixAt(path[i]);
+    const double t = 0.1 * static_cast<double>(i);
+    const double off = i < 20 ? 0.0 : attitude_off_deg;
+    r = tracker.Track(See(w, path[i], rng), t, GravityIn(path[i]), i < 20 ? &fix : nullptr,
+                      AttitudeOf(Pose(CentreInFloor(path[i]), HeadingDeg(path[i]) + off), t, rng));
+    tracker.Maintain();
+    if (!r.ok) ADD_FAILURE() << "frame " << i << ": " << r.failure;
+  }
+  EXPECT_TRUE(r.bridged) << "the first step is bridged";
+  return std::remainder(HeadingDeg(r.cam_from_floor) - HeadingDeg(path.back()), 360.0);
+}
+
+TEST(VoTracker, ABridgedFramesHeadingIsHeldToTheAttitudesTheFixesTieToTheFloor) {
+  // Unused (the default): the bridge follows the images.
+  EXPECT_NEAR(BridgedHeadingErrorDeg(0.0, 2.5), 0.0, 0.5);
+  // Held: most of the way to the attitude's heading (the track's after a 90-degree bridged turn
+  // is worth 1.9 degrees, the attitude's 0.3-0.4).
+  const double held = BridgedHeadingErrorDeg(3.0, 2.5);
+  EXPECT_GT(held, 1.5);
+  EXPECT_LT(held, 2.6);
+  // Within heading_min_correction_deg of the attitude's heading: left as it is.
+  EXPECT_NEAR(BridgedHeadingErrorDeg(3.0, 2.5, 3.5), 0.0, 0.5);
+}
+
 // A user located where they stand who then turns slowly on the spot for 4 s (3 degrees a frame):
 // the frames after the last fix that are placed, with the standing turn's limit `limit_s` and the
 // walk's max_bridge_s at 3 s.
@@ -1401,6 +1440,24 @@ TEST(VoTracker, OptionsAreChecked) {
   o = TrackerOptions{};
   o.attitude_drift_deg_per_s = std::numeric_limits<double>::infinity();
   EXPECT_EQ(*o.Check(), "attitude_drift_deg_per_s must be >= 0");
+  o = TrackerOptions{};
+  o.heading_max_sigma_deg = -1.0;
+  EXPECT_EQ(*o.Check(), "heading_max_sigma_deg must be >= 0");
+  o = TrackerOptions{};
+  o.heading_min_correction_deg = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(*o.Check(), "heading_min_correction_deg must be >= 0");
+  o = TrackerOptions{};
+  o.heading_reading_sigma_deg = 0.0;
+  EXPECT_EQ(*o.Check(), "heading_reading_sigma_deg must be > 0");
+  o = TrackerOptions{};
+  o.heading_max_rate_deg_s = 0.0;
+  EXPECT_EQ(*o.Check(), "heading_max_rate_deg_s must be > 0");
+  o = TrackerOptions{};
+  o.heading_turn_share = 1.5;
+  EXPECT_EQ(*o.Check(), "heading_turn_share must be in [0, 1]");
+  o = TrackerOptions{};
+  o.heading_reference.fix_sigma_deg = 0.0;
+  EXPECT_EQ(*o.Check(), "heading_reference: fix_sigma_deg must be > 0");
   o = TrackerOptions{};
   o.camera_height_sigma_m = -0.1;
   EXPECT_EQ(*o.Check(), "camera_height_sigma_m must be >= 0");

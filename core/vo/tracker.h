@@ -219,15 +219,16 @@ struct TrackerOptions {
   // frame, and over a fast blurred turn that gathers degrees (2.3 over a standing user's half
   // turn on the walks suite, kept by the map started after it); the attitude's heading drifts
   // only with time. The track's heading is worth heading_drift_deg_per_sqrt_m (1 sigma) since
-  // the last fix, and a bridge adds heading_turn_share of its turns; the attitude's is worth its
-  // prediction's uncertainty and heading_reading_sigma_deg. A bridged frame whose attitude turns
-  // slower than heading_max_rate_deg_s (the reading lags the frame by up to tens of
-  // milliseconds) and is more than heading_min_correction_deg off the attitude's heading is
-  // turned about its centre by the Kalman share of the difference; a prediction more uncertain
-  // than heading_max_sigma_deg is not used. The map is left as it is (its heading is not the
-  // bridge's). 0 (heading_max_sigma_deg): unused, the default: it halved the drift of the walks
-  // that turn where they stand, but other walks' maps, started again after it, were lost
-  // (docs/walk-evaluation.md).
+  // the last fix, and each bridged frame adds heading_turn_share of its turn (1 sigma, from frame
+  // to frame independently); the attitude's is worth its prediction's uncertainty and
+  // heading_reading_sigma_deg. A bridged frame whose attitude turns slower than
+  // heading_max_rate_deg_s (the reading lags the frame by up to tens of milliseconds) and is more
+  // than heading_min_correction_deg off the attitude's heading is turned about its centre by the
+  // Kalman share of the difference; a prediction more uncertain than heading_max_sigma_deg is not
+  // used. The map is left as it is (its heading is not the bridge's). 0 (heading_max_sigma_deg):
+  // unused, the default: on the walks suite it cut the drift of a walk that turns where it
+  // stands by three quarters (stand A to stand B, seed 2: 3.69 to 0.91 %), but a walk whose map
+  // a fix restarts was lost after it (door to reception; docs/walk-evaluation.md).
   HeadingReferenceOptions heading_reference;
   double heading_max_sigma_deg = 0.0;
   double heading_min_correction_deg = 1.0;

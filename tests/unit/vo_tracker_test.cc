@@ -747,8 +747,9 @@ double BridgedHeadingErrorDeg(double heading_max_sigma_deg, double attitude_off_
 TEST(VoTracker, ABridgedFramesHeadingIsHeldToTheAttitudesTheFixesTieToTheFloor) {
   // Unused (the default): the bridge follows the images.
   EXPECT_NEAR(BridgedHeadingErrorDeg(0.0, 2.5), 0.0, 0.5);
-  // Held: most of the way to the attitude's heading (the track's after a 90-degree bridged turn
-  // is worth 1.9 degrees, the attitude's 0.3-0.4).
+  // Held: most of the way to the attitude's heading (2.0 of 2.5 degrees: the track's heading
+  // after the fixes' 0.5 and a bridged turn of ten 9-degree frames is worth 0.75 degrees, the
+  // attitude's 0.3-0.4).
   const double held = BridgedHeadingErrorDeg(3.0, 2.5);
   EXPECT_GT(held, 1.5);
   EXPECT_LT(held, 2.6);

@@ -1407,7 +1407,7 @@ TrackResult Tracker::Track(const Features& f, double t,
                                          : turning > turn_limit_s)) {
       bridged.reset();
     }
-    if (bridged && ref_from_cam) {
+    if (bridged && ref_from_cam && (!o.heading_standing_bridges_only || s.bridge_began_standing)) {
       s.HoldBridgedHeading(bridged->cam_from_floor, t, *ref_from_cam, cam_now_from_last);
     }
     if (bridged && bridged->blind) {

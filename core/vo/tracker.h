@@ -215,7 +215,7 @@ struct TrackerOptions {
   double attitude_drift_deg_per_s = 0.5;
   // With the phone's attitude, the fixes tie its heading to the floor (HeadingReference: each
   // fix's heading against the attitude's at the same frame, fitted as a line in time), and a
-  // bridged frame's heading can be held to it. A bridge chains the images' rotation from frame to
+  // bridged frame's heading is held to it. A bridge chains the images' rotation from frame to
   // frame, and over a fast blurred turn that gathers degrees (2.3 over a standing user's half
   // turn on the walks suite, kept by the map started after it); the attitude's heading drifts
   // only with time. The track's heading is worth heading_drift_deg_per_sqrt_m (1 sigma) since
@@ -225,12 +225,16 @@ struct TrackerOptions {
   // heading_max_rate_deg_s (the reading lags the frame by up to tens of milliseconds) and is more
   // than heading_min_correction_deg off the attitude's heading is turned about its centre by the
   // Kalman share of the difference; a prediction more uncertain than heading_max_sigma_deg is not
-  // used. The map is left as it is (its heading is not the bridge's). 0 (heading_max_sigma_deg):
-  // unused, the default: on the walks suite it cut the drift of a walk that turns where it
-  // stands by three quarters (stand A to stand B, seed 2: 3.69 to 0.91 %), but a walk whose map
-  // a fix restarts was lost after it (door to reception; docs/walk-evaluation.md).
+  // used. The map is left as it is (its heading is not the bridge's). With
+  // heading_standing_bridges_only, only a bridge that began with the user standing (their turn
+  // where they stand, and the first steps after it) is held: held in every bridge, the walks'
+  // drift medians were 3.13 / 2.77 / 2.76 %, door to reception (seed 2) was lost after a map a
+  // fix restarted, and meeting room to reception (seed 1) ended 9 m off at the 95th percentile;
+  // held after standing only, 2.35 / 2.42 / 2.74 % with every walk arriving (2.90 / 3.58 /
+  // 2.83 % unheld; docs/walk-evaluation.md). 0 (heading_max_sigma_deg): unused.
   HeadingReferenceOptions heading_reference;
-  double heading_max_sigma_deg = 0.0;
+  double heading_max_sigma_deg = 3.0;
+  bool heading_standing_bridges_only = true;
   double heading_min_correction_deg = 1.0;
   double heading_reading_sigma_deg = 0.3;
   double heading_max_rate_deg_s = 30.0;

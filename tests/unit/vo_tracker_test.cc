@@ -745,7 +745,7 @@ double BridgedHeadingErrorDeg(double heading_max_sigma_deg, double attitude_off_
 }
 
 TEST(VoTracker, ABridgedFramesHeadingIsHeldToTheAttitudesTheFixesTieToTheFloor) {
-  // Unused (the default): the bridge follows the images.
+  // Unused: the bridge follows the images.
   EXPECT_NEAR(BridgedHeadingErrorDeg(0.0, 2.5), 0.0, 0.5);
   // Held: most of the way to the attitude's heading (2.0 of 2.5 degrees: the track's heading
   // after the fixes' 0.5 and a bridged turn of ten 9-degree frames is worth 0.75 degrees, the

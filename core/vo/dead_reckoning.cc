@@ -115,7 +115,7 @@ void DeadReckoning::Advance(double t_s, const std::optional<double>& steps,
       // Steps that cannot be placed: the position is not known until the next fix.
       position_.reset();
     } else {
-      const Eigen::Vector2d axis = FloorFromCam(*heading, *ref_from_cam).col(2).head<2>();
+      const Eigen::Vector2d axis = heading->FloorFromCam(*ref_from_cam).col(2).head<2>();
       const double walked = (*now - *last_steps_) * step_length_m();
       if (axis.norm() < 0.3) {
         if (walked != 0) position_.reset();  // the phone looks at the floor: no heading
@@ -131,10 +131,7 @@ void DeadReckoning::Advance(double t_s, const std::optional<double>& steps,
 
 void DeadReckoning::Anchor(double t_s, const Rigid3d& cam_from_floor,
                            const std::optional<Eigen::Quaterniond>& ref_from_cam) {
-  const Eigen::Matrix3d floor_from_cam = cam_from_floor.rotation.transpose();
-  if (ref_from_cam) {
-    heading_.Add(t_s, floor_from_cam * ref_from_cam->toRotationMatrix().transpose());
-  }
+  if (ref_from_cam) heading_.Add(t_s, FloorFromRef(cam_from_floor.rotation, *ref_from_cam));
   const Eigen::Vector2d centre = CentreInFloor(cam_from_floor).head<2>();
   position_ = centre;
   carried_m_ = 0.0;
@@ -180,14 +177,7 @@ std::optional<Eigen::Matrix3d> DeadReckoning::FloorFromCam(
     double t_s, const Eigen::Quaterniond& ref_from_cam) const {
   const std::optional<HeadingPrediction> p = heading_.Predict(t_s);
   if (!p) return std::nullopt;
-  return FloorFromCam(*p, ref_from_cam);
-}
-
-Eigen::Matrix3d DeadReckoning::FloorFromCam(const HeadingPrediction& heading,
-                                            const Eigen::Quaterniond& ref_from_cam) {
-  return Eigen::AngleAxisd(heading.floor_from_ref_yaw_rad, Eigen::Vector3d::UnitZ())
-             .toRotationMatrix() *
-         ref_from_cam.toRotationMatrix();
+  return p->FloorFromCam(ref_from_cam);
 }
 
 double DeadReckoning::step_length_m() const {

@@ -90,8 +90,6 @@ class DeadReckoning {
   bool step_length_measured() const { return !samples_.empty(); }
 
  private:
-  static Eigen::Matrix3d FloorFromCam(const HeadingPrediction& heading,
-                                      const Eigen::Quaterniond& ref_from_cam);
   // The steps counted by t_s, grown at the cadence since the last count (DeadReckoningOptions).
   std::optional<double> StepsAt(double t_s) const;
 

@@ -27,6 +27,16 @@ double YawRad(const Eigen::Matrix3d& rotation) {
   return std::atan2(rotation(1, 0), rotation(0, 0));
 }
 
+Eigen::Matrix3d HeadingPrediction::FloorFromCam(const Eigen::Quaterniond& ref_from_cam) const {
+  return Eigen::AngleAxisd(floor_from_ref_yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+         ref_from_cam.toRotationMatrix();
+}
+
+Eigen::Matrix3d FloorFromRef(const Eigen::Matrix3d& cam_from_floor_rotation,
+                             const Eigen::Quaterniond& ref_from_cam) {
+  return cam_from_floor_rotation.transpose() * ref_from_cam.toRotationMatrix().transpose();
+}
+
 void HeadingReference::Add(double t_s, const Eigen::Matrix3d& floor_from_ref) {
   if (!(o_.window_s > 0) || !std::isfinite(t_s) || !floor_from_ref.allFinite()) return;
   const double yaw = YawRad(floor_from_ref);

@@ -15,6 +15,7 @@
 #include <string>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 namespace camnav {
 
@@ -35,10 +36,18 @@ struct HeadingReferenceOptions {
 struct HeadingPrediction {
   double floor_from_ref_yaw_rad = 0.0;  // the turn about the vertical from the attitude's frame
   double sigma_rad = 0.0;               // its uncertainty (1 sigma)
+
+  // The camera's rotation on the floor from an attitude reading (ref_from_cam).
+  Eigen::Matrix3d FloorFromCam(const Eigen::Quaterniond& ref_from_cam) const;
 };
 
 // The turn about the vertical of a rotation between two gravity-aligned frames (z up).
 double YawRad(const Eigen::Matrix3d& rotation);
+
+// What a fix gives HeadingReference::Add: its camera's rotation on the floor (as
+// cam_from_floor's) times the attitude's inverse at the same frame.
+Eigen::Matrix3d FloorFromRef(const Eigen::Matrix3d& cam_from_floor_rotation,
+                             const Eigen::Quaterniond& ref_from_cam);
 
 class HeadingReference {
  public:

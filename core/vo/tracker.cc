@@ -347,8 +347,7 @@ struct Tracker::State {
     const double sigma = o.heading_reference.fix_sigma_deg * kDeg;
     map_heading_variance = bridge_heading_variance = sigma * sigma;
     if (!SlowAttitude(t, cam_now_from_last)) return;
-    heading_ref.Add(
-        t, fix.cam_from_floor.rotation.transpose() * ref_from_cam.toRotationMatrix().transpose());
+    heading_ref.Add(t, FloorFromRef(fix.cam_from_floor.rotation, ref_from_cam));
   }
   // A frame the map or a bridge placed `step_m` from the last.
   void GrowHeadingVariance(double step_m, bool bridged) {
@@ -361,15 +360,14 @@ struct Tracker::State {
   void HoldBridgedHeading(Rigid3d& cam_from_floor, double t, const Eigen::Quaterniond& ref_from_cam,
                           const std::optional<Eigen::Matrix3d>& cam_now_from_last) {
     if (!(o.heading_max_sigma_deg > 0) || !last_pose) return;
+    if (o.heading_standing_bridges_only && !bridge_began_standing) return;
     const double turn =
         o.heading_turn_share * AngleDeg(cam_from_floor.rotation, last_pose->rotation) * kDeg;
     bridge_heading_variance += turn * turn;
     if (!SlowAttitude(t, cam_now_from_last)) return;
     const std::optional<HeadingPrediction> p = heading_ref.Predict(t);
     if (!p || p->sigma_rad > o.heading_max_sigma_deg * kDeg) return;
-    const Eigen::Matrix3d floor_from_cam =
-        Eigen::AngleAxisd(p->floor_from_ref_yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
-        ref_from_cam.toRotationMatrix();
+    const Eigen::Matrix3d floor_from_cam = p->FloorFromCam(ref_from_cam);
     const double reading = o.heading_reading_sigma_deg * kDeg;
     const double measured = p->sigma_rad * p->sigma_rad + reading * reading;
     const double off = YawRad(floor_from_cam * cam_from_floor.rotation);
@@ -386,7 +384,7 @@ struct Tracker::State {
   // matter.
   bool SlowAttitude(double t, const std::optional<Eigen::Matrix3d>& cam_now_from_last) const {
     if (!cam_now_from_last || !(t > last_t)) return false;
-    const double rate = Eigen::AngleAxisd(*cam_now_from_last).angle() / kDeg / (t - last_t);
+    const double rate = AngleDeg(*cam_now_from_last, Eigen::Matrix3d::Identity()) / (t - last_t);
     return rate <= o.heading_max_rate_deg_s;
   }
 
@@ -1407,7 +1405,7 @@ TrackResult Tracker::Track(const Features& f, double t,
                                          : turning > turn_limit_s)) {
       bridged.reset();
     }
-    if (bridged && ref_from_cam && (!o.heading_standing_bridges_only || s.bridge_began_standing)) {
+    if (bridged && ref_from_cam) {
       s.HoldBridgedHeading(bridged->cam_from_floor, t, *ref_from_cam, cam_now_from_last);
     }
     if (bridged && bridged->blind) {

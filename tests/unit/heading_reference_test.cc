@@ -42,6 +42,21 @@ TEST(HeadingReference, YawIsTheTurnAboutTheVertical) {
   EXPECT_NEAR(YawRad(tilted) / kDeg, 30.0, 0.05);
 }
 
+TEST(HeadingReference, AFixsCameraComesBackFromItsAttitude) {
+  // A camera facing 70 degrees, tilted 20 degrees down, and an attitude whose reference is turned
+  // 40 degrees from the floor's: the fix's offset predicts the camera's rotation from the
+  // attitude again.
+  const Eigen::Matrix3d floor_from_cam =
+      Yaw(70.0) * Eigen::AngleAxisd(-20.0 * kDeg, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Quaterniond ref_from_cam(Yaw(-40.0) * floor_from_cam);
+  HeadingReference h;
+  h.Add(1.0, FloorFromRef(floor_from_cam.transpose(), ref_from_cam));
+  const std::optional<HeadingPrediction> p = h.Predict(1.0);
+  ASSERT_TRUE(p);
+  EXPECT_NEAR(p->floor_from_ref_yaw_rad / kDeg, 40.0, 1e-9);
+  EXPECT_LT((p->FloorFromCam(ref_from_cam) - floor_from_cam).norm(), 1e-9);
+}
+
 TEST(HeadingReference, NothingBeforeTheFirstFix) {
   HeadingReference h;
   EXPECT_FALSE(h.Predict(1.0));

@@ -719,14 +719,11 @@ Eigen::Quaterniond AttitudeOf(const Rigid3d& cam_from_floor, double t, std::mt19
 
 // The user of AUserLocatedWhereTheyStandIsFollowedThroughTheTurnAndAway, with the phone's
 // attitude, which from the turn on says the camera faces `attitude_off_deg` further left than
-// it does. Returns the heading's error (degrees) of the first walking frame, which is bridged.
-double BridgedHeadingErrorDeg(double heading_max_sigma_deg, double attitude_off_deg,
-                              double min_correction_deg = 1.0) {
+// it does, tracked with `o`. Returns the heading's error (degrees) of the first walking frame,
+// which is bridged.
+double BridgedHeadingErrorDeg(const TrackerOptions& o, double attitude_off_deg) {
   std::mt19937 rng(11);
   const World w = TiledFloor(rng, Corridor(rng, 3000));
-  TrackerOptions o;
-  o.heading_max_sigma_deg = heading_max_sigma_deg;
-  o.heading_min_correction_deg = min_correction_deg;
   Tracker tracker(kPhone, o);
   std::vector<Rigid3d> path = StandThenTurn(10, 9.0);
   path.push_back(Pose({1.12, 1.5, 1.4}, 0.0));
@@ -745,16 +742,32 @@ double BridgedHeadingErrorDeg(double heading_max_sigma_deg, double attitude_off_
 }
 
 TEST(VoTracker, ABridgedFramesHeadingIsHeldToTheAttitudesTheFixesTieToTheFloor) {
-  // Unused: the bridge follows the images.
-  EXPECT_NEAR(BridgedHeadingErrorDeg(0.0, 2.5), 0.0, 0.5);
+  const TrackerOptions held_options;
+  ASSERT_GT(held_options.heading_max_sigma_deg, 0.0) << "held by default";
   // Held: most of the way to the attitude's heading (2.0 of 2.5 degrees: the track's heading
   // after the fixes' 0.5 and a bridged turn of ten 9-degree frames is worth 0.75 degrees, the
   // attitude's 0.3-0.4).
-  const double held = BridgedHeadingErrorDeg(3.0, 2.5);
+  const double held = BridgedHeadingErrorDeg(held_options, 2.5);
   EXPECT_GT(held, 1.5);
   EXPECT_LT(held, 2.6);
+  // Unused: the bridge follows the images.
+  TrackerOptions o;
+  o.heading_max_sigma_deg = 0.0;
+  EXPECT_NEAR(BridgedHeadingErrorDeg(o, 2.5), 0.0, 0.5);
   // Within heading_min_correction_deg of the attitude's heading: left as it is.
-  EXPECT_NEAR(BridgedHeadingErrorDeg(3.0, 2.5, 3.5), 0.0, 0.5);
+  o = TrackerOptions{};
+  o.heading_min_correction_deg = 3.5;
+  EXPECT_NEAR(BridgedHeadingErrorDeg(o, 2.5), 0.0, 0.5);
+  // A prediction more uncertain than heading_max_sigma_deg (1 s after the fixes: more than a
+  // hundredth of a degree): not used.
+  o = TrackerOptions{};
+  o.heading_max_sigma_deg = 0.01;
+  EXPECT_NEAR(BridgedHeadingErrorDeg(o, 2.5), 0.0, 0.5);
+  // An attitude turning faster than heading_max_rate_deg_s since the last frame (its noise alone
+  // turns it by about a degree a second): not used.
+  o = TrackerOptions{};
+  o.heading_max_rate_deg_s = 0.01;
+  EXPECT_NEAR(BridgedHeadingErrorDeg(o, 2.5), 0.0, 0.5);
 }
 
 // A user located where they stand who then turns slowly on the spot for 4 s (3 degrees a frame):

@@ -214,20 +214,40 @@ void Session::PullTowardsSteps(double t_s, const std::optional<Eigen::Quaternion
     steps_.Unanchor();
     steps_offset_in_floor_.setZero();
   }
+  // Where the steps carry on from: this frame, once it is where it is shown.
+  const auto carry_from_here = [&] {
+    const std::optional<Eigen::Vector2d> at = steps_.Position();
+    if (!at) {
+      steps_from_.reset();
+      return;
+    }
+    steps_from_ = StepsFrom{
+        tr.position_in_floor.head<2>(),
+        std::sqrt(std::max(0.0, tr.position_covariance.topLeftCorner<2, 2>().trace()) / 2), *at,
+        steps_.carried_m()};
+  };
   if (tr.ok && tr.source == PoseSource::kFix) {
     steps_offset_in_floor_.setZero();
     steps_.Anchor(t_s, tr.cam_from_floor, ref_from_cam);
+    carry_from_here();
     return;
   }
+  if (options_.steps_measured_by_map && map_tracks_) steps_.Measure(t_s, tr.cam_from_floor);
   const auto move = [&tr](const Eigen::Vector2d& by) {
     tr.position_in_floor.head<2>() += by;
     tr.cam_from_floor = CamFromFloor(tr.cam_from_floor.rotation, tr.position_in_floor);
   };
   if (tr.ok) move(steps_offset_in_floor_);
   const std::optional<Eigen::Vector2d> by_steps = steps_.Position();
-  if (!by_steps) return;
-  if (options_.steps_once_measured && !steps_.step_length_measured()) return;
+  if (!by_steps || (options_.steps_once_measured && !steps_.step_length_measured())) {
+    if (tr.ok) carry_from_here();
+    return;
+  }
   const double steps_sigma = steps_.SigmaM();
+  if (tr.ok && options_.steps_once_measured && !steps_.step_length_fixed()) {
+    carry_from_here();
+    return;
+  }
   if (tr.ok) {
     // Only the gap beyond what the two may be off by together is pulled in, a share a second;
     // so far apart that the odometry went wrong, all of it at once.
@@ -236,21 +256,41 @@ void Session::PullTowardsSteps(double t_s, const std::optional<Eigen::Quaternion
         std::sqrt(tr.position_covariance.topLeftCorner<2, 2>().trace() + steps_sigma * steps_sigma);
     const double within = options_.steps_within_sigmas * sigma;
     const double apart = gap.norm();
-    if (apart <= within) return;
-    const double dt = last_frame_t_s_ ? std::max(0.0, t_s - *last_frame_t_s_) : 0.0;
-    const bool jump = options_.steps_jump_sigmas > 0 && apart > options_.steps_jump_sigmas * sigma;
-    const double share = jump ? 1.0 : 1.0 - std::exp(-options_.steps_pull_per_s * dt);
-    const Eigen::Vector2d pulled = share * (apart - within) / apart * gap;
-    steps_offset_in_floor_ += pulled;
-    move(pulled);
+    if (apart > within) {
+      const double dt = last_frame_t_s_ ? std::max(0.0, t_s - *last_frame_t_s_) : 0.0;
+      const bool jump =
+          options_.steps_jump_sigmas > 0 && apart > options_.steps_jump_sigmas * sigma;
+      const double share = jump ? 1.0 : 1.0 - std::exp(-options_.steps_pull_per_s * dt);
+      const Eigen::Vector2d pulled = share * (apart - within) / apart * gap;
+      steps_offset_in_floor_ += pulled;
+      move(pulled);
+    }
+    carry_from_here();
     return;
   }
-  // Nothing else placed the frame: the steps do, for a while.
-  if (!known_ || !ref_from_cam || steps_sigma > options_.steps_max_sigma_m) return;
+  // Nothing else placed the frame: the steps do, for a while. Either from the last fix, or on
+  // from the last frame that was placed by the way they went since, whichever is the more
+  // certain: the fix's, unless the map was placing the user better than the steps.
+  if (!known_ || !ref_from_cam) return;
+  std::optional<Eigen::Vector2d> carried_to;
+  double sigma = options_.steps_max_sigma_m;
+  if (steps_sigma <= sigma) {
+    carried_to = *by_steps;
+    sigma = steps_sigma;
+  }
+  if (steps_from_) {
+    const double carried_sigma = steps_.SigmaSinceM(steps_from_->carried_m);
+    const double on_sigma = std::hypot(steps_from_->sigma_m, carried_sigma);
+    if (carried_sigma <= options_.steps_max_sigma_m && (!carried_to || on_sigma < sigma)) {
+      carried_to = steps_from_->position_in_floor + (*by_steps - steps_from_->by_steps);
+      sigma = on_sigma;
+    }
+  }
+  if (!carried_to) return;
   const std::optional<Eigen::Matrix3d> floor_from_cam = steps_.FloorFromCam(t_s, *ref_from_cam);
   if (!floor_from_cam) return;
-  const Eigen::Vector3d centre(by_steps->x(), by_steps->y(), known_->position_in_floor.z());
-  const double variance = steps_sigma * steps_sigma;
+  const Eigen::Vector3d centre(carried_to->x(), carried_to->y(), known_->position_in_floor.z());
+  const double variance = sigma * sigma;
   known_ = Known{known_->floor, CamFromFloor(floor_from_cam->transpose(), centre), centre,
                  Eigen::Vector3d(variance, variance, 0.0).asDiagonal(), t_s};
   u.source = "steps";

@@ -66,15 +66,26 @@ struct SessionOptions {
   // odometry has gone wrong: all of that gap at once (0: never). The pulls add up to an offset
   // on the positions shown until the next fix; the odometry's map stays as the images and the
   // fixes put it (its points' labels too). A frame
-  // that neither a fix nor the odometry places is placed by the steps (source "steps") while
-  // their uncertainty (DeadReckoning::SigmaM) is at most steps_max_sigma_m. With
-  // steps_once_measured, the steps neither pull nor place a frame until the fixes have measured
-  // the user's step length: a pedometer that misses steps, or counts none, must not hold a walking
-  // user back (the fixes measure its count's length, whatever it misses). On by default (a phone
+  // that neither a fix nor the odometry places is placed by the steps (source "steps"), while
+  // they are known to steps_max_sigma_m: by the way they went since the last fix
+  // (DeadReckoning::SigmaM), or on from the last frame that was placed by the way they went since
+  // then (that frame's uncertainty and DeadReckoning::SigmaSinceM, the latter at most
+  // steps_max_sigma_m), whichever is the more certain. With steps_once_measured, the steps
+  // neither pull nor place a frame until the user's step length is measured: a pedometer that
+  // misses steps, or counts none, must not hold a walking user back (a measured length is its
+  // count's, whatever it misses). The fixes measure it. With steps_measured_by_map, so do the
+  // frames the odometry's map tracks (its scale is the fixes'), for the steps to carry the user
+  // where the map loses them: a user located where they stand who walks off, out of the
+  // cameras' view, into a corridor the map has no points in (meeting room to reception on the
+  // walks suite, seed 1: carried 3.5 s to the next fix, where it was lost). A length the map
+  // alone measured does not pull the odometry: that would pull it by its own scale (with the
+  // steps carrying on from the last placed frame alone, the walks suite's drift medians were
+  // 3.18 / 2.78 / 2.86 % with such pulls, 2.23 / 2.54 / 2.90 % without). On by default (a phone
   // that sends no steps is tracked as without): over the walks suite the steps bring more walks
   // to their destination, the drift about the same (docs/walk-evaluation.md).
   bool use_steps = true;
   bool steps_once_measured = true;
+  bool steps_measured_by_map = true;
   DeadReckoningOptions steps;
   double steps_pull_per_s = 0.3;
   double steps_within_sigmas = 1.0;
@@ -201,6 +212,15 @@ class Session {
     double t_s = 0.0;
   };
   std::optional<Known> known_;
+  // The last frame the odometry or a fix placed, as the steps carry on from it: its position
+  // (as shown), its uncertainty, and the steps' position and distance walked then.
+  struct StepsFrom {
+    Eigen::Vector2d position_in_floor;
+    double sigma_m = 0.0;  // along each axis of the floor, as the steps' own (SigmaM)
+    Eigen::Vector2d by_steps;
+    double carried_m = 0.0;
+  };
+  std::optional<StepsFrom> steps_from_;
   std::optional<double> last_fix_t_s_;
   // Whether the map tracked the last frame (then the cameras wait for locate_interval_s), and
   // when all of them were last tried.

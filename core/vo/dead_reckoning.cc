@@ -88,7 +88,7 @@ void DeadReckoning::Advance(double t_s, const std::optional<double>& steps,
       if (dt < 0 || *steps < last_n || *steps - last_n > 1.0 + o_.max_steps_per_s * dt) {
         // A pedometer that restarted, or a clock that went back: count again from here.
         counts_.clear();
-        fixed_.clear();
+        placed_.clear();
         last_steps_.reset();
         last_step_t_.reset();
       }
@@ -136,16 +136,29 @@ void DeadReckoning::Anchor(double t_s, const Rigid3d& cam_from_floor,
   position_ = centre;
   carried_m_ = 0.0;
   heading_sigma_rad_ = 0.0;
+  LearnStepLength(t_s, cam_from_floor, true);
+}
+
+void DeadReckoning::Measure(double t_s, const Rigid3d& cam_from_floor) {
+  LearnStepLength(t_s, cam_from_floor, false);
+}
+
+void DeadReckoning::LearnStepLength(double t_s, const Rigid3d& cam_from_floor, bool fixed) {
   // The step length is measured between frames on which a step was counted (this frame's
   // Advance counted one): between two such, the count is the steps walked (elsewhere it is
   // short by a share of a step).
-  if (last_step_t_ != t_s) return;
+  if (last_step_t_ != t_s || counts_.empty()) return;
   const double counted = counts_.back().second;
-  // The step length: the straight way from the oldest fixed frame far enough back that faced
-  // the same way.
+  // The step length: the straight way from the oldest placed frame far enough back that faced
+  // the same way (a fix's from a fix's alone: the fixes' samples are kept apart).
+  const Eigen::Vector2d centre = CentreInFloor(cam_from_floor).head<2>();
   const double heading_deg = HeadingDeg(cam_from_floor);
-  while (!fixed_.empty() && t_s - fixed_.front().t_s > o_.calibration_window_s) fixed_.pop_front();
-  for (const Fixed& a : fixed_) {
+  while (!placed_.empty() && t_s - placed_.front().t_s > o_.calibration_window_s) {
+    placed_.pop_front();
+  }
+  std::deque<double>& samples = fixed ? samples_ : map_samples_;
+  for (const Placed& a : placed_) {
+    if (fixed && !a.fixed) continue;
     const double distance = (centre - a.centre).norm();
     if (distance < o_.calibration_m) break;
     if (std::abs(std::remainder(heading_deg - a.heading_deg, 360.0)) >
@@ -156,20 +169,23 @@ void DeadReckoning::Anchor(double t_s, const Rigid3d& cam_from_floor,
     if (steps >= o_.calibration_min_steps) {
       const double length = distance / steps;
       if (length >= o_.min_step_m && length <= o_.max_step_m) {
-        samples_.push_back(length);
-        while (static_cast<int>(samples_.size()) > o_.calibration_samples) samples_.pop_front();
+        samples.push_back(length);
+        while (static_cast<int>(samples.size()) > o_.calibration_samples) samples.pop_front();
       }
     }
     break;
   }
-  fixed_.push_back({t_s, centre, heading_deg, counted});
+  placed_.push_back({t_s, centre, heading_deg, counted, fixed});
 }
 
 std::optional<Eigen::Vector2d> DeadReckoning::Position() const { return position_; }
 
-double DeadReckoning::SigmaM() const {
+double DeadReckoning::SigmaM() const { return SigmaSinceM(0.0); }
+
+double DeadReckoning::SigmaSinceM(double carried_m) const {
   const double share = step_length_measured() ? o_.step_error_share : o_.default_step_share;
-  return std::hypot(carried_m_ * std::hypot(share, std::sin(heading_sigma_rad_)),
+  const double walked = std::max(0.0, carried_m_ - carried_m);
+  return std::hypot(walked * std::hypot(share, std::sin(heading_sigma_rad_)),
                     o_.count_phase_share * step_length_m());
 }
 
@@ -181,9 +197,9 @@ std::optional<Eigen::Matrix3d> DeadReckoning::FloorFromCam(
 }
 
 double DeadReckoning::step_length_m() const {
-  if (samples_.empty()) return o_.default_step_m;
-  return std::accumulate(samples_.begin(), samples_.end(), 0.0) /
-         static_cast<double>(samples_.size());
+  const std::deque<double>& samples = samples_.empty() ? map_samples_ : samples_;
+  if (samples.empty()) return o_.default_step_m;
+  return std::accumulate(samples.begin(), samples.end(), 0.0) / static_cast<double>(samples.size());
 }
 
 }  // namespace camnav

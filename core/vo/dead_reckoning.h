@@ -73,6 +73,9 @@ class DeadReckoning {
   // position starts again there, and the heading reference and the step length learn from it.
   void Anchor(double t_s, const Rigid3d& cam_from_floor,
               const std::optional<Eigen::Quaterniond>& ref_from_cam);
+  // A frame placed in metres without a fix (the odometry tracking a map the fixes scaled): the
+  // step length learns from it as from a fixed frame; the position is left as it is.
+  void Measure(double t_s, const Rigid3d& cam_from_floor);
   // Forgets the position (another floor, a map started elsewhere); keeps what it learnt.
   void Unanchor() { position_.reset(); }
 
@@ -81,17 +84,27 @@ class DeadReckoning {
   std::optional<Eigen::Vector2d> Position() const;
   // Its uncertainty (1 sigma, metres).
   double SigmaM() const;
+  // The uncertainty (1 sigma, metres) of the way the steps carried the user since they had
+  // carried `carried_m` (as carried_m()): SigmaM's over that part of the walk alone.
+  double SigmaSinceM(double carried_m) const;
   // Walked by the steps since the anchor (metres).
   double carried_m() const { return carried_m_; }
   // The camera's rotation on the floor from an attitude reading, once the fixes tie it.
   std::optional<Eigen::Matrix3d> FloorFromCam(double t_s,
                                               const Eigen::Quaterniond& ref_from_cam) const;
   double step_length_m() const;
-  bool step_length_measured() const { return !samples_.empty(); }
+  // Measured, by the fixes or the odometry; the fixes' length once they measured it (the
+  // odometry's till then).
+  bool step_length_measured() const { return !samples_.empty() || !map_samples_.empty(); }
+  // Measured between fixed frames (Anchor), not only the odometry's (Measure).
+  bool step_length_fixed() const { return !samples_.empty(); }
 
  private:
   // The steps counted by t_s, grown at the cadence since the last count (DeadReckoningOptions).
   std::optional<double> StepsAt(double t_s) const;
+  // A frame placed in metres (a fix's, or the odometry's): a step length sample against the
+  // oldest such frame of the calibration window (DeadReckoningOptions::calibration_*).
+  void LearnStepLength(double t_s, const Rigid3d& cam_from_floor, bool fixed);
 
   DeadReckoningOptions o_;
   HeadingReference heading_;
@@ -103,15 +116,17 @@ class DeadReckoning {
   std::optional<Eigen::Vector2d> position_;
   double carried_m_ = 0.0;
   double heading_sigma_rad_ = 0.0;  // the attitude's heading's uncertainty at the last frame
-  // The fixed frames of the last calibration_window_s: time, centre, heading, steps.
-  struct Fixed {
+  // The frames placed in metres of the last calibration_window_s: time, centre, heading, steps.
+  struct Placed {
     double t_s;
     Eigen::Vector2d centre;
     double heading_deg;
     double steps;
+    bool fixed;  // a fix's (else the odometry's)
   };
-  std::deque<Fixed> fixed_;
-  std::deque<double> samples_;
+  std::deque<Placed> placed_;
+  std::deque<double> samples_;      // step lengths between fixed frames
+  std::deque<double> map_samples_;  // between frames the odometry placed (or one and a fix)
 };
 
 }  // namespace camnav

@@ -105,6 +105,7 @@ TEST(DeadReckoning, AStraightWalkOnStepsAfterTheFixes) {
   const std::vector<WalkedFrame> frames = Walk(12.0, [](double) { return 30.0; });
   const auto placed = WalkWith(dr, frames, 4.0);
   ASSERT_TRUE(dr.step_length_measured());
+  EXPECT_TRUE(dr.step_length_fixed());
   EXPECT_NEAR(dr.step_length_m(), kStepM, 0.03);
   // 8 s (9.6 m) on steps alone: within a step of the truth all the way.
   const size_t first = frames.size() - placed.size();
@@ -214,6 +215,80 @@ TEST(DeadReckoning, TheFixesMeasureWhatThePedometerCounts) {
   DeadReckoning none;
   WalkWith(none, frames, 8.1);
   EXPECT_FALSE(none.step_length_measured());
+}
+
+// A user located where they stand walks off out of the cameras' view: the fixes measure no
+// step, the frames the odometry places in metres do. They move nothing.
+TEST(DeadReckoning, TheOdometrysFramesMeasureTheStepLengthToo) {
+  const std::vector<WalkedFrame> frames = Walk(
+      8.0, [](double) { return 20.0; }, 2.0);
+  DeadReckoning dr;
+  DeadReckoning unmeasured;
+  for (const WalkedFrame& f : frames) {
+    const Eigen::Quaterniond att = Attitude(f.heading_deg, 40.0);
+    for (DeadReckoning* d : {&dr, &unmeasured}) {
+      d->Advance(f.t, f.steps, att);
+      if (f.t < 1.5) d->Anchor(f.t, Pose(f), att);
+    }
+    if (f.t >= 1.5) {
+      const std::optional<Eigen::Vector2d> before = dr.Position();
+      dr.Measure(f.t, Pose(f));
+      ASSERT_TRUE(before && dr.Position());
+      EXPECT_EQ((*dr.Position() - *before).norm(), 0.0);
+    }
+  }
+  EXPECT_FALSE(unmeasured.step_length_measured());
+  ASSERT_TRUE(dr.step_length_measured());
+  EXPECT_FALSE(dr.step_length_fixed());
+  EXPECT_NEAR(dr.step_length_m(), kStepM, 0.03);
+  // The steps carried the user from the fix where they stood (7.2 m), to within a step.
+  ASSERT_TRUE(dr.Position());
+  EXPECT_LT((*dr.Position() - frames.back().position).norm(), kStepM);
+}
+
+// The odometry's scale drifts between fixes: once the fixes measure the step length, theirs is
+// the one taken.
+TEST(DeadReckoning, TheFixesStepLengthBeforeTheOdometrys) {
+  const std::vector<WalkedFrame> frames = Walk(8.0, [](double) { return 0.0; });
+  DeadReckoning dr;
+  for (const WalkedFrame& f : frames) {
+    const Eigen::Quaterniond att = Attitude(f.heading_deg, 40.0);
+    dr.Advance(f.t, f.steps, att);
+    if (f.t < 4.0) {
+      // The odometry's frames 10 % long.
+      Rigid3d long_pose = Pose(f);
+      long_pose = CamFromFloor(long_pose.rotation,
+                               Eigen::Vector3d(1.1 * f.position.x(), 1.1 * f.position.y(), 1.45));
+      if (f.t == 0.0) dr.Anchor(f.t, Pose(f), att);
+      dr.Measure(f.t, long_pose);
+    } else {
+      dr.Anchor(f.t, Pose(f), att);
+    }
+    if (f.t > 3.5 && f.t < 4.0) {
+      ASSERT_FALSE(dr.step_length_fixed());
+      EXPECT_NEAR(dr.step_length_m(), 1.1 * kStepM, 0.01);
+    }
+  }
+  ASSERT_TRUE(dr.step_length_fixed());
+  EXPECT_NEAR(dr.step_length_m(), kStepM, 0.01);
+}
+
+TEST(DeadReckoning, TheUncertaintyOfAPartOfTheWay) {
+  DeadReckoning dr;
+  const std::vector<WalkedFrame> frames = Walk(12.0, [](double) { return 0.0; });
+  WalkWith(dr, frames, 4.0);
+  ASSERT_TRUE(dr.step_length_measured());
+  const double phase = 0.5 * dr.step_length_m();
+  // All of the way since the fix is SigmaM; none of it, the count's phase alone.
+  EXPECT_NEAR(dr.SigmaSinceM(0.0), dr.SigmaM(), 1e-12);
+  EXPECT_NEAR(dr.SigmaSinceM(dr.carried_m()), phase, 1e-12);
+  EXPECT_NEAR(dr.SigmaSinceM(dr.carried_m() + 5.0), phase, 1e-12);
+  // Its last 2 m: their share of a measured step's error (the heading is known to a fraction of
+  // a degree after the fixes).
+  const double last_2m = dr.SigmaSinceM(dr.carried_m() - 2.0);
+  EXPECT_GT(last_2m, std::hypot(2.0 * 0.05, phase) - 1e-9);
+  EXPECT_LT(last_2m, std::hypot(2.0 * 0.06, phase));
+  EXPECT_LT(last_2m, dr.SigmaM());
 }
 
 TEST(DeadReckoningOptions, Checks) {

@@ -123,8 +123,8 @@ struct NavUpdate {
   double since_fix_s = 0.0;       // time since the last fix
   // Where the position comes from: "fix", "vo" (tracked since a fix), "relocalized" (tracking
   // found again against the session's own map), "steps" (carried by the phone's steps from the
-  // last placed frame, SessionOptions::steps), "held" (the last position, nothing placed this
-  // frame); empty while there is none.
+  // last fix or the last placed frame, SessionOptions::steps), "held" (the last position, nothing
+  // placed this frame); empty while there is none.
   std::string source;
   int tracked_points = 0;  // map points the odometry matched in this frame
   // The cameras this frame was located against: all of those with a frame, but while the map

@@ -156,7 +156,7 @@ void DeadReckoning::LearnStepLength(double t_s, const Rigid3d& cam_from_floor, b
   while (!placed_.empty() && t_s - placed_.front().t_s > o_.calibration_window_s) {
     placed_.pop_front();
   }
-  std::deque<double>& samples = fixed ? samples_ : map_samples_;
+  std::deque<double>& samples = fixed ? fixed_samples_ : map_samples_;
   for (const Placed& a : placed_) {
     if (fixed && !a.fixed) continue;
     const double distance = (centre - a.centre).norm();
@@ -197,7 +197,7 @@ std::optional<Eigen::Matrix3d> DeadReckoning::FloorFromCam(
 }
 
 double DeadReckoning::step_length_m() const {
-  const std::deque<double>& samples = samples_.empty() ? map_samples_ : samples_;
+  const std::deque<double>& samples = fixed_samples_.empty() ? map_samples_ : fixed_samples_;
   if (samples.empty()) return o_.default_step_m;
   return std::accumulate(samples.begin(), samples.end(), 0.0) / static_cast<double>(samples.size());
 }

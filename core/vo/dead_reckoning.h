@@ -95,9 +95,9 @@ class DeadReckoning {
   double step_length_m() const;
   // Measured, by the fixes or the odometry; the fixes' length once they measured it (the
   // odometry's till then).
-  bool step_length_measured() const { return !samples_.empty() || !map_samples_.empty(); }
+  bool step_length_measured() const { return !fixed_samples_.empty() || !map_samples_.empty(); }
   // Measured between fixed frames (Anchor), not only the odometry's (Measure).
-  bool step_length_fixed() const { return !samples_.empty(); }
+  bool step_length_fixed() const { return !fixed_samples_.empty(); }
 
  private:
   // The steps counted by t_s, grown at the cadence since the last count (DeadReckoningOptions).
@@ -125,8 +125,8 @@ class DeadReckoning {
     bool fixed;  // a fix's (else the odometry's)
   };
   std::deque<Placed> placed_;
-  std::deque<double> samples_;      // step lengths between fixed frames
-  std::deque<double> map_samples_;  // between frames the odometry placed (or one and a fix)
+  std::deque<double> fixed_samples_;  // step lengths between fixed frames
+  std::deque<double> map_samples_;    // between frames the odometry placed (or one and a fix)
 };
 
 }  // namespace camnav

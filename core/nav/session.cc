@@ -239,31 +239,26 @@ void Session::PullTowardsSteps(double t_s, const std::optional<Eigen::Quaternion
   };
   if (tr.ok) move(steps_offset_in_floor_);
   const std::optional<Eigen::Vector2d> by_steps = steps_.Position();
-  if (!by_steps || (options_.steps_once_measured && !steps_.step_length_measured())) {
-    if (tr.ok) carry_from_here();
-    return;
-  }
   const double steps_sigma = steps_.SigmaM();
-  if (tr.ok && options_.steps_once_measured && !steps_.step_length_fixed()) {
-    carry_from_here();
-    return;
-  }
   if (tr.ok) {
-    // Only the gap beyond what the two may be off by together is pulled in, a share a second;
-    // so far apart that the odometry went wrong, all of it at once.
-    const Eigen::Vector2d gap = *by_steps - tr.position_in_floor.head<2>();
-    const double sigma =
-        std::sqrt(tr.position_covariance.topLeftCorner<2, 2>().trace() + steps_sigma * steps_sigma);
-    const double within = options_.steps_within_sigmas * sigma;
-    const double apart = gap.norm();
-    if (apart > within) {
-      const double dt = last_frame_t_s_ ? std::max(0.0, t_s - *last_frame_t_s_) : 0.0;
-      const bool jump =
-          options_.steps_jump_sigmas > 0 && apart > options_.steps_jump_sigmas * sigma;
-      const double share = jump ? 1.0 : 1.0 - std::exp(-options_.steps_pull_per_s * dt);
-      const Eigen::Vector2d pulled = share * (apart - within) / apart * gap;
-      steps_offset_in_floor_ += pulled;
-      move(pulled);
+    // Pulled only by a length the fixes measured (SessionOptions::steps_once_measured): only
+    // the gap beyond what the two may be off by together is pulled in, a share a second; so far
+    // apart that the odometry went wrong, all of it at once.
+    if (by_steps && (!options_.steps_once_measured || steps_.step_length_fixed())) {
+      const Eigen::Vector2d gap = *by_steps - tr.position_in_floor.head<2>();
+      const double sigma = std::sqrt(tr.position_covariance.topLeftCorner<2, 2>().trace() +
+                                     steps_sigma * steps_sigma);
+      const double within = options_.steps_within_sigmas * sigma;
+      const double apart = gap.norm();
+      if (apart > within) {
+        const double dt = last_frame_t_s_ ? std::max(0.0, t_s - *last_frame_t_s_) : 0.0;
+        const bool jump =
+            options_.steps_jump_sigmas > 0 && apart > options_.steps_jump_sigmas * sigma;
+        const double share = jump ? 1.0 : 1.0 - std::exp(-options_.steps_pull_per_s * dt);
+        const Eigen::Vector2d pulled = share * (apart - within) / apart * gap;
+        steps_offset_in_floor_ += pulled;
+        move(pulled);
+      }
     }
     carry_from_here();
     return;
@@ -271,7 +266,10 @@ void Session::PullTowardsSteps(double t_s, const std::optional<Eigen::Quaternion
   // Nothing else placed the frame: the steps do, for a while. Either from the last fix, or on
   // from the last frame that was placed by the way they went since, whichever is the more
   // certain: the fix's, unless the map was placing the user better than the steps.
-  if (!known_ || !ref_from_cam) return;
+  if (!by_steps || (options_.steps_once_measured && !steps_.step_length_measured()) || !known_ ||
+      !ref_from_cam) {
+    return;
+  }
   std::optional<Eigen::Vector2d> carried_to;
   double sigma = options_.steps_max_sigma_m;
   if (steps_sigma <= sigma) {

@@ -79,8 +79,9 @@ struct SessionOptions {
   // cameras' view, into a corridor the map has no points in (meeting room to reception on the
   // walks suite, seed 1: carried 3.5 s to the next fix, where it was lost). A length the map
   // alone measured does not pull the odometry: that would pull it by its own scale (with the
-  // steps carrying on from the last placed frame alone, the walks suite's drift medians were
-  // 3.18 / 2.78 / 2.86 % with such pulls, 2.23 / 2.54 / 2.90 % without). On by default (a phone
+  // map's and the fixes' samples averaged and the steps carrying on from the last placed frame
+  // alone, the walks suite's drift medians were 3.18 / 2.78 / 2.86 % with such pulls, 2.54 /
+  // 2.56 / 2.84 % without). On by default (a phone
   // that sends no steps is tracked as without): over the walks suite the steps bring more walks
   // to their destination, the drift about the same (docs/walk-evaluation.md).
   bool use_steps = true;

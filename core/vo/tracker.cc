@@ -340,14 +340,16 @@ struct Tracker::State {
   double map_heading_variance = 0.0;
   double bridge_heading_variance = 0.0;
 
-  // A fix's heading against the attitude's, for the reference; the track's heading is the fix's.
-  void AddHeadingFix(const Fix& fix, double t, const Eigen::Quaterniond& ref_from_cam,
+  // A fix: the track's heading is the fix's; with the attitude, the fix's heading against the
+  // attitude's, for the reference.
+  void AddHeadingFix(const Fix& fix, double t,
+                     const std::optional<Eigen::Quaterniond>& ref_from_cam,
                      const std::optional<Eigen::Matrix3d>& cam_now_from_last) {
     if (!(o.heading_max_sigma_deg > 0)) return;
     const double sigma = o.heading_reference.fix_sigma_deg * kDeg;
     map_heading_variance = bridge_heading_variance = sigma * sigma;
-    if (!SlowAttitude(t, cam_now_from_last)) return;
-    heading_ref.Add(t, FloorFromRef(fix.cam_from_floor.rotation, ref_from_cam));
+    if (!ref_from_cam || !SlowAttitude(t, cam_now_from_last)) return;
+    heading_ref.Add(t, FloorFromRef(fix.cam_from_floor.rotation, *ref_from_cam));
   }
   // A frame the map or a bridge placed `step_m` from the last.
   void GrowHeadingVariance(double step_m, bool bridged) {
@@ -1187,7 +1189,7 @@ TrackResult Tracker::Track(const Features& f, double t,
                             o.floor_fix_max_tilt_deg) {
           s.AddFixHeight(out.position_in_floor.z());
         }
-        if (ref_from_cam && fix) s.AddHeadingFix(*fix, t, *ref_from_cam, cam_now_from_last);
+        if (fix) s.AddHeadingFix(*fix, t, ref_from_cam, cam_now_from_last);
       } else {
         s.GrowHeadingVariance(step, bridged.has_value());
       }

@@ -95,12 +95,25 @@ std::optional<Eigen::Vector3d> GravityIn(const Rigid3d& cam_from_floor) {
 Rigid3d CorridorPose(int k) { return Pose({0.1 * k, 1.5, 1.4}, 0.0); }
 
 // Frames 0..last of that walk, with a fix up to frame fixed_until; returns the next frame.
+// The phone's attitude with a pose: its orientation against a reference turned 40 degrees from
+// the floor's, drifting 0.5 degrees a second about the vertical, with 0.1 degrees of noise.
+Eigen::Quaterniond AttitudeOf(const Rigid3d& cam_from_floor, double t, std::mt19937& rng) {
+  std::normal_distribution<double> noise(0.0, 0.1 * M_PI / 180.0);
+  const Eigen::Vector3d wobble(noise(rng), noise(rng), noise(rng));
+  return Eigen::Quaterniond(
+             Eigen::AngleAxisd((40.0 + 0.5 * t) * M_PI / 180.0, Eigen::Vector3d::UnitZ())) *
+         Eigen::Quaterniond(Eigen::AngleAxisd(wobble.norm(), wobble.normalized())) *
+         Eigen::Quaterniond(cam_from_floor.rotation.transpose());
+}
+
 int WalkDownTheCorridor(Tracker& tracker, const World& w, std::mt19937& rng, int last,
-                        int fixed_until) {
+                        int fixed_until, std::mt19937* attitude_rng = nullptr) {
   for (int i = 0; i <= last; ++i) {
     const Rigid3d pose = CorridorPose(i);
     const Fix fix = FixAt(pose);
-    tracker.Track(See(w, pose, rng), i * 0.1, GravityIn(pose), i <= fixed_until ? &fix : nullptr);
+    const double t = i * 0.1;
+    tracker.Track(See(w, pose, rng), t, GravityIn(pose), i <= fixed_until ? &fix : nullptr,
+                  attitude_rng ? std::optional(AttitudeOf(pose, t, *attitude_rng)) : std::nullopt);
     tracker.Maintain();
   }
   return last + 1;
@@ -567,19 +580,22 @@ struct Corner {
   bool corner_tracked = false;
 };
 
-Corner WalkToACorner(Tracker& tracker, std::mt19937& rng) {
+Corner WalkToACorner(Tracker& tracker, std::mt19937& rng, std::mt19937* attitude_rng = nullptr) {
   Corner c;
   const World first = Corridor(rng, 2500);
   // The side corridor: the first one's shape turned to run along +y from x0 = 3 m.
   c.side = Corridor(rng, 2500);
   const double x0 = 3.0;
   for (Eigen::Vector3d& p : c.side.points) p = {x0 + 2.1 - p.y(), p.x(), p.z()};
-  const int next = WalkDownTheCorridor(tracker, first, rng, 29, 10);
+  const int next = WalkDownTheCorridor(tracker, first, rng, 29, 10, attitude_rng);
   const Rigid3d corner = CorridorPose(next);
-  c.corner_tracked = tracker
-                         .Track(Both(See(first, corner, rng), See(c.side, corner, rng)), next * 0.1,
-                                GravityIn(corner), nullptr)
-                         .ok;
+  c.corner_tracked =
+      tracker
+          .Track(Both(See(first, corner, rng), See(c.side, corner, rng)), next * 0.1,
+                 GravityIn(corner), nullptr,
+                 attitude_rng ? std::optional(AttitudeOf(corner, next * 0.1, *attitude_rng))
+                              : std::nullopt)
+          .ok;
   tracker.Maintain();
   c.t = (next + 1) * 0.1;
   for (int k = 1; k <= 9; ++k) {
@@ -706,17 +722,6 @@ TEST(VoTracker, AUserLocatedWhereTheyStandIsFollowedThroughTheTurnAndAway) {
   EXPECT_LT(worst, 0.3) << "over 3 m walked from a standing fix";
 }
 
-// The phone's attitude with a pose: its orientation against a reference turned 40 degrees from
-// the floor's, drifting 0.5 degrees a second about the vertical, with 0.1 degrees of noise.
-Eigen::Quaterniond AttitudeOf(const Rigid3d& cam_from_floor, double t, std::mt19937& rng) {
-  std::normal_distribution<double> noise(0.0, 0.1 * M_PI / 180.0);
-  const Eigen::Vector3d wobble(noise(rng), noise(rng), noise(rng));
-  return Eigen::Quaterniond(
-             Eigen::AngleAxisd((40.0 + 0.5 * t) * M_PI / 180.0, Eigen::Vector3d::UnitZ())) *
-         Eigen::Quaterniond(Eigen::AngleAxisd(wobble.norm(), wobble.normalized())) *
-         Eigen::Quaterniond(cam_from_floor.rotation.transpose());
-}
-
 // The user of AUserLocatedWhereTheyStandIsFollowedThroughTheTurnAndAway, with the phone's
 // attitude, which from the turn on says the camera faces `attitude_off_deg` further left than
 // it does, tracked with `o`. Returns the heading's error (degrees) of the first walking frame,
@@ -768,6 +773,49 @@ TEST(VoTracker, ABridgedFramesHeadingIsHeldToTheAttitudesTheFixesTieToTheFloor) 
   o = TrackerOptions{};
   o.heading_max_rate_deg_s = 0.01;
   EXPECT_NEAR(BridgedHeadingErrorDeg(o, 2.5), 0.0, 0.5);
+}
+
+// Round the corner (bridged, with no map upkeep) with the phone's attitude from the first fix on,
+// tracked with `o`; from the turn on the attitude says the camera faces `attitude_off_deg`
+// further left than it does. Returns the heading's error (degrees) of the last bridged frame,
+// 1.5 m down the new corridor.
+double WalkingBridgeHeadingErrorDeg(TrackerOptions o, double attitude_off_deg) {
+  std::mt19937 rng(9);
+  std::mt19937 attitude_rng(5);
+  o.max_turn_s = 1.0;  // (the tight turn bridges by rotation alone at first)
+  Tracker tracker(kPhone, o);
+  const Corner c = WalkToACorner(tracker, rng, &attitude_rng);
+  EXPECT_TRUE(c.corner_tracked);
+  double t = c.t;
+  double error = std::numeric_limits<double>::quiet_NaN();
+  for (size_t i = 0; i < 24; ++i, t += 0.1) {
+    const Rigid3d& pose = c.path[i];
+    const Rigid3d seen_by_attitude = CamFromFloor(
+        CamFromFloorRotation(HeadingDeg(pose) + attitude_off_deg, 0.0, 0.0), CentreInFloor(pose));
+    const TrackResult r = tracker.Track(See(c.side, pose, rng), t, GravityIn(pose), nullptr,
+                                        AttitudeOf(seen_by_attitude, t, attitude_rng));
+    if (!r.ok || !r.bridged) {
+      ADD_FAILURE() << "frame " << i << " not bridged: " << r.failure;
+      break;
+    }
+    error = std::remainder(HeadingDeg(r.cam_from_floor) - HeadingDeg(pose), 360.0);
+  }
+  return error;
+}
+
+// A walking user's bridge follows the images' rotation by default
+// (heading_standing_bridges_only), as with the hold unused, also where the images' rotation
+// gathers degrees round the corner (4.6 here) and the attitude is true; held in every bridge, it
+// goes toward the attitude's (to 2.1 degrees off).
+TEST(VoTracker, AWalkingUsersBridgeIsHeldOnlyWhenEveryBridgeIs) {
+  TrackerOptions unused;
+  unused.heading_max_sigma_deg = 0.0;
+  const double followed = WalkingBridgeHeadingErrorDeg(TrackerOptions{}, 0.0);
+  EXPECT_DOUBLE_EQ(followed, WalkingBridgeHeadingErrorDeg(unused, 0.0));
+  EXPECT_GT(followed, 3.0) << "the images' rotation gathers degrees round the corner";
+  TrackerOptions every;
+  every.heading_standing_bridges_only = false;
+  EXPECT_LT(WalkingBridgeHeadingErrorDeg(every, 0.0), followed - 1.5);
 }
 
 // A user located where they stand who then turns slowly on the spot for 4 s (3 degrees a frame):
@@ -1469,6 +1517,9 @@ TEST(VoTracker, OptionsAreChecked) {
   o = TrackerOptions{};
   o.heading_turn_share = 1.5;
   EXPECT_EQ(*o.Check(), "heading_turn_share must be in [0, 1]");
+  o = TrackerOptions{};
+  o.heading_drift_deg_per_sqrt_m = -0.1;
+  EXPECT_EQ(*o.Check(), "heading_drift_deg_per_sqrt_m must be >= 0");
   o = TrackerOptions{};
   o.heading_reference.fix_sigma_deg = 0.0;
   EXPECT_EQ(*o.Check(), "heading_reference: fix_sigma_deg must be > 0");
